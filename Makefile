@@ -1,0 +1,30 @@
+# make            build the two programs (g++ alone, no dependency)
+# make run        train PPO on CartPole-v1 and evaluate it
+# make run-pendulum  the same on Pendulum-v1
+# make test       configure CMake in build/, build the tests, run them with CTest
+# make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
+# make clean
+CXX      ?= g++
+CXXFLAGS ?= -std=c++17 -O3 -march=native -Wall -Wextra -Wpedantic
+SEEDS    ?= 1 2 3 4 5
+
+.PHONY: all run run-pendulum test bench bench-pendulum clean
+
+all: ppo_cartpole
+
+ppo_cartpole: ppo_cartpole.cpp ppo.hpp
+	$(CXX) $(CXXFLAGS) -o $@ ppo_cartpole.cpp
+
+run: ppo_cartpole
+	./ppo_cartpole
+
+test:
+	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+	cmake --build build -j 2
+	cd build && ctest --output-on-failure
+
+bench: ppo_cartpole
+	./tests/bench.sh ./ppo_cartpole $(SEEDS)
+
+clean:
+	rm -rf build build-asan ppo_cartpole ppo_pendulum

@@ -1,0 +1,1696 @@
+// ppo.hpp: Proximal Policy Optimization in one header, C++17, standard library only.
+//
+// This file rebuilds, step by step and in the same order, the PyTorch PPO tutorial that the
+// project follows (tutorial/README.md walks through both side by side):
+//
+//   PyTorch tutorial                         this file
+//   ---------------------------------------  ------------------------------------------------
+//   torch's autograd, nn.Linear, Adam        1. random numbers   2. autograd   3. networks
+//   Categorical (and "use a Gaussian")       4. policies
+//   class ActorCritic                        5. the actor-critic
+//   class PPOMemory                          6. the memory buffer
+//   PPOAgent.select_action                   7. selecting an action
+//   PPOAgent.compute_advantages              8. advantages (GAE)
+//   PPOAgent.update, optim.Adam              9. the clipped update   10. Adam
+//   gym.make("CartPole-v1"), Pendulum-v1     11. environments
+//   (best practices: normalization)          12. normalization
+//   train()                                  13. training
+//   evaluate_agent(), render                 14. evaluation and rendering
+//   torch.save / load_state_dict             15. saving and loading
+//   plt.plot(rewards)                        16. the training curve: CSV and SVG
+//   main()                                   17. the command line
+//
+// Everything is double precision, so the tests can compare against PyTorch's float64 numbers to
+// about 1e-9. Sizes are template parameters, so every array has a size known at compile time and
+// nothing is allocated on the heap while training.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <string>
+#include <thread>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace ppo {
+
+constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C++
+
+// =================================================================================================
+// 1. Random numbers
+// =================================================================================================
+// The tutorial seeds torch, numpy and the environment. We have one small generator of our own
+// (splitmix64) instead of <random>'s distributions, because the standard leaves their algorithms
+// to each library: with our own, the same seed gives the same run on every compiler.
+
+struct Rng {
+    std::uint64_t state;
+    explicit Rng(std::uint64_t seed) : state(seed) {}
+
+    std::uint64_t next() {
+        std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+        return z ^ (z >> 31);
+    }
+    // 53 random bits make every double in [0, 1) on a grid of 2^-53 equally likely.
+    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
+    double uniform(double low, double high) { return low + (high - low) * uniform(); }
+    // Box-Muller; 1 - uniform() lies in (0, 1], so the logarithm is finite.
+    double normal() {
+        const double radius = std::sqrt(-2.0 * std::log(1.0 - uniform()));
+        return radius * std::cos(2.0 * pi * uniform());
+    }
+    int below(int n) { return int(next() % std::uint64_t(n)); }
+};
+
+// =================================================================================================
+// 2. Autograd: a scalar tape
+// =================================================================================================
+// PyTorch gave the tutorial `loss.backward()`. Here is the same idea at its smallest, micrograd's:
+// every number the loss is built from is a node that remembers which op made it and from what;
+// backward walks the nodes in reverse and applies each op's chain rule.
+//
+// micrograd keeps each node on the heap with a closure for its backward rule. That is clear but
+// slow: an allocation per number and an indirect call per rule. We keep the idea and change the
+// storage, for speed:
+//
+//  - All nodes live in one tape allocated once: arrays of values, gradients and node records,
+//    indexed by position. Making a node is writing at the end of the arrays; there is no heap
+//    allocation, no shared_ptr and no std::function anywhere in a training step.
+//  - Nodes are created in order, so the tape is already topologically sorted: backward is a single
+//    loop from the last node down to the first, no graph search.
+//  - The network parameters are the first nodes of the tape. PPO's loss is a mean over samples,
+//    so we build one sample's graph, backpropagate it (scaled by 1/batch) into the parameters,
+//    then rewind the tape to just after the parameters. Parameter gradients accumulate over the
+//    minibatch; the tape only ever holds one sample, so it is small and stays in cache.
+//  - A neuron b + sum_i w_i x_i would be 2n scalar nodes. One n-ary node, the dot product over two
+//    contiguous ranges of the tape, replaces them: a layer becomes `out` dot nodes whose forward
+//    and backward loops run over contiguous memory, which the compiler vectorizes.
+//
+// Each op below is a pair: the forward function that makes the node, and right under it the
+// backward rule that Tape::backward applies to it.
+
+enum class Op : std::uint8_t {
+    Leaf, Add, Sub, Mul, Div, Neg, Exp, Log, Tanh, Relu, Square, Max, Min, Clamp, Dot, LogSumExp
+};
+
+// One node's record: which op made it and from which nodes. `a`, `b`, `c` are tape indices;
+// Dot and LogSumExp use `a`, `b` as the starts of ranges of `count` nodes.
+struct Node {
+    Op op;
+    std::int32_t a, b, c, count;
+};
+
+class Tape;
+
+// A handle to a node: the tape it lives on and its index. It is what a torch.Tensor of one
+// element is to PyTorch, and it is passed by value.
+struct Var {
+    Tape* tape;
+    std::int32_t index;
+    double value() const;
+    double grad() const;
+};
+
+class Tape {
+public:
+    explicit Tape(int capacity)
+        : capacity_(capacity), value_(std::size_t(capacity)), grad_(std::size_t(capacity)),
+          node_(std::size_t(capacity)) {}
+
+    int size() const { return size_; }
+    int capacity() const { return capacity_; }
+    double* values() { return value_.data(); }
+    double* grads() { return grad_.data(); }
+    const double* values() const { return value_.data(); }
+    const double* grads() const { return grad_.data(); }
+    double& value(int i) { return value_[std::size_t(i)]; }
+    double& grad(int i) { return grad_[std::size_t(i)]; }
+    Var var(int i) { return Var{this, i}; }
+
+    // Make a node: write its value, clear its gradient, remember its op and arguments.
+    Var push(Op op, double v, int a = -1, int b = -1, int c = -1, int count = 0) {
+        if (size_ >= capacity_) {
+            std::fprintf(stderr, "ppo: tape capacity %d exceeded (a graph is bigger than its count)\n",
+                         capacity_);
+            std::abort();
+        }
+        const int i = size_++;
+        value_[std::size_t(i)] = v;
+        grad_[std::size_t(i)] = 0.0;
+        node_[std::size_t(i)] = Node{op, a, b, c, count};
+        return Var{this, i};
+    }
+    Var constant(double v) { return push(Op::Leaf, v); }
+
+    // The parameters are the first `count` leaves; `rewind` comes back to this mark.
+    void set_mark() { mark_ = size_; }
+    void rewind() { size_ = mark_; }
+    int mark() const { return mark_; }
+
+    void backward(Var root, double seed = 1.0);
+
+private:
+    int capacity_;
+    int size_ = 0;
+    int mark_ = 0;
+    std::vector<double> value_, grad_;
+    std::vector<Node> node_;
+};
+
+inline double Var::value() const { return tape->value(index); }
+inline double Var::grad() const { return tape->grad(index); }
+
+// dot(w, x, n): the sum of n products, with four separate partial sums. Without -ffast-math a
+// compiler may not reorder a floating-point sum, so a single running sum cannot be vectorized;
+// four independent ones fill a 256-bit register and make the result the same at any -O level.
+inline double dot(const double* w, const double* x, int n) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i = 0;
+    for (; i + 4 <= n; i += 4) {
+        s0 += w[i] * x[i];
+        s1 += w[i + 1] * x[i + 1];
+        s2 += w[i + 2] * x[i + 2];
+        s3 += w[i + 3] * x[i + 3];
+    }
+    for (; i < n; ++i) s0 += w[i] * x[i];
+    return (s0 + s2) + (s1 + s3);
+}
+
+// ---- forward rules (make the node) and backward rules (d output / d inputs) -------------------
+// In each backward rule, `g` is d loss / d (this node), `y` this node's value, and the rule adds
+// g * d y / d input to each input's gradient.
+
+// y = a + b;  dy/da = 1, dy/db = 1
+inline Var operator+(Var a, Var b) { return a.tape->push(Op::Add, a.value() + b.value(), a.index, b.index); }
+inline void backward_add(Tape& t, const Node& n, double g) { t.grad(n.a) += g; t.grad(n.b) += g; }
+
+// y = a - b;  dy/da = 1, dy/db = -1
+inline Var operator-(Var a, Var b) { return a.tape->push(Op::Sub, a.value() - b.value(), a.index, b.index); }
+inline void backward_sub(Tape& t, const Node& n, double g) { t.grad(n.a) += g; t.grad(n.b) -= g; }
+
+// y = a * b;  dy/da = b, dy/db = a
+inline Var operator*(Var a, Var b) { return a.tape->push(Op::Mul, a.value() * b.value(), a.index, b.index); }
+inline void backward_mul(Tape& t, const Node& n, double g) {
+    t.grad(n.a) += g * t.value(n.b);
+    t.grad(n.b) += g * t.value(n.a);
+}
+
+// y = a / b;  dy/da = 1/b, dy/db = -a/b^2
+inline Var operator/(Var a, Var b) { return a.tape->push(Op::Div, a.value() / b.value(), a.index, b.index); }
+inline void backward_div(Tape& t, const Node& n, double g) {
+    const double b = t.value(n.b);
+    t.grad(n.a) += g / b;
+    t.grad(n.b) -= g * t.value(n.a) / (b * b);
+}
+
+// y = -a;  dy/da = -1
+inline Var operator-(Var a) { return a.tape->push(Op::Neg, -a.value(), a.index); }
+inline void backward_neg(Tape& t, const Node& n, double g) { t.grad(n.a) -= g; }
+
+// y = exp(a);  dy/da = exp(a) = y
+inline Var exp(Var a) { return a.tape->push(Op::Exp, std::exp(a.value()), a.index); }
+inline void backward_exp(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * y; }
+
+// y = log(a);  dy/da = 1/a
+inline Var log(Var a) { return a.tape->push(Op::Log, std::log(a.value()), a.index); }
+inline void backward_log(Tape& t, const Node& n, double g) { t.grad(n.a) += g / t.value(n.a); }
+
+// y = tanh(a);  dy/da = 1 - y^2
+inline Var tanh(Var a) { return a.tape->push(Op::Tanh, std::tanh(a.value()), a.index); }
+inline void backward_tanh(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); }
+
+// y = max(a, 0);  dy/da = 1 where a > 0, else 0 (PyTorch's choice at a = 0)
+inline Var relu(Var a) { return a.tape->push(Op::Relu, a.value() > 0.0 ? a.value() : 0.0, a.index); }
+inline void backward_relu(Tape& t, const Node& n, double g, double y) { if (y > 0.0) t.grad(n.a) += g; }
+
+// y = a^2;  dy/da = 2a
+inline Var square(Var a) { return a.tape->push(Op::Square, a.value() * a.value(), a.index); }
+inline void backward_square(Tape& t, const Node& n, double g) { t.grad(n.a) += 2.0 * g * t.value(n.a); }
+
+// y = max(a, b) and min(a, b): the gradient goes to the chosen input. On a tie PyTorch's
+// torch.max/torch.min split it in half, and so do we, so that gradients match theirs exactly.
+inline Var max(Var a, Var b) { return a.tape->push(Op::Max, std::max(a.value(), b.value()), a.index, b.index); }
+inline Var min(Var a, Var b) { return a.tape->push(Op::Min, std::min(a.value(), b.value()), a.index, b.index); }
+inline void backward_max_min(Tape& t, const Node& n, double g, bool is_max) {
+    const double a = t.value(n.a), b = t.value(n.b);
+    if (a == b) { t.grad(n.a) += 0.5 * g; t.grad(n.b) += 0.5 * g; return; }
+    const bool a_chosen = is_max ? a > b : a < b;
+    t.grad(a_chosen ? n.a : n.b) += g;
+}
+
+// y = clamp(a, low, high);  dy/da = 1 where low <= a <= high (inclusive, as torch.clamp), else 0.
+// The bounds are constants, kept as leaf nodes so the node record stays three indices.
+inline Var clamp(Var a, double low, double high) {
+    Tape& t = *a.tape;
+    const Var lo = t.constant(low), hi = t.constant(high);
+    return t.push(Op::Clamp, std::min(std::max(a.value(), low), high), a.index, lo.index, hi.index);
+}
+inline void backward_clamp(Tape& t, const Node& n, double g) {
+    const double a = t.value(n.a);
+    if (a >= t.value(n.b) && a <= t.value(n.c)) t.grad(n.a) += g;
+}
+
+// y = bias + sum_i w[i] x[i], where w and x are `count` consecutive nodes starting at `w`, `x`
+// (bias < 0: none).  dy/dw[i] = x[i], dy/dx[i] = w[i], dy/dbias = 1.
+inline Var dot(Tape& t, int w, int x, int count, int bias = -1) {
+    const double v = (bias >= 0 ? t.value(bias) : 0.0) + dot(&t.value(w), &t.value(x), count);
+    return t.push(Op::Dot, v, w, x, bias, count);
+}
+inline void backward_dot(Tape& t, const Node& n, double g) {
+    double* grad_w = &t.grad(n.a);
+    double* grad_x = &t.grad(n.b);
+    const double* w = &t.value(n.a);
+    const double* x = &t.value(n.b);
+    for (int i = 0; i < n.count; ++i) grad_w[i] += g * x[i];
+    for (int i = 0; i < n.count; ++i) grad_x[i] += g * w[i];
+    if (n.c >= 0) t.grad(n.c) += g;
+}
+
+// y = log(sum_i exp(x[i])) over `count` consecutive nodes, computed as m + log(sum exp(x - m))
+// with m = max x so that no exp overflows.  dy/dx[i] = exp(x[i] - y), the softmax.
+inline Var logsumexp(Tape& t, int x, int count) {
+    const double* v = &t.value(x);
+    const double m = *std::max_element(v, v + count);
+    double sum = 0.0;
+    for (int i = 0; i < count; ++i) sum += std::exp(v[i] - m);
+    return t.push(Op::LogSumExp, m + std::log(sum), x, -1, -1, count);
+}
+inline void backward_logsumexp(Tape& t, const Node& n, double g, double y) {
+    for (int i = 0; i < n.count; ++i) t.grad(n.a + i) += g * std::exp(t.value(n.a + i) - y);
+}
+
+// Mixed with plain numbers: the number becomes a constant leaf.
+inline Var operator+(Var a, double b) { return a + a.tape->constant(b); }
+inline Var operator-(Var a, double b) { return a - a.tape->constant(b); }
+inline Var operator-(double a, Var b) { return b.tape->constant(a) - b; }
+inline Var operator*(double a, Var b) { return b.tape->constant(a) * b; }
+inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
+
+// Backpropagate from `root`: seed its gradient and apply every node's rule, last node first.
+// Only the nodes after the mark (this sample's graph) are visited; parameters are leaves.
+inline void Tape::backward(Var root, double seed) {
+    grad(root.index) += seed;
+    for (int i = root.index; i >= mark_; --i) {
+        const Node& n = node_[std::size_t(i)];
+        const double g = grad_[std::size_t(i)];
+        if (g == 0.0) continue;  // nothing flows from here (an unused branch, a clipped ratio)
+        const double y = value_[std::size_t(i)];
+        switch (n.op) {
+            case Op::Leaf: break;
+            case Op::Add: backward_add(*this, n, g); break;
+            case Op::Sub: backward_sub(*this, n, g); break;
+            case Op::Mul: backward_mul(*this, n, g); break;
+            case Op::Div: backward_div(*this, n, g); break;
+            case Op::Neg: backward_neg(*this, n, g); break;
+            case Op::Exp: backward_exp(*this, n, g, y); break;
+            case Op::Log: backward_log(*this, n, g); break;
+            case Op::Tanh: backward_tanh(*this, n, g, y); break;
+            case Op::Relu: backward_relu(*this, n, g, y); break;
+            case Op::Square: backward_square(*this, n, g); break;
+            case Op::Max: backward_max_min(*this, n, g, true); break;
+            case Op::Min: backward_max_min(*this, n, g, false); break;
+            case Op::Clamp: backward_clamp(*this, n, g); break;
+            case Op::Dot: backward_dot(*this, n, g); break;
+            case Op::LogSumExp: backward_logsumexp(*this, n, g, y); break;
+        }
+    }
+}
+
+// =================================================================================================
+// 3. Networks: linear layers and multilayer perceptrons with compile-time sizes
+// =================================================================================================
+// The tutorial's nn.Sequential(nn.Linear(4, 128), nn.ReLU(), nn.Linear(128, 2)) becomes
+// Mlp<4, 2, Activation::Relu, 128>: input size, output size, activation, then the hidden widths
+// (any number of them). The parameters are a flat array in PyTorch's order, layer by layer:
+// W[out][in] row-major, then b[out], so a layer computes y[o] = b[o] + sum_i W[o][i] x[i].
+//
+// The network does not own its parameters: they live at the front of the tape (section 2), and
+// the network knows only its layout. It has two forwards: one on the tape, for the loss, and one
+// on plain arrays, for acting and evaluating, where no gradient is needed and no tape is touched.
+
+enum class Activation { Relu, Tanh };
+
+inline const char* activation_name(Activation a) { return a == Activation::Relu ? "relu" : "tanh"; }
+
+template <int In, int Out, Activation Act, int... Hidden>
+struct Mlp {
+    static_assert(In > 0 && Out > 0 && ((Hidden > 0) && ...), "layer widths must be positive");
+    static constexpr int inputs = In;
+    static constexpr int outputs = Out;
+    static constexpr Activation activation = Act;
+    static constexpr int num_layers = int(sizeof...(Hidden)) + 1;
+    static constexpr std::array<int, num_layers + 1> widths{In, Hidden..., Out};
+
+    static constexpr int num_params = [] {
+        int n = 0;
+        for (int l = 0; l < num_layers; ++l) n += widths[l + 1] * widths[l] + widths[l + 1];
+        return n;
+    }();
+    static constexpr int max_width = [] {
+        int m = 0;
+        for (int w : widths) m = std::max(m, w);
+        return m;
+    }();
+    // Nodes one forward pass puts on the tape: a dot node per neuron, an activation per hidden one.
+    static constexpr int tape_nodes = [] {
+        int n = 0;
+        for (int l = 0; l < num_layers; ++l) n += widths[l + 1] * (l + 1 < num_layers ? 2 : 1);
+        return n;
+    }();
+
+    // PyTorch's default nn.Linear initialization: W and b uniform in +-1/sqrt(fan_in).
+    // `last_layer_scale` multiplies the final layer's weights (CleanRL uses 0.01 for the actor,
+    // so the first policy is near uniform); 1 is PyTorch's default.
+    static void initialize(double* params, Rng& rng, double last_layer_scale = 1.0) {
+        for (int l = 0; l < num_layers; ++l) {
+            const int in = widths[l], out = widths[l + 1];
+            const double bound = 1.0 / std::sqrt(double(in));
+            const double scale = (l + 1 == num_layers) ? last_layer_scale : 1.0;
+            for (int i = 0; i < out * in; ++i) *params++ = scale * rng.uniform(-bound, bound);
+            for (int i = 0; i < out; ++i) *params++ = rng.uniform(-bound, bound);
+        }
+    }
+
+    // Forward on plain arrays: x[In] -> y[Out]. Two stack buffers take turns as a layer's input
+    // and output.
+    static void forward(const double* params, const double* x, double* y) {
+        std::array<double, max_width> buffer_a{}, buffer_b{};
+        const double* input = x;
+        double* output = buffer_a.data();
+        for (int l = 0; l < num_layers; ++l) {
+            const int in = widths[l], out = widths[l + 1];
+            const bool last = (l + 1 == num_layers);
+            if (last) output = y;
+            const double* weights = params;
+            const double* bias = params + out * in;
+            for (int o = 0; o < out; ++o) {
+                const double v = bias[o] + dot(weights + o * in, input, in);
+                output[o] = last ? v : apply(v);
+            }
+            params += out * in + out;
+            input = output;
+            output = (output == buffer_a.data()) ? buffer_b.data() : buffer_a.data();
+        }
+    }
+
+    // Forward on the tape: `params` is the tape index of the first parameter, `x` of the first of
+    // In consecutive input nodes. Returns the index of the first of Out consecutive output nodes.
+    static int forward(Tape& tape, int params, int x) {
+        for (int l = 0; l < num_layers; ++l) {
+            const int in = widths[l], out = widths[l + 1];
+            const int first_dot = tape.size();
+            for (int o = 0; o < out; ++o) dot(tape, params + o * in, x, in, params + out * in + o);
+            params += out * in + out;
+            if (l + 1 == num_layers) return first_dot;
+            x = tape.size();
+            for (int o = 0; o < out; ++o) {
+                const Var pre = tape.var(first_dot + o);
+                if (Act == Activation::Relu) relu(pre); else tanh(pre);
+            }
+        }
+        return -1;  // not reached: num_layers >= 1
+    }
+
+    static double apply(double v) { return Act == Activation::Relu ? (v > 0.0 ? v : 0.0) : std::tanh(v); }
+};
+
+// =================================================================================================
+// 4. Policies: how the actor's outputs become a distribution over actions
+// =================================================================================================
+// The tutorial ends its actor in nn.Softmax and hands the probabilities to Categorical. We keep
+// the actor's outputs as logits and work with log-softmax (logit - logsumexp), which never takes
+// the log of a probability that rounded to zero. For continuous actions the tutorial says "use a
+// Gaussian actor": a diagonal Gaussian whose mean is the actor's output and whose log standard
+// deviation is a learned vector that does not depend on the state.
+//
+// A policy says how many numbers an action takes (`action_size`), how many parameters of its
+// own it has (`num_own_params`: none, or log_std), and gives, on plain arrays: sample, log_prob,
+// the deterministic action; and on the tape: log_prob and entropy for the loss.
+
+template <int NumActions>
+struct Categorical {
+    static_assert(NumActions >= 2, "a categorical policy needs at least two actions");
+    static constexpr bool discrete = true;
+    static constexpr int actor_outputs = NumActions;
+    static constexpr int action_size = 1;        // the action index, stored as a double
+    static constexpr int num_own_params = 0;
+    static constexpr int tape_nodes = 3 * NumActions + 4;
+
+    static void initialize_own(double*, double) {}
+
+    // log_softmax(logits)[i] = logits[i] - logsumexp(logits)
+    static void log_softmax(const double* logits, double* out) {
+        const double m = *std::max_element(logits, logits + NumActions);
+        double sum = 0.0;
+        for (int i = 0; i < NumActions; ++i) sum += std::exp(logits[i] - m);
+        const double lse = m + std::log(sum);
+        for (int i = 0; i < NumActions; ++i) out[i] = logits[i] - lse;
+    }
+    // Draw an action (inverse transform: the first action whose cumulative probability passes u).
+    static double sample(const double* logits, const double*, Rng& rng, double* action) {
+        std::array<double, NumActions> log_p{};
+        log_softmax(logits, log_p.data());
+        const double u = rng.uniform();
+        double cumulative = 0.0;
+        int chosen = NumActions - 1;
+        for (int i = 0; i < NumActions; ++i) {
+            cumulative += std::exp(log_p[i]);
+            if (u < cumulative) { chosen = i; break; }
+        }
+        action[0] = chosen;
+        return log_p[std::size_t(chosen)];
+    }
+    static double log_prob(const double* logits, const double*, const double* action) {
+        std::array<double, NumActions> log_p{};
+        log_softmax(logits, log_p.data());
+        return log_p[std::size_t(int(action[0]))];
+    }
+    static double entropy(const double* logits, const double*) {
+        std::array<double, NumActions> log_p{};
+        log_softmax(logits, log_p.data());
+        double h = 0.0;
+        for (double lp : log_p) h -= std::exp(lp) * lp;
+        return h;
+    }
+    // The evaluation's torch.argmax(probs): the most likely action.
+    static void deterministic(const double* logits, const double*, double* action) {
+        action[0] = double(std::max_element(logits, logits + NumActions) - logits);
+    }
+
+    // On the tape: log pi(action) = logit[a] - lse, entropy = -sum_i p_i log p_i with
+    // p_i = exp(log p_i). The log-probabilities and probabilities are laid out as two consecutive
+    // runs so that the sum is one dot node.
+    static std::pair<Var, Var> log_prob_entropy(Tape& t, int logits, int, const double* action) {
+        const Var lse = logsumexp(t, logits, NumActions);
+        const int first_log_p = t.size();
+        for (int i = 0; i < NumActions; ++i) t.var(logits + i) - lse;
+        const int first_p = t.size();
+        for (int i = 0; i < NumActions; ++i) exp(t.var(first_log_p + i));
+        const Var entropy = -dot(t, first_p, first_log_p, NumActions);
+        return {t.var(first_log_p + int(action[0])), entropy};
+    }
+};
+
+template <int ActionDim>
+struct Gaussian {
+    static_assert(ActionDim >= 1, "a Gaussian policy needs at least one action dimension");
+    static constexpr bool discrete = false;
+    static constexpr int actor_outputs = ActionDim;
+    static constexpr int action_size = ActionDim;
+    static constexpr int num_own_params = ActionDim;  // log_std, one per action dimension
+    static constexpr int tape_nodes = 14 * ActionDim + 2;
+    static constexpr double half_log_two_pi = 0.91893853320467274178;  // 0.5 * log(2 pi)
+
+    static void initialize_own(double* log_std, double initial_log_std) {
+        for (int i = 0; i < ActionDim; ++i) log_std[i] = initial_log_std;
+    }
+    // log N(a | mean, std) = sum_j -(a_j - mean_j)^2 / (2 std_j^2) - log std_j - log sqrt(2 pi)
+    static double log_prob(const double* mean, const double* log_std, const double* action) {
+        double total = 0.0;
+        for (int j = 0; j < ActionDim; ++j) {
+            const double z = (action[j] - mean[j]) / std::exp(log_std[j]);
+            total += -0.5 * z * z - log_std[j] - half_log_two_pi;
+        }
+        return total;
+    }
+    static double sample(const double* mean, const double* log_std, Rng& rng, double* action) {
+        for (int j = 0; j < ActionDim; ++j) action[j] = mean[j] + std::exp(log_std[j]) * rng.normal();
+        return log_prob(mean, log_std, action);
+    }
+    // The entropy of a Gaussian does not depend on the mean: sum_j 0.5 + log sqrt(2 pi) + log std_j.
+    static double entropy(const double*, const double* log_std) {
+        double h = 0.0;
+        for (int j = 0; j < ActionDim; ++j) h += 0.5 + half_log_two_pi + log_std[j];
+        return h;
+    }
+    static void deterministic(const double* mean, const double*, double* action) {
+        for (int j = 0; j < ActionDim; ++j) action[j] = mean[j];
+    }
+
+    static std::pair<Var, Var> log_prob_entropy(Tape& t, int mean, int log_std, const double* action) {
+        Var log_p = t.constant(0.0), entropy = t.constant(0.0);
+        for (int j = 0; j < ActionDim; ++j) {
+            const Var ls = t.var(log_std + j);
+            const Var z = (t.constant(action[j]) - t.var(mean + j)) / exp(ls);
+            log_p = log_p + (-0.5 * square(z) - ls - half_log_two_pi);
+            entropy = entropy + (ls + (0.5 + half_log_two_pi));
+        }
+        return {log_p, entropy};
+    }
+};
+
+// =================================================================================================
+// 5. The actor-critic
+// =================================================================================================
+// The tutorial's ActorCritic holds two networks that read the same state: the actor (the policy)
+// and the critic (the value V(s)). So does ours. Its parameters sit at the front of the tape in
+// the order [actor | policy's own (log_std) | critic], the order of the reference vectors.
+// The tutorial's forward(x) returns (probs, value); ours has the same on plain arrays (`act`,
+// `value`) and, for the loss, on the tape.
+
+template <class PolicyT, class ActorNet, class CriticNet>
+struct ActorCritic {
+    using Policy = PolicyT;
+    using Actor = ActorNet;
+    using Critic = CriticNet;
+    static_assert(ActorNet::inputs == CriticNet::inputs, "actor and critic must read the same observation");
+    static_assert(ActorNet::outputs == Policy::actor_outputs, "the actor's outputs must match the policy");
+    static_assert(CriticNet::outputs == 1, "the critic outputs one value");
+
+    static constexpr int obs_dim = ActorNet::inputs;
+    static constexpr int action_size = Policy::action_size;
+    static constexpr int actor_offset = 0;
+    static constexpr int own_offset = ActorNet::num_params;
+    static constexpr int critic_offset = own_offset + Policy::num_own_params;
+    static constexpr int num_params = critic_offset + CriticNet::num_params;
+    // One sample's graph: the observation leaves, both networks, the policy's log-prob and
+    // entropy, and the loss itself (about 40 nodes, counted generously).
+    static constexpr int loss_nodes = 64;
+    static constexpr int tape_capacity =
+        num_params + obs_dim + ActorNet::tape_nodes + CriticNet::tape_nodes + Policy::tape_nodes + loss_nodes;
+
+    Tape tape{tape_capacity};
+
+    ActorCritic() {
+        for (int i = 0; i < num_params; ++i) tape.constant(0.0);
+        tape.set_mark();
+    }
+    double* params() { return tape.values(); }
+    const double* params() const { return tape.values(); }
+    double* grads() { return tape.grads(); }
+
+    void initialize(Rng& rng, double actor_last_layer_scale, double critic_last_layer_scale,
+                    double initial_log_std) {
+        ActorNet::initialize(params() + actor_offset, rng, actor_last_layer_scale);
+        Policy::initialize_own(params() + own_offset, initial_log_std);
+        CriticNet::initialize(params() + critic_offset, rng, critic_last_layer_scale);
+    }
+
+    void actor_outputs(const double* obs, double* out) const { ActorNet::forward(params() + actor_offset, obs, out); }
+    double value(const double* obs) const {
+        double v = 0.0;
+        CriticNet::forward(params() + critic_offset, obs, &v);
+        return v;
+    }
+    const double* own_params() const { return params() + own_offset; }
+};
+
+// =================================================================================================
+// 6. The memory buffer
+// =================================================================================================
+// The tutorial's PPOMemory appends to Python lists and keeps one `dones` flag. Ours is a fixed
+// block of arrays, NumEnvs x NumSteps (env-major: each environment's steps are consecutive, so
+// its advantages are one backward pass over contiguous memory). Two differences matter:
+//  - `terminated` and `truncated` are kept apart. A pole that fell (terminated) has no future
+//    reward; an episode cut by the 500-step limit (truncated) would have gone on, so its return is
+//    bootstrapped from the value of the observation it was cut at, kept in `bootstrap_values`.
+//  - What we store are plain numbers. The tutorial stored tensors that still carried their graph,
+//    which is what makes its second backward fail; here there is no graph to carry.
+
+template <class Model, int NumEnvs, int NumSteps>
+struct Memory {
+    static constexpr int size = NumEnvs * NumSteps;
+    static constexpr int obs_dim = Model::obs_dim;
+    static constexpr int action_size = Model::action_size;
+
+    std::array<double, size * obs_dim> observations{};     // [env][step][obs_dim], as the networks saw them
+    std::array<double, size * action_size> actions{};      // [env][step][action_size], as sampled
+    std::array<double, size> log_probs{};                  // log pi_old(action | observation)
+    std::array<double, size> values{};                     // V_old(observation)
+    std::array<double, size> rewards{};                    // as given to the learner (maybe scaled)
+    std::array<std::uint8_t, size> terminated{};
+    std::array<std::uint8_t, size> truncated{};
+    std::array<double, size> bootstrap_values{};           // V(final observation) where truncated
+    std::array<double, NumEnvs> last_values{};             // V(observation after the last step)
+    std::array<double, size> advantages{};
+    std::array<double, size> returns{};
+
+    static int slot(int env, int step) { return env * NumSteps + step; }
+};
+
+// =================================================================================================
+// 7. Selecting an action
+// =================================================================================================
+// The tutorial's select_action runs the network, samples from the distribution and appends to
+// memory. Ours does the same on plain arrays: no tape, since acting needs no gradient (the
+// tutorial would have needed torch.no_grad() here). It returns log pi(action) and V(s), which the
+// caller writes into the memory buffer.
+
+struct ActionChoice {
+    double log_prob;
+    double value;
+};
+
+template <class Model>
+ActionChoice select_action(const Model& model, const double* obs, Rng& rng, double* action) {
+    std::array<double, Model::Policy::actor_outputs> out{};
+    model.actor_outputs(obs, out.data());
+    const double log_prob = Model::Policy::sample(out.data(), model.own_params(), rng, action);
+    return {log_prob, model.value(obs)};
+}
+
+template <class Model>
+void deterministic_action(const Model& model, const double* obs, double* action) {
+    std::array<double, Model::Policy::actor_outputs> out{};
+    model.actor_outputs(obs, out.data());
+    Model::Policy::deterministic(out.data(), model.own_params(), action);
+}
+
+// =================================================================================================
+// 8. Advantages: GAE(lambda)
+// =================================================================================================
+// The tutorial's compute_advantages is the discounted return minus the value, with lambda = 1:
+//     A_t = r_t + gamma * V(s_{t+1}) - V(s_t) + gamma * A_{t+1}
+// It used `next_value` (the last value of the rollout) for every step instead of V(s_{t+1}), and
+// treated a time limit like a failure. Generalized Advantage Estimation fixes both and adds lambda,
+// which trades bias (lambda near 0: trust the critic) against variance (lambda = 1: trust the
+// rewards). Walking backwards over one environment's steps:
+//     next_value = 0                      if the episode terminated at t
+//                = bootstrap_values[t]    if it was truncated at t (the time limit)
+//                = values[t+1]            otherwise (last_value after the final step)
+//     delta_t = r_t + gamma * next_value - V(s_t)
+//     A_t     = delta_t + gamma * lambda * (1 - done_t) * A_{t+1}
+// and the critic's target is returns_t = A_t + V(s_t).
+
+inline void compute_advantages(int steps, const double* rewards, const double* values,
+                               const std::uint8_t* terminated, const std::uint8_t* truncated,
+                               const double* bootstrap_values, double last_value, double gamma,
+                               double lambda, double* advantages, double* returns) {
+    double next_advantage = 0.0;
+    for (int t = steps - 1; t >= 0; --t) {
+        double next_value = (t + 1 < steps) ? values[t + 1] : last_value;
+        if (terminated[t]) next_value = 0.0;
+        else if (truncated[t]) next_value = bootstrap_values[t];
+        const bool done = terminated[t] || truncated[t];
+        const double delta = rewards[t] + gamma * next_value - values[t];
+        next_advantage = delta + gamma * lambda * (done ? 0.0 : 1.0) * next_advantage;
+        advantages[t] = next_advantage;
+        returns[t] = next_advantage + values[t];
+    }
+}
+
+// =================================================================================================
+// 9. The clipped update
+// =================================================================================================
+// The tutorial's update runs 5 epochs over the whole rollout at once. CleanRL's ppo.py, which we
+// follow, shuffles the rollout into minibatches and adds the details that make PPO work in
+// practice. For one minibatch of B samples:
+//
+//     ratio     = exp(log pi(a|s) - log pi_old(a|s))
+//     adv       = normalize ? (A - mean A) / (std A + 1e-8) : A        (over the minibatch)
+//     pg_loss   = mean(max(-adv * ratio, -adv * clamp(ratio, 1 - clip, 1 + clip)))
+//     v_loss    = 0.5 * mean((V(s) - returns)^2)       (or its clipped form, see below)
+//     loss      = pg_loss - entropy_coef * mean(entropy) + value_coef * v_loss
+//
+// The max of the two negated surrogates is the min of the surrogates: once the ratio has moved
+// past 1 +- clip in the direction the advantage favours, the clamped term wins and its gradient
+// is zero, so no sample can pull the policy further than the clip range in one rollout.
+//
+// Because the loss is a mean of per-sample terms, we build and backpropagate one sample at a time
+// (seeding its gradient with 1/B) and rewind the tape in between: the gradient of the mean is the
+// sum of these.
+
+struct LossSettings {
+    double clip_range = 0.2;          // epsilon in clamp(ratio, 1 - epsilon, 1 + epsilon)
+    double value_coef = 0.5;          // weight of the value loss
+    double entropy_coef = 0.01;       // weight of the entropy bonus
+    bool clip_value_loss = true;      // CleanRL's clipped value loss
+    bool normalize_advantages = true; // per minibatch
+};
+
+// The statistics CleanRL logs, for one minibatch.
+struct LossStats {
+    double pg_loss = 0, v_loss = 0, entropy = 0, loss = 0, approx_kl = 0, clipfrac = 0;
+};
+
+// A minibatch: `size` rows of the memory buffer, picked by `indices`.
+struct Minibatch {
+    int size;
+    const int* indices;
+    const double* observations;  // [row][obs_dim]
+    const double* actions;       // [row][action_size]
+    const double* old_log_probs;
+    const double* advantages;
+    const double* returns;
+    const double* old_values;
+};
+
+// Compute the loss of a minibatch and leave d loss / d parameter in the model's gradients.
+template <class Model>
+LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSettings& settings) {
+    Tape& tape = model.tape;
+    std::fill(model.grads(), model.grads() + Model::num_params, 0.0);  // optimizer.zero_grad()
+
+    double adv_mean = 0.0, adv_std = 1.0;
+    if (settings.normalize_advantages) {
+        for (int k = 0; k < batch.size; ++k) adv_mean += batch.advantages[batch.indices[k]];
+        adv_mean /= batch.size;
+        double sum_sq = 0.0;
+        for (int k = 0; k < batch.size; ++k) {
+            const double d = batch.advantages[batch.indices[k]] - adv_mean;
+            sum_sq += d * d;
+        }
+        adv_std = std::sqrt(sum_sq / (batch.size - 1)) + 1e-8;  // torch.std is unbiased (n - 1)
+    }
+
+    const double clip = settings.clip_range;
+    const double weight = 1.0 / batch.size;
+    LossStats stats;
+    for (int k = 0; k < batch.size; ++k) {
+        const int row = batch.indices[k];
+        tape.rewind();
+        const int obs = tape.size();
+        for (int i = 0; i < Model::obs_dim; ++i) tape.constant(batch.observations[row * Model::obs_dim + i]);
+
+        // The policy term.
+        const int actor_out = Model::Actor::forward(tape, Model::actor_offset, obs);
+        const auto [log_prob, entropy] = Model::Policy::log_prob_entropy(
+            tape, actor_out, Model::own_offset, batch.actions + row * Model::action_size);
+        const Var log_ratio = log_prob - batch.old_log_probs[row];
+        const Var ratio = exp(log_ratio);
+        const double adv = (batch.advantages[row] - adv_mean) / adv_std;
+        const Var pg_loss = max(-adv * ratio, -adv * clamp(ratio, 1.0 - clip, 1.0 + clip));
+
+        // The value term. Clipped, the new value may move at most `clip` from the old one before
+        // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
+        const Var value = tape.var(Model::Critic::forward(tape, Model::critic_offset, obs));
+        Var v_loss = 0.5 * square(value - batch.returns[row]);
+        if (settings.clip_value_loss) {
+            const double old_value = batch.old_values[row];
+            const Var clipped = clamp(value - old_value, -clip, clip) + old_value;
+            v_loss = 0.5 * max(square(value - batch.returns[row]), square(clipped - batch.returns[row]));
+        }
+
+        const Var loss = pg_loss - settings.entropy_coef * entropy + settings.value_coef * v_loss;
+        tape.backward(loss, weight);
+
+        const double r = ratio.value();
+        stats.pg_loss += weight * pg_loss.value();
+        stats.v_loss += weight * v_loss.value();
+        stats.entropy += weight * entropy.value();
+        stats.loss += weight * loss.value();
+        stats.approx_kl += weight * ((r - 1.0) - log_ratio.value());  // the k3 estimator of KL
+        stats.clipfrac += weight * (std::abs(r - 1.0) > clip ? 1.0 : 0.0);
+    }
+    tape.rewind();
+    return stats;
+}
+
+// Global gradient-norm clipping, as torch.nn.utils.clip_grad_norm_: if the L2 norm of all the
+// gradients together exceeds max_norm, scale them all down by max_norm / (norm + 1e-6).
+// Returns the norm before clipping. max_norm <= 0 means do not clip.
+inline double clip_gradients(double* grads, int count, double max_norm) {
+    double sum_sq = 0.0;
+    for (int i = 0; i < count; ++i) sum_sq += grads[i] * grads[i];
+    const double norm = std::sqrt(sum_sq);
+    const double scale = max_norm / (norm + 1e-6);
+    if (max_norm > 0.0 && scale < 1.0)
+        for (int i = 0; i < count; ++i) grads[i] *= scale;
+    return norm;
+}
+
+// =================================================================================================
+// 10. Adam
+// =================================================================================================
+// torch.optim.Adam's update, with bias correction, exactly as PyTorch computes it:
+//     m = b1 m + (1 - b1) g;   v = b2 v + (1 - b2) g^2;   t += 1
+//     param -= (lr / (1 - b1^t)) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+// `step` takes a learning rate for each of two ranges of parameters, [0, split) and
+// [split, count), so the actor and the critic can learn at different rates (a best practice of
+// the tutorial); with one rate for both it is the tutorial's single optimizer.
+
+template <int NumParams>
+struct Adam {
+    static constexpr double beta1 = 0.9, beta2 = 0.999;
+    double eps = 1e-5;
+    long long t = 0;
+    std::array<double, NumParams> m{}, v{};
+
+    void step(double* params, const double* grads, int split, double lr_first, double lr_second) {
+        ++t;
+        const double correction1 = 1.0 - std::pow(beta1, double(t));
+        const double correction2_sqrt = std::sqrt(1.0 - std::pow(beta2, double(t)));
+        for (int i = 0; i < NumParams; ++i) {
+            m[std::size_t(i)] = beta1 * m[std::size_t(i)] + (1.0 - beta1) * grads[i];
+            v[std::size_t(i)] = beta2 * v[std::size_t(i)] + (1.0 - beta2) * grads[i] * grads[i];
+            const double lr = i < split ? lr_first : lr_second;
+            params[i] -= (lr / correction1) * m[std::size_t(i)] / (std::sqrt(v[std::size_t(i)]) / correction2_sqrt + eps);
+        }
+    }
+};
+
+// =================================================================================================
+// 11. Environments: CartPole-v1 and Pendulum-v1, as Gymnasium computes them
+// =================================================================================================
+// The tutorial calls gym.make("CartPole-v1"). We carry the two environments ourselves, with
+// Gymnasium's constants, integrator and time limits, and its shape of API: `reset(seed)` gives the
+// first observation, `step(action)` gives the observation, the reward and the two flags. The tests
+// replay Gymnasium's own trajectories step by step against this code (tests/vectors/*.traj).
+// The internal state is float64 as in Gymnasium; the observation Gymnasium returns is float32, so
+// ours is rounded through float the same way.
+
+template <int ObsDim>
+struct StepResult {
+    std::array<double, ObsDim> observation;
+    double reward;
+    bool terminated;  // the task ended (the pole fell): no future reward
+    bool truncated;   // the time limit cut the episode: the future is unknown, not zero
+};
+
+struct CartPole {
+    static constexpr const char* name = "CartPole-v1";
+    static constexpr int obs_dim = 4;
+    static constexpr int max_episode_steps = 500;
+    static constexpr double solved_return = 475.0;  // Gymnasium's reward_threshold
+    static constexpr double gravity = 9.8, masscart = 1.0, masspole = 0.1;
+    static constexpr double total_mass = masspole + masscart;
+    static constexpr double length = 0.5;  // half the pole's length
+    static constexpr double polemass_length = masspole * length;
+    static constexpr double force_mag = 10.0, tau = 0.02;  // tau: seconds between steps
+    static constexpr double theta_threshold_radians = 12 * 2 * pi / 360;
+    static constexpr double x_threshold = 2.4;
+
+    std::array<double, 4> state{};  // x, x_dot, theta, theta_dot
+    int elapsed_steps = 0;
+    Rng rng{0};
+
+    std::array<double, 4> observation() const {
+        std::array<double, 4> obs{};
+        for (int i = 0; i < 4; ++i) obs[std::size_t(i)] = double(float(state[std::size_t(i)]));
+        return obs;
+    }
+    void set_state(const double* s) { std::copy(s, s + 4, state.begin()); }
+
+    std::array<double, 4> reset(std::uint64_t seed) { rng = Rng(seed); return reset(); }
+    std::array<double, 4> reset() {
+        for (double& s : state) s = rng.uniform(-0.05, 0.05);
+        elapsed_steps = 0;
+        return observation();
+    }
+
+    // `action` is 0 (push left) or 1 (push right); semi-implicit nothing: plain Euler, as Gymnasium.
+    StepResult<4> step(const double* action) {
+        const double x = state[0], x_dot = state[1], theta = state[2], theta_dot = state[3];
+        const double force = action[0] > 0.5 ? force_mag : -force_mag;
+        const double costheta = std::cos(theta), sintheta = std::sin(theta);
+        const double temp = (force + polemass_length * theta_dot * theta_dot * sintheta) / total_mass;
+        const double thetaacc = (gravity * sintheta - costheta * temp) /
+                                (length * (4.0 / 3.0 - masspole * costheta * costheta / total_mass));
+        const double xacc = temp - polemass_length * thetaacc * costheta / total_mass;
+        state = {x + tau * x_dot, x_dot + tau * xacc, theta + tau * theta_dot, theta_dot + tau * thetaacc};
+        ++elapsed_steps;
+        const bool terminated = state[0] < -x_threshold || state[0] > x_threshold ||
+                                state[2] < -theta_threshold_radians || state[2] > theta_threshold_radians;
+        return {observation(), 1.0, terminated, elapsed_steps >= max_episode_steps};
+    }
+
+    // The cart on its track, seen from the side, with the pole drawn from its top.
+    std::string render() const {
+        constexpr int width = 61, height = 11;
+        std::array<std::string, height> rows;
+        rows.fill(std::string(width, ' '));
+        const int cart = int(std::lround((state[0] + x_threshold) / (2 * x_threshold) * (width - 1)));
+        const int base = height - 2;
+        for (int k = 1; k <= 8; ++k) {  // the pole, 8 rows long; columns are about half a row high
+            const int col = cart + int(std::lround(2.0 * k * std::sin(state[2])));
+            const int row = base - int(std::lround(k * std::cos(state[2])));
+            if (row >= 0 && row < height && col >= 0 && col < width) rows[std::size_t(row)][std::size_t(col)] = 'o';
+        }
+        for (int c = cart - 3; c <= cart + 3; ++c)
+            if (c >= 0 && c < width) rows[base][std::size_t(c)] = '#';
+        rows[height - 1] = std::string(width, '=');
+        std::string out;
+        for (const std::string& r : rows) out += r + "\n";
+        char line[96];
+        std::snprintf(line, sizeof line, "step %3d  x %+.2f  theta %+.1f deg\n", elapsed_steps, state[0],
+                      state[2] * 180.0 / pi);
+        return out + line;
+    }
+};
+
+struct Pendulum {
+    static constexpr const char* name = "Pendulum-v1";
+    static constexpr int obs_dim = 3;
+    static constexpr int max_episode_steps = 200;
+    static constexpr double solved_return = -200.0;
+    static constexpr double max_speed = 8.0, max_torque = 2.0, dt = 0.05;
+    static constexpr double g = 10.0, m = 1.0, l = 1.0;
+    static constexpr double action_low = -max_torque, action_high = max_torque;
+
+    std::array<double, 2> state{};  // theta (not wrapped), theta_dot
+    int elapsed_steps = 0;
+    Rng rng{0};
+
+    // Python's ((x + pi) % (2 pi)) - pi: the modulo is floored, so the result is in [-pi, pi).
+    static double angle_normalize(double x) {
+        double r = std::fmod(x + pi, 2 * pi);
+        if (r < 0) r += 2 * pi;
+        return r - pi;
+    }
+    std::array<double, 3> observation() const {
+        return {double(float(std::cos(state[0]))), double(float(std::sin(state[0]))), double(float(state[1]))};
+    }
+    void set_state(const double* s) { std::copy(s, s + 2, state.begin()); }
+
+    std::array<double, 3> reset(std::uint64_t seed) { rng = Rng(seed); return reset(); }
+    std::array<double, 3> reset() {
+        state = {rng.uniform(-pi, pi), rng.uniform(-1.0, 1.0)};
+        elapsed_steps = 0;
+        return observation();
+    }
+
+    // The reward is computed from the state before the step and the clipped torque.
+    StepResult<3> step(const double* action) {
+        const double th = state[0], thdot = state[1];
+        const double u = std::clamp(action[0], -max_torque, max_torque);
+        const double costs = angle_normalize(th) * angle_normalize(th) + 0.1 * thdot * thdot + 0.001 * (u * u);
+        double newthdot = thdot + (3 * g / (2 * l) * std::sin(th) + 3.0 / (m * l * l) * u) * dt;
+        newthdot = std::clamp(newthdot, -max_speed, max_speed);
+        state = {th + newthdot * dt, newthdot};
+        ++elapsed_steps;
+        return {observation(), -costs, false, elapsed_steps >= max_episode_steps};
+    }
+
+    // The pendulum from the front: pivot '+' in the middle, rod '.', bob 'O'; up is theta = 0.
+    std::string render() const {
+        constexpr int width = 41, height = 21;
+        std::array<std::string, height> rows;
+        rows.fill(std::string(width, ' '));
+        const int cx = width / 2, cy = height / 2;
+        for (int k = 1; k <= 8; ++k) {
+            const int col = cx + int(std::lround(2.0 * k * std::sin(state[0])));
+            const int row = cy - int(std::lround(k * std::cos(state[0])));
+            rows[std::size_t(row)][std::size_t(col)] = (k == 8) ? 'O' : '.';
+        }
+        rows[cy][cx] = '+';
+        std::string out;
+        for (const std::string& r : rows) out += r + "\n";
+        char line[96];
+        std::snprintf(line, sizeof line, "step %3d  theta %+.1f deg  speed %+.2f\n", elapsed_steps,
+                      angle_normalize(state[0]) * 180.0 / pi, state[1]);
+        return out + line;
+    }
+};
+
+// =================================================================================================
+// 12. Normalization: running statistics of observations and returns
+// =================================================================================================
+// The tutorial's best practices: "normalize observations and rewards". Gymnasium's
+// NormalizeObservation and NormalizeReward wrappers (which CleanRL uses for continuous control)
+// keep a running mean and variance, updated with the parallel formula of Chan et al. that merges
+// a batch's statistics into the running ones; with a batch of one it is Welford's update.
+// Observations become (obs - mean) / sqrt(var + 1e-8), clipped. Rewards are divided by the running
+// standard deviation of the discounted return, which keeps value targets near unit scale.
+// The statistics are frozen at evaluation and saved in the checkpoint.
+
+template <int Dim>
+struct RunningMeanStd {
+    std::array<double, Dim> mean{}, var{};
+    double count = 1e-4;  // Gymnasium's initial count: the first sample dominates at once
+    RunningMeanStd() { var.fill(1.0); }
+
+    void update(const double* x) {
+        const double total = count + 1.0;
+        for (int i = 0; i < Dim; ++i) {
+            const double delta = x[i] - mean[std::size_t(i)];
+            mean[std::size_t(i)] += delta / total;
+            // M2 of the union = M2_a + M2_b + delta^2 * n_a * n_b / n, with M2_b = 0 for one sample.
+            var[std::size_t(i)] = (var[std::size_t(i)] * count + delta * delta * count / total) / total;
+        }
+        count = total;
+    }
+};
+
+// =================================================================================================
+// 13. Training
+// =================================================================================================
+// The tutorial's train() plays one episode, then updates on it. CleanRL's loop, which we follow,
+// runs NumEnvs environments side by side for NumSteps steps (a rollout of a fixed size, episodes
+// resetting as they end), computes advantages, then updates for several epochs of shuffled
+// minibatches. A configuration is a struct of constants (see ppo_cartpole.cpp), checked here at
+// compile time, so a setting that cannot work is a compile error that says why.
+
+struct TrainOptions {
+    std::uint64_t seed = 1;
+    long long total_steps = 0;       // the budget of environment steps
+    bool early_stop = true;          // stop once a periodic evaluation reaches the threshold
+    bool quiet = false;
+};
+
+struct CurvePoint {
+    long long env_steps;
+    int episode;
+    double episode_return;
+};
+
+struct TrainResult {
+    long long env_steps = 0;
+    int updates = 0;
+    int episodes = 0;
+    double train_seconds = 0, rollout_seconds = 0, update_seconds = 0;
+    long long update_samples = 0;   // samples through the loss: epochs x batch
+    bool stopped_early = false;     // a periodic evaluation reached the threshold
+    bool diverged = false;          // a loss or gradient was NaN or infinite
+    std::vector<CurvePoint> curve;  // one point per finished episode
+};
+
+struct EvalResult {
+    double mean = 0, std = 0;
+};
+
+using Clock = std::chrono::steady_clock;
+inline double seconds_since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+template <class Config>
+struct Agent {
+    using Model = typename Config::Model;
+    using Env = typename Config::Env;
+    using Policy = typename Model::Policy;
+    static constexpr int obs_dim = Model::obs_dim;
+    static constexpr int batch_size = Config::num_envs * Config::num_steps;
+    static constexpr int minibatch_size = batch_size / Config::num_minibatches;
+
+    static_assert(Env::obs_dim == Model::obs_dim, "the networks' input size must be the environment's observation size");
+    static_assert(Config::num_envs >= 1 && Config::num_steps >= 1, "a rollout needs at least one environment and one step");
+    static_assert(batch_size % Config::num_minibatches == 0, "the minibatches must divide the batch (num_envs * num_steps)");
+    static_assert(minibatch_size >= 2, "a minibatch needs two samples to normalize advantages (std uses n - 1)");
+    static_assert(Config::clip_range > 0.0 && Config::clip_range < 1.0, "the clip range must lie in (0, 1)");
+    static_assert(Config::gamma > 0.0 && Config::gamma <= 1.0, "gamma must lie in (0, 1]");
+    static_assert(Config::gae_lambda >= 0.0 && Config::gae_lambda <= 1.0, "GAE lambda must lie in [0, 1]");
+    static_assert(Config::update_epochs >= 1, "at least one epoch per update");
+    static_assert(Config::learning_rate_actor > 0.0 && Config::learning_rate_critic > 0.0, "learning rates must be positive");
+
+    Model model;
+    RunningMeanStd<obs_dim> obs_stats;
+    bool stats_frozen = false;
+
+    Agent() = default;
+    explicit Agent(std::uint64_t seed) {
+        Rng rng(seed);
+        model.initialize(rng, Config::actor_last_layer_scale, Config::critic_last_layer_scale, Config::initial_log_std);
+    }
+
+    // What the networks see: the observation, normalized if the configuration says so.
+    std::array<double, obs_dim> prepare(const std::array<double, obs_dim>& raw, bool update) {
+        if (!Config::normalize_observations) return raw;
+        if (update && !stats_frozen) obs_stats.update(raw.data());
+        std::array<double, obs_dim> out{};
+        for (int i = 0; i < obs_dim; ++i) {
+            const double z = (raw[std::size_t(i)] - obs_stats.mean[std::size_t(i)]) / std::sqrt(obs_stats.var[std::size_t(i)] + 1e-8);
+            out[std::size_t(i)] = std::clamp(z, -Config::obs_clip, Config::obs_clip);
+        }
+        return out;
+    }
+};
+
+// The action the environment gets: a discrete index as is, a continuous one clipped to bounds.
+// Memory keeps the sampled, unclipped action, since that is what log_prob was computed for.
+template <class Env, class Policy>
+std::array<double, Policy::action_size> env_action(const double* action) {
+    std::array<double, Policy::action_size> out{};
+    for (int j = 0; j < Policy::action_size; ++j) {
+        if constexpr (Policy::discrete) out[std::size_t(j)] = action[j];
+        else out[std::size_t(j)] = std::clamp(action[j], Env::action_low, Env::action_high);
+    }
+    return out;
+}
+
+template <class Config>
+EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render = false);
+
+template <class Config>
+class Trainer {
+public:
+    using A = Agent<Config>;
+    using Model = typename A::Model;
+    using Env = typename A::Env;
+    using Policy = typename A::Policy;
+    static constexpr int N = Config::num_envs, T = Config::num_steps;
+    static constexpr int obs_dim = A::obs_dim, action_size = Model::action_size;
+
+    A& agent;
+    Memory<Model, N, T> memory;
+    Adam<Model::num_params> adam;
+    std::array<Env, N> envs;
+    std::array<std::array<double, obs_dim>, N> obs{};  // the networks' view of each env's observation
+    std::array<double, N> episode_return{}, discounted_return{};
+    RunningMeanStd<1> return_stats;
+    std::array<int, A::batch_size> indices{};
+    std::array<double, Model::num_params> last_good_params{};
+    Rng rng;
+
+    explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
+        adam.eps = Config::adam_eps;
+        for (int e = 0; e < N; ++e) obs[std::size_t(e)] = agent.prepare(envs[std::size_t(e)].reset(seed * 1000 + std::uint64_t(e)), true);
+    }
+
+    TrainResult train(const TrainOptions& options) {
+        TrainResult result;
+        const int num_updates = int(std::max<long long>(1, options.total_steps / A::batch_size));
+        // An episode lasts at least one step, so the budget bounds how many there can be:
+        // reserving that once means the curve never reallocates during training.
+        result.curve.reserve(std::size_t(num_updates) * A::batch_size + N);
+        const Clock::time_point start = Clock::now();
+        int episodes_logged = 0;
+        double recent_sum = 0;  // for "mean of recent returns"
+        std::array<double, 100> recent{};
+
+        for (int update = 1; update <= num_updates; ++update) {
+            // ---- rollout: play NumSteps steps in each environment ---------------------------
+            const Clock::time_point rollout_start = Clock::now();
+            for (int t = 0; t < T; ++t) {
+                for (int e = 0; e < N; ++e) {
+                    const int slot = memory.slot(e, t);
+                    double* action = &memory.actions[std::size_t(slot * action_size)];
+                    std::copy(obs[std::size_t(e)].begin(), obs[std::size_t(e)].end(), &memory.observations[std::size_t(slot * obs_dim)]);
+                    const ActionChoice choice = select_action(agent.model, obs[std::size_t(e)].data(), rng, action);
+                    memory.log_probs[std::size_t(slot)] = choice.log_prob;
+                    memory.values[std::size_t(slot)] = choice.value;
+
+                    const auto to_env = env_action<Env, Policy>(action);
+                    const StepResult<obs_dim> step = envs[std::size_t(e)].step(to_env.data());
+                    episode_return[std::size_t(e)] += step.reward;
+                    memory.rewards[std::size_t(slot)] = scale_reward(e, step.reward, step.terminated);
+                    memory.terminated[std::size_t(slot)] = step.terminated;
+                    memory.truncated[std::size_t(slot)] = step.truncated && !step.terminated;
+                    memory.bootstrap_values[std::size_t(slot)] = 0.0;
+                    obs[std::size_t(e)] = agent.prepare(step.observation, true);
+                    if (!(step.terminated || step.truncated)) continue;
+
+                    // The episode ended. A time limit bootstraps from the value of where it was cut.
+                    if (memory.truncated[std::size_t(slot)]) memory.bootstrap_values[std::size_t(slot)] = agent.model.value(obs[std::size_t(e)].data());
+                    ++result.episodes;
+                    result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[std::size_t(e)]});
+                    const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
+                    recent_sum += episode_return[std::size_t(e)] - recent[r];
+                    recent[r] = episode_return[std::size_t(e)];
+                    episode_return[std::size_t(e)] = 0.0;
+                    discounted_return[std::size_t(e)] = 0.0;
+                    obs[std::size_t(e)] = agent.prepare(envs[std::size_t(e)].reset(), true);
+                }
+            }
+            result.env_steps += A::batch_size;
+            for (int e = 0; e < N; ++e) memory.last_values[std::size_t(e)] = agent.model.value(obs[std::size_t(e)].data());
+            result.rollout_seconds += seconds_since(rollout_start);
+
+            // ---- advantages, then the update --------------------------------------------------
+            const Clock::time_point update_start = Clock::now();
+            for (int e = 0; e < N; ++e) {
+                const int s = memory.slot(e, 0);
+                compute_advantages(T, &memory.rewards[std::size_t(s)], &memory.values[std::size_t(s)], &memory.terminated[std::size_t(s)],
+                                   &memory.truncated[std::size_t(s)], &memory.bootstrap_values[std::size_t(s)],
+                                   memory.last_values[std::size_t(e)], Config::gamma, Config::gae_lambda,
+                                   &memory.advantages[std::size_t(s)], &memory.returns[std::size_t(s)]);
+            }
+            const double frac = Config::anneal_lr ? 1.0 - double(update - 1) / num_updates : 1.0;
+            std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
+            const UpdateOutcome outcome = update_epochs(frac);
+            result.update_seconds += seconds_since(update_start);
+            result.update_samples += outcome.samples;
+            result.updates = update;
+            if (outcome.diverged) {
+                std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
+                std::fprintf(stderr, "update %d: the %s is not finite; training stops and keeps the agent from before this update\n",
+                             update, outcome.what);
+                result.diverged = true;
+                break;
+            }
+
+            // ---- progress, as the tutorial prints it -------------------------------------------
+            const double elapsed = seconds_since(start);
+            if (!options.quiet && result.episodes >= episodes_logged + Config::log_every_episodes) {
+                episodes_logged = result.episodes;
+                const int window = std::min<int>(result.episodes, int(recent.size()));
+                std::printf("update %4d  episode %6d  return %8.1f  mean(last %d) %8.1f  steps %8lld  steps/s %.0f"
+                            "  pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
+                            update, result.episodes, result.curve.back().episode_return, window, recent_sum / window,
+                            result.env_steps, result.env_steps / elapsed, outcome.stats.pg_loss, outcome.stats.v_loss,
+                            outcome.stats.entropy, outcome.stats.approx_kl, outcome.stats.clipfrac, explained_variance());
+            }
+            if (options.early_stop && update % Config::eval_every_updates == 0) {
+                const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
+                if (!options.quiet) std::printf("update %4d  evaluation over %d episodes: mean %.1f\n", update, Config::periodic_eval_episodes, check.mean);
+                if (check.mean >= Env::solved_return) { result.stopped_early = true; break; }
+            }
+        }
+        result.train_seconds = seconds_since(start);
+        return result;
+    }
+
+private:
+    struct UpdateOutcome {
+        LossStats stats;
+        long long samples = 0;
+        bool diverged = false;
+        const char* what = "";
+    };
+
+    // Gymnasium's NormalizeReward: divide by the running std of the discounted return.
+    double scale_reward(int e, double reward, bool terminated) {
+        if (!Config::normalize_rewards) return reward;
+        double& g = discounted_return[std::size_t(e)];
+        g = g * Config::gamma * (terminated ? 0.0 : 1.0) + reward;
+        return_stats.update(&g);
+        return std::clamp(reward / std::sqrt(return_stats.var[0] + 1e-8), -Config::reward_clip, Config::reward_clip);
+    }
+
+    // How much of the returns' variance the critic explains: 1 is perfect, 0 no better than a
+    // constant, negative worse (CleanRL logs it).
+    double explained_variance() const {
+        double mean_r = 0, mean_d = 0;
+        for (int i = 0; i < A::batch_size; ++i) {
+            mean_r += memory.returns[std::size_t(i)];
+            mean_d += memory.returns[std::size_t(i)] - memory.values[std::size_t(i)];
+        }
+        mean_r /= A::batch_size;
+        mean_d /= A::batch_size;
+        double var_r = 0, var_d = 0;
+        for (int i = 0; i < A::batch_size; ++i) {
+            const double r = memory.returns[std::size_t(i)] - mean_r;
+            const double d = memory.returns[std::size_t(i)] - memory.values[std::size_t(i)] - mean_d;
+            var_r += r * r;
+            var_d += d * d;
+        }
+        return var_r == 0 ? 0.0 : 1.0 - var_d / var_r;
+    }
+
+    // Epochs of shuffled minibatches: CleanRL's inner loop.
+    UpdateOutcome update_epochs(double lr_fraction) {
+        UpdateOutcome outcome;
+        const LossSettings settings{Config::clip_range, Config::value_coef, Config::entropy_coef,
+                                    Config::clip_value_loss, Config::normalize_advantages};
+        for (int i = 0; i < A::batch_size; ++i) indices[std::size_t(i)] = i;
+        for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
+            for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[std::size_t(i)], indices[std::size_t(rng.below(i + 1))]);
+            for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
+                const Minibatch batch{A::minibatch_size, &indices[std::size_t(start)], memory.observations.data(),
+                                      memory.actions.data(), memory.log_probs.data(), memory.advantages.data(),
+                                      memory.returns.data(), memory.values.data()};
+                outcome.stats = loss_and_gradients(agent.model, batch, settings);
+                outcome.samples += A::minibatch_size;
+                const double norm = clip_gradients(agent.model.grads(), Model::num_params, Config::max_grad_norm);
+                if (!std::isfinite(outcome.stats.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
+                if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
+                adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
+                          lr_fraction * Config::learning_rate_actor, lr_fraction * Config::learning_rate_critic);
+            }
+            if (Config::target_kl > 0.0 && outcome.stats.approx_kl > Config::target_kl) break;
+        }
+        return outcome;
+    }
+};
+
+// =================================================================================================
+// 14. Evaluation and rendering
+// =================================================================================================
+// The tutorial's evaluate_agent: no learning, the most likely action (argmax; the mean for a
+// Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
+// With `render`, the first episode is drawn in the terminal, one frame per step.
+
+template <class Config>
+EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render) {
+    using A = Agent<Config>;
+    typename A::Env env;
+    const bool was_frozen = agent.stats_frozen;
+    agent.stats_frozen = true;
+    double sum = 0, sum_sq = 0;
+    for (int episode = 0; episode < episodes; ++episode) {
+        auto obs = agent.prepare(env.reset(seed + std::uint64_t(episode)), false);
+        double total = 0;
+        for (;;) {
+            std::array<double, A::Model::action_size> action{};
+            deterministic_action(agent.model, obs.data(), action.data());
+            const auto to_env = env_action<typename A::Env, typename A::Policy>(action.data());
+            const auto step = env.step(to_env.data());
+            total += step.reward;
+            obs = agent.prepare(step.observation, false);
+            if (render && episode == 0) {
+                std::printf("\033[H\033[2J%s  return %.1f\n", env.render().c_str(), total);
+                std::fflush(stdout);
+                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            }
+            if (step.terminated || step.truncated) break;
+        }
+        sum += total;
+        sum_sq += total * total;
+    }
+    agent.stats_frozen = was_frozen;
+    EvalResult result;
+    result.mean = sum / episodes;
+    result.std = std::sqrt(std::max(0.0, sum_sq / episodes - result.mean * result.mean));  // np.std: ddof 0
+    return result;
+}
+
+// =================================================================================================
+// 15. Saving and loading
+// =================================================================================================
+// torch.save(state_dict) writes the weights; we write them with what is needed to refuse a wrong
+// file rather than run with garbage:
+//     "PPOCKPT\0"  magic number          uint32  format version
+//     uint32 count, then count uint32s   the shape: policy kind, sizes, widths, activations
+//     doubles                            parameters, then the observation statistics
+//     uint64                             FNV-1a checksum of every byte before it
+// A save writes PATH.tmp and renames it over PATH: rename is atomic, so a crash leaves either the
+// old checkpoint or the new one, never half of one.
+
+enum class LoadStatus { Ok, Missing, Truncated, NotACheckpoint, WrongVersion, Corrupted, OtherSizes };
+
+struct LoadResult {
+    LoadStatus status = LoadStatus::Ok;
+    std::string message;
+};
+
+constexpr char checkpoint_magic[8] = {'P', 'P', 'O', 'C', 'K', 'P', 'T', '\0'};
+constexpr std::uint32_t checkpoint_version = 1;
+
+inline std::uint64_t fnv1a(const unsigned char* data, std::size_t n) {
+    std::uint64_t h = 1469598103934665603ULL;
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ data[i]) * 1099511628211ULL;
+    return h;
+}
+
+template <class Net>
+void describe_net(std::vector<std::uint32_t>& shape) {
+    shape.push_back(std::uint32_t(Net::num_layers));
+    for (int w : Net::widths) shape.push_back(std::uint32_t(w));
+    shape.push_back(std::uint32_t(Net::activation));
+}
+
+template <class Config>
+std::vector<std::uint32_t> checkpoint_shape() {
+    using Model = typename Agent<Config>::Model;
+    std::vector<std::uint32_t> shape{std::uint32_t(Model::Policy::discrete ? 0 : 1), std::uint32_t(Model::obs_dim),
+                                     std::uint32_t(Model::action_size), std::uint32_t(Model::num_params)};
+    describe_net<typename Model::Actor>(shape);
+    describe_net<typename Model::Critic>(shape);
+    return shape;
+}
+
+inline std::string shape_text(const std::vector<std::uint32_t>& shape) {
+    std::string s;
+    for (std::uint32_t v : shape) s += (s.empty() ? "" : " ") + std::to_string(v);
+    return s;
+}
+
+template <class T>
+void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t count) {
+    const auto* p = reinterpret_cast<const unsigned char*>(data);
+    out.insert(out.end(), p, p + sizeof(T) * count);
+}
+
+// Returns an empty string on success, else what went wrong.
+template <class Config>
+std::string save_agent(const Agent<Config>& agent, const std::string& path) {
+    using Model = typename Agent<Config>::Model;
+    const std::vector<std::uint32_t> shape = checkpoint_shape<Config>();
+    std::vector<unsigned char> bytes;
+    append_bytes(bytes, checkpoint_magic, 8);
+    append_bytes(bytes, &checkpoint_version, 1);
+    const std::uint32_t count = std::uint32_t(shape.size());
+    append_bytes(bytes, &count, 1);
+    append_bytes(bytes, shape.data(), shape.size());
+    append_bytes(bytes, agent.model.params(), Model::num_params);
+    append_bytes(bytes, agent.obs_stats.mean.data(), Model::obs_dim);
+    append_bytes(bytes, agent.obs_stats.var.data(), Model::obs_dim);
+    append_bytes(bytes, &agent.obs_stats.count, 1);
+    const std::uint64_t checksum = fnv1a(bytes.data(), bytes.size());
+    append_bytes(bytes, &checksum, 1);
+
+    const std::string temporary = path + ".tmp";
+    {
+        std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
+        if (!file) return "cannot write " + temporary;
+        file.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+        file.flush();
+        if (!file) { std::remove(temporary.c_str()); return "writing " + temporary + " failed"; }
+    }
+    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        std::remove(temporary.c_str());
+        return "cannot rename " + temporary + " to " + path;
+    }
+    return "";
+}
+
+// Loads into `agent` only if every check passes; on failure the agent is untouched.
+template <class Config>
+LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
+    using Model = typename Agent<Config>::Model;
+    auto fail = [&](LoadStatus status, const std::string& why) { return LoadResult{status, path + ": " + why}; };
+    std::ifstream file(path, std::ios::binary);
+    if (!file) return fail(LoadStatus::Missing, "cannot open the checkpoint (missing or unreadable)");
+    const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+
+    std::size_t at = 0;
+    auto read = [&](void* out, std::size_t n) {
+        if (at + n > bytes.size()) return false;
+        std::memcpy(out, bytes.data() + at, n);
+        at += n;
+        return true;
+    };
+    char magic[8];
+    std::uint32_t version = 0, count = 0;
+    if (!read(magic, 8)) return fail(LoadStatus::Truncated, "truncated: shorter than the header");
+    if (std::memcmp(magic, checkpoint_magic, 8) != 0) return fail(LoadStatus::NotACheckpoint, "not a PPO checkpoint (wrong magic number)");
+    if (!read(&version, 4) || !read(&count, 4)) return fail(LoadStatus::Truncated, "truncated: shorter than the header");
+    if (version != checkpoint_version)
+        return fail(LoadStatus::WrongVersion, "format version " + std::to_string(version) + ", this program reads version " +
+                                                  std::to_string(checkpoint_version));
+    if (count > 64) return fail(LoadStatus::Corrupted, "corrupted: the shape record is implausible");
+    std::vector<std::uint32_t> shape(count);
+    if (!read(shape.data(), 4 * std::size_t(count))) return fail(LoadStatus::Truncated, "truncated: the shape record is cut off");
+    const std::size_t num_params = count > 3 ? shape[3] : 0;
+    const std::size_t obs_dim = count > 1 ? shape[1] : 0;
+    const std::size_t expected = at + 8 * (num_params + 2 * obs_dim + 1) + 8;
+    if (bytes.size() < expected) return fail(LoadStatus::Truncated, "truncated: " + std::to_string(bytes.size()) + " bytes of " + std::to_string(expected));
+    if (bytes.size() > expected) return fail(LoadStatus::Corrupted, "corrupted: " + std::to_string(bytes.size() - expected) + " bytes too many");
+    std::uint64_t stored = 0;
+    std::memcpy(&stored, bytes.data() + expected - 8, 8);
+    if (stored != fnv1a(bytes.data(), expected - 8)) return fail(LoadStatus::Corrupted, "corrupted: the checksum does not match");
+    const std::vector<std::uint32_t> mine = checkpoint_shape<Config>();
+    if (shape != mine)
+        return fail(LoadStatus::OtherSizes, "made for other sizes (kind, obs, action, params, actor layers/widths/activation, critic ...): file has [" +
+                                                shape_text(shape) + "], this program has [" + shape_text(mine) + "]");
+    read(agent.model.params(), 8 * std::size_t(Model::num_params));
+    read(agent.obs_stats.mean.data(), 8 * std::size_t(Model::obs_dim));
+    read(agent.obs_stats.var.data(), 8 * std::size_t(Model::obs_dim));
+    read(&agent.obs_stats.count, 8);
+    return {};
+}
+
+// =================================================================================================
+// 16. The training curve: CSV and an SVG plot
+// =================================================================================================
+// The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
+// (plain text, opens in any browser): each episode's return as a light line, the mean of the
+// last 20 as a dark one, against environment steps.
+
+inline std::string write_csv(const std::vector<CurvePoint>& curve, const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) return "cannot write " + path;
+    std::fprintf(f, "env_steps,episode,return\n");
+    for (const CurvePoint& p : curve) std::fprintf(f, "%lld,%d,%.17g\n", p.env_steps, p.episode, p.episode_return);
+    return std::fclose(f) == 0 ? "" : "writing " + path + " failed";
+}
+
+// A round step for about `target` ticks across `span`: 1, 2 or 5 times a power of ten.
+inline double nice_step(double span, int target) {
+    const double raw = span / target;
+    const double power = std::pow(10.0, std::floor(std::log10(raw)));
+    for (double m : {1.0, 2.0, 5.0, 10.0}) if (m * power >= raw) return m * power;
+    return 10.0 * power;
+}
+
+inline std::string svg_plot(const std::vector<CurvePoint>& curve, const std::string& title) {
+    const double width = 720, height = 420, left = 70, right = 20, top = 40, bottom = 50;
+    double x_max = 1, y_min = 0, y_max = 1;
+    if (!curve.empty()) {
+        x_max = double(curve.back().env_steps);
+        y_min = y_max = curve.front().episode_return;
+        for (const CurvePoint& p : curve) { y_min = std::min(y_min, p.episode_return); y_max = std::max(y_max, p.episode_return); }
+        if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
+    }
+    auto sx = [&](double x) { return left + x / x_max * (width - left - right); };
+    auto sy = [&](double y) { return top + (y_max - y) / (y_max - y_min) * (height - top - bottom); };
+    std::string s;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"12\">\n"
+                  "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">%s</text>\n",
+                  width, height, width / 2, title.c_str());
+    s += buf;
+    const double xs = nice_step(x_max, 6), ys = nice_step(y_max - y_min, 6);
+    for (double x = 0; x <= x_max + 1e-9; x += xs) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%g\" x2=\"%.1f\" y2=\"%g\" stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%g</text>\n",
+                      sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, x);
+        s += buf;
+    }
+    for (double y = std::ceil(y_min / ys) * ys; y <= y_max + 1e-9; y += ys) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n",
+                      left, sy(y), width - right, sy(y), left - 6, sy(y) + 4, y);
+        s += buf;
+    }
+    std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">environment steps</text>\n"
+                  "<text x=\"18\" y=\"%g\" text-anchor=\"middle\" transform=\"rotate(-90 18 %g)\">episode return</text>\n",
+                  (left + width - right) / 2, height - 12, (top + height - bottom) / 2, (top + height - bottom) / 2);
+    s += buf;
+    std::string raw = "<polyline fill=\"none\" stroke=\"#9ecae1\" stroke-width=\"1\" points=\"";
+    std::string mean = "<polyline fill=\"none\" stroke=\"#08519c\" stroke-width=\"2\" points=\"";
+    double window_sum = 0;
+    for (std::size_t i = 0; i < curve.size(); ++i) {
+        window_sum += curve[i].episode_return - (i >= 20 ? curve[i - 20].episode_return : 0.0);
+        const double avg = window_sum / double(std::min<std::size_t>(i + 1, 20));
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(curve[i].env_steps)), sy(curve[i].episode_return));
+        raw += buf;
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(curve[i].env_steps)), sy(avg));
+        mean += buf;
+    }
+    s += raw + "\"/>\n" + mean + "\"/>\n";
+    std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\" fill=\"#08519c\">mean of last 20 episodes</text>\n", left + 10, top + 14);
+    return s + buf + "</svg>\n";
+}
+
+inline std::string write_text_file(const std::string& text, const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) return "cannot write " + path;
+    std::fputs(text.c_str(), f);
+    return std::fclose(f) == 0 ? "" : "writing " + path + " failed";
+}
+
+// =================================================================================================
+// 17. The command line
+// =================================================================================================
+// The tutorial's main(): train, save, plot, load, evaluate. Ours does the same, chosen by flags,
+// and ends with one line of key=value tokens that scripts (and `make bench`) can read.
+
+struct Options {
+    std::uint64_t seed = 1;
+    long long steps = -1;  // -1: the configuration's default budget
+    int eval_episodes = 100;
+    bool render = false, quiet = false, early_stop = true;
+    std::string save_path, load_path, csv_path, plot_path, preset;
+};
+
+inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets) {
+    std::fprintf(out,
+                 "usage: %s [flags]\n"
+                 "  --seed N            random seed (default 1)\n"
+                 "  --steps N           budget of environment steps (default: the program's)\n"
+                 "  --eval-episodes N   episodes of the final evaluation (default 100)\n"
+                 "  --render            draw the first evaluation episode in the terminal\n"
+                 "  --save PATH         save the trained agent\n"
+                 "  --load PATH         evaluate a saved agent instead of training\n"
+                 "  --csv PATH          write the training curve as CSV\n"
+                 "  --plot PATH         draw the training curve as SVG\n"
+                 "  --no-early-stop     train for the whole budget\n"
+                 "  --quiet             print only the final result line\n",
+                 program);
+    if (!presets.empty()) {
+        std::fprintf(out, "  --preset NAME       a named configuration:");
+        for (const std::string& p : presets) std::fprintf(out, " %s", p.c_str());
+        std::fprintf(out, "\n");
+    }
+    std::fprintf(out, "  --help              show this help\n");
+}
+
+// Parses argv; on a bad flag prints what was wrong and the usage, and exits with code 2.
+inline Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {}) {
+    Options o;
+    auto bad = [&](const std::string& why) {
+        std::fprintf(stderr, "%s: %s\n", argv[0], why.c_str());
+        print_usage(stderr, argv[0], presets);
+        std::exit(2);
+    };
+    auto value = [&](int& i) -> std::string {
+        if (i + 1 >= argc) bad(std::string(argv[i]) + " needs a value");
+        return argv[++i];
+    };
+    auto number = [&](int& i, long long low, long long high) -> long long {
+        const std::string flag = argv[i], text = value(i);
+        char* end = nullptr;
+        errno = 0;
+        const long long n = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || errno == ERANGE || n < low || n > high)
+            bad(flag + " needs a whole number from " + std::to_string(low) + " to " + std::to_string(high) + ", not '" + text + "'");
+        return n;
+    };
+    for (int i = 1; i < argc; ++i) {
+        const std::string flag = argv[i];
+        if (flag == "--help" || flag == "-h") { print_usage(stdout, argv[0], presets); std::exit(0); }
+        else if (flag == "--seed") o.seed = std::uint64_t(number(i, 0, 1LL << 62));
+        else if (flag == "--steps") o.steps = number(i, 1, 1LL << 40);
+        else if (flag == "--eval-episodes") o.eval_episodes = int(number(i, 1, 1000000));
+        else if (flag == "--render") o.render = true;
+        else if (flag == "--save") o.save_path = value(i);
+        else if (flag == "--load") o.load_path = value(i);
+        else if (flag == "--csv") o.csv_path = value(i);
+        else if (flag == "--plot") o.plot_path = value(i);
+        else if (flag == "--no-early-stop") o.early_stop = false;
+        else if (flag == "--quiet") o.quiet = true;
+        else if (flag == "--preset" && !presets.empty()) {
+            o.preset = value(i);
+            if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
+        } else bad("unknown flag '" + flag + "'");
+    }
+    if (!o.load_path.empty() && !o.save_path.empty() && o.load_path == o.save_path) bad("--load and --save name the same file");
+    return o;
+}
+
+// Train (or load), evaluate, save, write the curve, and print the result line. Returns the exit code.
+template <class Config>
+int run(const Options& options) {
+    using A = Agent<Config>;
+    using Env = typename A::Env;
+    auto agent = std::make_unique<A>(options.seed);  // large (the tape, the buffers): heap, once
+    TrainResult result;
+    if (!options.load_path.empty()) {
+        const LoadResult loaded = load_agent(*agent, options.load_path);
+        if (loaded.status != LoadStatus::Ok) { std::fprintf(stderr, "error: %s\n", loaded.message.c_str()); return 1; }
+        if (!options.quiet) std::printf("loaded %s\n", options.load_path.c_str());
+    } else {
+        TrainOptions train_options;
+        train_options.seed = options.seed;
+        train_options.total_steps = options.steps > 0 ? options.steps : Config::total_steps;
+        train_options.early_stop = options.early_stop && Config::early_stop;
+        train_options.quiet = options.quiet;
+        auto trainer = std::make_unique<Trainer<Config>>(*agent, options.seed);
+        result = trainer->train(train_options);
+        if (!options.quiet)
+            std::printf("trained %lld steps in %d updates, %.2f s (rollout %.2f s, update %.2f s)%s\n", result.env_steps,
+                        result.updates, result.train_seconds, result.rollout_seconds, result.update_seconds,
+                        result.stopped_early ? ", stopped early: evaluation reached the threshold" : "");
+    }
+    auto report = [](const std::string& error) { if (!error.empty()) std::fprintf(stderr, "error: %s\n", error.c_str()); return error.empty(); };
+    bool ok = true;
+    if (!options.save_path.empty()) ok = report(save_agent(*agent, options.save_path)) && ok;
+    if (!options.csv_path.empty()) ok = report(write_csv(result.curve, options.csv_path)) && ok;
+    if (!options.plot_path.empty())
+        ok = report(write_text_file(svg_plot(result.curve, std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)),
+                                    options.plot_path)) && ok;
+
+    // Fresh episodes: seeds that training and the periodic evaluations never used.
+    const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, 1000000007ULL * (options.seed + 1), options.render);
+    const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
+    const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
+    std::printf("result env=%s seed=%llu env_steps=%lld updates=%d train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
+                " rollout_us_per_step=%.3f update_us_per_sample=%.3f\n",
+                Env::name, (unsigned long long)options.seed, result.env_steps, result.updates, result.train_seconds,
+                eval.mean >= Env::solved_return ? 1 : 0, options.eval_episodes, eval.mean, eval.std, per_step_us, per_sample_us);
+    if (result.diverged) return 1;
+    return ok ? 0 : 1;
+}
+
+}  // namespace ppo
