@@ -10,6 +10,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# FP exceptions are never trapped here; saying so lets g++ vectorize the loops of activate() in
+# ppo.hpp (comparisons inside a loop).
+add_compile_options(-fno-trapping-math)
 
 add_executable(ppo_cartpole ppo_cartpole.cpp)
 if(EXISTS ${CMAKE_SOURCE_DIR}/ppo_pendulum.cpp)

@@ -5,18 +5,24 @@
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make clean
 CXX      ?= g++
-CXXFLAGS ?= -std=c++17 -O3 -march=native -Wall -Wextra -Wpedantic
+CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -Wall -Wextra -Wpedantic
 SEEDS    ?= 1 2 3 4 5
 
 .PHONY: all run run-pendulum test bench bench-pendulum clean
 
-all: ppo_cartpole
+all: ppo_cartpole ppo_pendulum
 
 ppo_cartpole: ppo_cartpole.cpp ppo.hpp
 	$(CXX) $(CXXFLAGS) -o $@ ppo_cartpole.cpp
 
 run: ppo_cartpole
 	./ppo_cartpole
+
+ppo_pendulum: ppo_pendulum.cpp ppo.hpp
+	$(CXX) $(CXXFLAGS) -o $@ ppo_pendulum.cpp
+
+run-pendulum: ppo_pendulum
+	./ppo_pendulum
 
 test:
 	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
@@ -25,6 +31,10 @@ test:
 
 bench: ppo_cartpole
 	./tests/bench.sh ./ppo_cartpole $(SEEDS)
+
+bench-pendulum: ppo_pendulum
+	./tests/bench.sh ./ppo_pendulum $(SEEDS)
+	./tests/bench.sh ./ppo_pendulum 1 2 3 -- --preset rltools --eval-episodes 1000
 
 clean:
 	rm -rf build build-asan ppo_cartpole ppo_pendulum

@@ -102,14 +102,19 @@ struct Rng {
 // Each op below is a pair: the forward function that makes the node, and right under it the
 // backward rule that Tape::backward applies to it.
 
+// The activation a neuron applies after its dot product (see the Dot op below).
+enum class Activation : std::uint8_t { Identity, Relu, Tanh };
+
 enum class Op : std::uint8_t {
     Leaf, Add, Sub, Mul, Div, Neg, Exp, Log, Tanh, Relu, Square, Max, Min, Clamp, Dot, LogSumExp
 };
 
 // One node's record: which op made it and from which nodes. `a`, `b`, `c` are tape indices;
-// Dot and LogSumExp use `a`, `b` as the starts of ranges of `count` nodes.
+// Dot and LogSumExp use `a`, `b` as the starts of ranges of `count` nodes; Dot also records the
+// activation its neuron applies.
 struct Node {
     Op op;
+    Activation activation;
     std::int32_t a, b, c, count;
 };
 
@@ -141,7 +146,8 @@ public:
     Var var(int i) { return Var{this, i}; }
 
     // Make a node: write its value, clear its gradient, remember its op and arguments.
-    Var push(Op op, double v, int a = -1, int b = -1, int c = -1, int count = 0) {
+    Var push(Op op, double v, int a = -1, int b = -1, int c = -1, int count = 0,
+             Activation activation = Activation::Identity) {
         if (size_ >= capacity_) {
             std::fprintf(stderr, "ppo: tape capacity %d exceeded (a graph is bigger than its count)\n",
                          capacity_);
@@ -150,7 +156,7 @@ public:
         const int i = size_++;
         value_[std::size_t(i)] = v;
         grad_[std::size_t(i)] = 0.0;
-        node_[std::size_t(i)] = Node{op, a, b, c, count};
+        node_[std::size_t(i)] = Node{op, activation, a, b, c, count};
         return Var{this, i};
     }
     Var constant(double v) { return push(Op::Leaf, v); }
@@ -173,20 +179,82 @@ private:
 inline double Var::value() const { return tape->value(index); }
 inline double Var::grad() const { return tape->grad(index); }
 
-// dot(w, x, n): the sum of n products, with four separate partial sums. Without -ffast-math a
-// compiler may not reorder a floating-point sum, so a single running sum cannot be vectorized;
-// four independent ones fill a 256-bit register and make the result the same at any -O level.
+// dot(w, x, n): the sum of n products, in eight separate partial sums. Without -ffast-math a
+// compiler may not reorder a floating-point sum, so one running sum cannot be vectorized; and one
+// 4-wide vector of partial sums still waits on its own previous add (an FMA takes ~4 cycles).
+// Eight partial sums are two independent 4-wide chains. Measured here (g++ -O3 -march=native) on
+// a 64-long dot: 34 ns with one sum, 11 ns with four, 9 ns with eight, 10 ns with sixteen. The
+// order of the adds is written out, so the result is the same at any optimization level.
 inline double dot(const double* w, const double* x, int n) {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int i = 0;
-    for (; i + 4 <= n; i += 4) {
-        s0 += w[i] * x[i];
-        s1 += w[i + 1] * x[i + 1];
-        s2 += w[i + 2] * x[i + 2];
-        s3 += w[i + 3] * x[i + 3];
+    double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
+    const int whole = n - n % 8;
+    for (int i = 0; i < whole; i += 8) {
+        a0 += w[i] * x[i];         a1 += w[i + 1] * x[i + 1];
+        a2 += w[i + 2] * x[i + 2]; a3 += w[i + 3] * x[i + 3];
+        b0 += w[i + 4] * x[i + 4]; b1 += w[i + 5] * x[i + 5];
+        b2 += w[i + 6] * x[i + 6]; b3 += w[i + 7] * x[i + 7];
     }
-    for (; i < n; ++i) s0 += w[i] * x[i];
-    return (s0 + s2) + (s1 + s3);
+    for (int i = whole; i < n; ++i) a0 += w[i] * x[i];
+    return ((a0 + b0) + (a2 + b2)) + ((a1 + b1) + (a3 + b3));
+}
+
+// e^t for |t| <= 40, in plain arithmetic. std::exp is a library call, which the compiler cannot
+// vectorize; this it can, so a whole layer's activations go four at a time. Write t = k ln2 + r
+// with k an integer and |r| <= ln2/2. Then e^t = 2^k e^r: e^r is its Taylor series up to r^13 (the
+// first term left out is under 5e-18 relative), and 2^k is written straight into the exponent
+// bits of a double. Adding 1.5 * 2^52 rounds t / ln2 to the integer k and leaves k in the low bits.
+inline double exp_bounded(double t) {
+    constexpr double log2e = 1.4426950408889634;
+    constexpr double ln2_hi = 0.6931471803691238, ln2_lo = 1.9082149292705877e-10;  // ln2 = hi + lo
+    constexpr double shifter = 0x1.8p52;
+    const double shifted = t * log2e + shifter;
+    const double k = shifted - shifter;
+    const double r = (t - k * ln2_hi) - k * ln2_lo;  // in two steps, so k ln2 loses no bits
+    constexpr std::array<double, 14> inverse_factorial = [] {
+        std::array<double, 14> c{};
+        double f = 1.0;
+        for (int n = 0; n < 14; ++n) { c[std::size_t(n)] = 1.0 / f; f *= n + 1; }
+        return c;
+    }();
+    double e_r = inverse_factorial[13];
+    for (int n = 12; n >= 0; --n) e_r = e_r * r + inverse_factorial[std::size_t(n)];
+    std::uint64_t bits;
+    std::memcpy(&bits, &shifted, sizeof bits);
+    const std::uint64_t two_to_k_bits = (bits + 1023) << 52;  // the biased exponent k + 1023
+    double two_to_k;
+    std::memcpy(&two_to_k, &two_to_k_bits, sizeof two_to_k);
+    return e_r * two_to_k;
+}
+
+// tanh(x) = 1 - 2 / (e^{2x} + 1), exact in real arithmetic; in double within 4e-16 of std::tanh
+// (absolute: tests/autograd_test.cpp checks it), all a hidden activation needs. Beyond |x| = 20,
+// tanh is +-1 to the last bit, so 2x is clamped to [-40, 40] (NaN stays NaN). On the machine the
+// README names, std::tanh took 17 ns a call; this takes 6 ns alone, and about 1 ns in a layer's
+// loop, where it runs four at a time.
+inline double tanh_value(double x) {
+    double t = 2.0 * x;
+    t = t < -40.0 ? -40.0 : t;
+    t = t > 40.0 ? 40.0 : t;
+    return 1.0 - 2.0 / (exp_bounded(t) + 1.0);
+}
+
+// A layer's activation, applied in place over its n contiguous outputs, and its derivative written
+// in terms of the output y, which is what the tape keeps. g++ vectorizes these loops only when told
+// that floating-point exceptions are not trapped (-fno-trapping-math, in the Makefile and
+// CMakeLists.txt); without it they run one value at a time. (Vector code may fuse multiply-adds
+// where scalar code does not, so the two builds can differ in the last bit; each is repeatable.)
+inline void activate(Activation activation, double* v, int n) {
+    if (activation == Activation::Relu)
+        for (int i = 0; i < n; ++i) v[i] = v[i] > 0.0 ? v[i] : 0.0;
+    else if (activation == Activation::Tanh)
+        for (int i = 0; i < n; ++i) v[i] = tanh_value(v[i]);
+}
+inline double activation_slope(Activation activation, double y) {
+    switch (activation) {
+        case Activation::Relu: return y > 0.0 ? 1.0 : 0.0;  // PyTorch's choice at 0
+        case Activation::Tanh: return 1.0 - y * y;
+        default: return 1.0;
+    }
 }
 
 // ---- forward rules (make the node) and backward rules (d output / d inputs) -------------------
@@ -229,7 +297,7 @@ inline Var log(Var a) { return a.tape->push(Op::Log, std::log(a.value()), a.inde
 inline void backward_log(Tape& t, const Node& n, double g) { t.grad(n.a) += g / t.value(n.a); }
 
 // y = tanh(a);  dy/da = 1 - y^2
-inline Var tanh(Var a) { return a.tape->push(Op::Tanh, std::tanh(a.value()), a.index); }
+inline Var tanh(Var a) { return a.tape->push(Op::Tanh, tanh_value(a.value()), a.index); }
 inline void backward_tanh(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); }
 
 // y = max(a, 0);  dy/da = 1 where a > 0, else 0 (PyTorch's choice at a = 0)
@@ -263,13 +331,18 @@ inline void backward_clamp(Tape& t, const Node& n, double g) {
     if (a >= t.value(n.b) && a <= t.value(n.c)) t.grad(n.a) += g;
 }
 
-// y = bias + sum_i w[i] x[i], where w and x are `count` consecutive nodes starting at `w`, `x`
-// (bias < 0: none).  dy/dw[i] = x[i], dy/dx[i] = w[i], dy/dbias = 1.
-inline Var dot(Tape& t, int w, int x, int count, int bias = -1) {
-    const double v = (bias >= 0 ? t.value(bias) : 0.0) + dot(&t.value(w), &t.value(x), count);
-    return t.push(Op::Dot, v, w, x, bias, count);
+// The neuron: y = act(bias + sum_i w[i] x[i]), where w and x are `count` consecutive nodes starting
+// at `w`, `x` (bias < 0: none; act: Identity, Relu or Tanh). With z = bias + w.x and act' = dy/dz:
+// dy/dw[i] = act' x[i], dy/dx[i] = act' w[i], dy/dbias = act'. Carrying the activation in the node
+// keeps a hidden layer of n neurons to n nodes rather than 2n.
+inline Var dot(Tape& t, int w, int x, int count, int bias = -1, Activation activation = Activation::Identity) {
+    double v = (bias >= 0 ? t.value(bias) : 0.0) + dot(&t.value(w), &t.value(x), count);
+    activate(activation, &v, 1);
+    return t.push(Op::Dot, v, w, x, bias, count, activation);
 }
-inline void backward_dot(Tape& t, const Node& n, double g) {
+inline void backward_dot(Tape& t, const Node& n, double g, double y) {
+    g *= activation_slope(n.activation, y);
+    if (g == 0.0) return;  // a relu that was off
     double* grad_w = &t.grad(n.a);
     double* grad_x = &t.grad(n.b);
     const double* w = &t.value(n.a);
@@ -323,7 +396,7 @@ inline void Tape::backward(Var root, double seed) {
             case Op::Max: backward_max_min(*this, n, g, true); break;
             case Op::Min: backward_max_min(*this, n, g, false); break;
             case Op::Clamp: backward_clamp(*this, n, g); break;
-            case Op::Dot: backward_dot(*this, n, g); break;
+            case Op::Dot: backward_dot(*this, n, g, y); break;
             case Op::LogSumExp: backward_logsumexp(*this, n, g, y); break;
         }
     }
@@ -341,9 +414,9 @@ inline void Tape::backward(Var root, double seed) {
 // the network knows only its layout. It has two forwards: one on the tape, for the loss, and one
 // on plain arrays, for acting and evaluating, where no gradient is needed and no tape is touched.
 
-enum class Activation { Relu, Tanh };
-
-inline const char* activation_name(Activation a) { return a == Activation::Relu ? "relu" : "tanh"; }
+inline const char* activation_name(Activation a) {
+    return a == Activation::Relu ? "relu" : a == Activation::Tanh ? "tanh" : "identity";
+}
 
 template <int In, int Out, Activation Act, int... Hidden>
 struct Mlp {
@@ -364,12 +437,13 @@ struct Mlp {
         for (int w : widths) m = std::max(m, w);
         return m;
     }();
-    // Nodes one forward pass puts on the tape: a dot node per neuron, an activation per hidden one.
+    // Nodes one forward pass puts on the tape: one per neuron.
     static constexpr int tape_nodes = [] {
         int n = 0;
-        for (int l = 0; l < num_layers; ++l) n += widths[l + 1] * (l + 1 < num_layers ? 2 : 1);
+        for (int l = 0; l < num_layers; ++l) n += widths[l + 1];
         return n;
     }();
+    static Activation layer_activation(int l) { return l + 1 == num_layers ? Activation::Identity : Act; }
 
     // PyTorch's default nn.Linear initialization: W and b uniform in +-1/sqrt(fan_in).
     // `last_layer_scale` multiplies the final layer's weights (CleanRL uses 0.01 for the actor,
@@ -385,21 +459,20 @@ struct Mlp {
     }
 
     // Forward on plain arrays: x[In] -> y[Out]. Two stack buffers take turns as a layer's input
-    // and output.
+    // and output. Each layer is its dot products, then its activation over the whole layer.
     static void forward(const double* params, const double* x, double* y) {
-        std::array<double, max_width> buffer_a{}, buffer_b{};
+        // Rounded up to whole 8-wide blocks of dot(): g++ 12 otherwise warns, wrongly, that the
+        // unrolled loop may read past the end of a small buffer.
+        std::array<double, (max_width + 7) / 8 * 8> buffer_a{}, buffer_b{};
         const double* input = x;
         double* output = buffer_a.data();
         for (int l = 0; l < num_layers; ++l) {
             const int in = widths[l], out = widths[l + 1];
-            const bool last = (l + 1 == num_layers);
-            if (last) output = y;
+            if (l + 1 == num_layers) output = y;
             const double* weights = params;
             const double* bias = params + out * in;
-            for (int o = 0; o < out; ++o) {
-                const double v = bias[o] + dot(weights + o * in, input, in);
-                output[o] = last ? v : apply(v);
-            }
+            for (int o = 0; o < out; ++o) output[o] = bias[o] + dot(weights + o * in, input, in);
+            activate(layer_activation(l), output, out);
             params += out * in + out;
             input = output;
             output = (output == buffer_a.data()) ? buffer_b.data() : buffer_a.data();
@@ -407,24 +480,24 @@ struct Mlp {
     }
 
     // Forward on the tape: `params` is the tape index of the first parameter, `x` of the first of
-    // In consecutive input nodes. Returns the index of the first of Out consecutive output nodes.
+    // In consecutive input nodes. Each layer pushes one neuron node per output, whose inputs are
+    // the previous layer's consecutive nodes. Returns the index of the first of Out output nodes.
+    // The same arithmetic as the plain forward, in the same order, so the values are identical.
     static int forward(Tape& tape, int params, int x) {
         for (int l = 0; l < num_layers; ++l) {
             const int in = widths[l], out = widths[l + 1];
-            const int first_dot = tape.size();
-            for (int o = 0; o < out; ++o) dot(tape, params + o * in, x, in, params + out * in + o);
-            params += out * in + out;
-            if (l + 1 == num_layers) return first_dot;
-            x = tape.size();
+            const Activation activation = layer_activation(l);
+            const int first = tape.size();
             for (int o = 0; o < out; ++o) {
-                const Var pre = tape.var(first_dot + o);
-                if (Act == Activation::Relu) relu(pre); else tanh(pre);
+                const int w = params + o * in, b = params + out * in + o;
+                tape.push(Op::Dot, tape.value(b) + dot(&tape.value(w), &tape.value(x), in), w, x, b, in, activation);
             }
+            activate(activation, &tape.value(first), out);  // the pushed values become act(z), all at once
+            params += out * in + out;
+            x = first;
         }
-        return -1;  // not reached: num_layers >= 1
+        return x;
     }
-
-    static double apply(double v) { return Act == Activation::Relu ? (v > 0.0 ? v : 0.0) : std::tanh(v); }
 };
 
 // =================================================================================================
@@ -1118,14 +1191,24 @@ struct Agent {
     }
 };
 
-// The action the environment gets: a discrete index as is, a continuous one clipped to bounds.
-// Memory keeps the sampled, unclipped action, since that is what log_prob was computed for.
-template <class Env, class Policy>
-std::array<double, Policy::action_size> env_action(const double* action) {
-    std::array<double, Policy::action_size> out{};
-    for (int j = 0; j < Policy::action_size; ++j) {
-        if constexpr (Policy::discrete) out[std::size_t(j)] = action[j];
-        else out[std::size_t(j)] = std::clamp(action[j], Env::action_low, Env::action_high);
+// The action the environment gets. A discrete index goes as it is. A continuous action is clipped
+// to the environment's bounds; with `scale_actions` the policy acts in [-1, 1] instead, clipped
+// there and stretched to the bounds (RLtools' convention, and SB3's advice: the initial std then
+// means the same fraction of the range in every environment). Memory keeps the sampled, unclipped
+// action, since that is what its log-probability was computed for.
+template <class Config>
+std::array<double, Config::Model::action_size> env_action(const double* action) {
+    using Env = typename Config::Env;
+    std::array<double, Config::Model::action_size> out{};
+    for (int j = 0; j < Config::Model::action_size; ++j) {
+        if constexpr (Config::Model::Policy::discrete) {
+            out[std::size_t(j)] = action[j];
+        } else if constexpr (Config::scale_actions) {
+            const double unit = std::clamp(action[j], -1.0, 1.0);
+            out[std::size_t(j)] = Env::action_low + (unit + 1.0) * 0.5 * (Env::action_high - Env::action_low);
+        } else {
+            out[std::size_t(j)] = std::clamp(action[j], Env::action_low, Env::action_high);
+        }
     }
     return out;
 }
@@ -1161,7 +1244,8 @@ public:
 
     TrainResult train(const TrainOptions& options) {
         TrainResult result;
-        const int num_updates = int(std::max<long long>(1, options.total_steps / A::batch_size));
+        // The budget, rounded up to whole rollouts.
+        const int num_updates = int(std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size));
         // An episode lasts at least one step, so the budget bounds how many there can be:
         // reserving that once means the curve never reallocates during training.
         result.curve.reserve(std::size_t(num_updates) * A::batch_size + N);
@@ -1182,7 +1266,7 @@ public:
                     memory.log_probs[std::size_t(slot)] = choice.log_prob;
                     memory.values[std::size_t(slot)] = choice.value;
 
-                    const auto to_env = env_action<Env, Policy>(action);
+                    const auto to_env = env_action<Config>(action);
                     const StepResult<obs_dim> step = envs[std::size_t(e)].step(to_env.data());
                     episode_return[std::size_t(e)] += step.reward;
                     memory.rewards[std::size_t(slot)] = scale_reward(e, step.reward, step.terminated);
@@ -1236,15 +1320,16 @@ public:
             if (!options.quiet && result.episodes >= episodes_logged + Config::log_every_episodes) {
                 episodes_logged = result.episodes;
                 const int window = std::min<int>(result.episodes, int(recent.size()));
-                std::printf("update %4d  episode %6d  return %8.1f  mean(last %d) %8.1f  steps %8lld  steps/s %.0f"
-                            "  pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
-                            update, result.episodes, result.curve.back().episode_return, window, recent_sum / window,
-                            result.env_steps, result.env_steps / elapsed, outcome.stats.pg_loss, outcome.stats.v_loss,
-                            outcome.stats.entropy, outcome.stats.approx_kl, outcome.stats.clipfrac, explained_variance());
+                std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
+                            result.episodes, result.curve.back().episode_return, window, recent_sum / window,
+                            result.env_steps, result.env_steps / elapsed);
+                std::printf("    update %d: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
+                            update, outcome.stats.pg_loss, outcome.stats.v_loss, outcome.stats.entropy,
+                            outcome.stats.approx_kl, outcome.stats.clipfrac, explained_variance());
             }
             if (options.early_stop && update % Config::eval_every_updates == 0) {
                 const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
-                if (!options.quiet) std::printf("update %4d  evaluation over %d episodes: mean %.1f\n", update, Config::periodic_eval_episodes, check.mean);
+                if (!options.quiet) std::printf("    update %d: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
                 if (check.mean >= Env::solved_return) { result.stopped_early = true; break; }
             }
         }
@@ -1335,7 +1420,7 @@ EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool
         for (;;) {
             std::array<double, A::Model::action_size> action{};
             deterministic_action(agent.model, obs.data(), action.data());
-            const auto to_env = env_action<typename A::Env, typename A::Policy>(action.data());
+            const auto to_env = env_action<Config>(action.data());
             const auto step = env.step(to_env.data());
             total += step.reward;
             obs = agent.prepare(step.observation, false);

@@ -12,12 +12,13 @@ struct CartPoleConfig {
     using Env = ppo::CartPole;
 
     // ---- the actor-critic: two networks that read the 4 numbers of the observation -------------
-    // The tutorial's ActorCritic is one hidden layer of 128 relu units:
-    //     using Actor  = ppo::Mlp<4, 2, ppo::Activation::Relu, 128>;
-    //     using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 128>;
-    static constexpr auto activation = ppo::Activation::Tanh;  // CleanRL's choice for PPO
-    using Actor = ppo::Mlp<4, 2, activation, 64, 64>;          // observation -> 2 logits
-    using Critic = ppo::Mlp<4, 1, activation, 64, 64>;         // observation -> V(s)
+    // The tutorial's ActorCritic: one hidden layer of 128 relu units each. Measured against
+    // CleanRL's 64-64 tanh (make bench, seeds 1-5): it solves in fewer seconds (0.44 s vs 1.67 s
+    // median) because a forward pass is 6x fewer multiplies and relu costs nothing. To try
+    // CleanRL's, set the activation to Tanh and the widths to 64, 64.
+    static constexpr auto activation = ppo::Activation::Relu;
+    using Actor = ppo::Mlp<4, 2, activation, 128>;   // observation -> 2 logits
+    using Critic = ppo::Mlp<4, 1, activation, 128>;  // observation -> V(s)
     using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
 
     // ---- the rollout ---------------------------------------------------------------------------
@@ -46,6 +47,7 @@ struct CartPoleConfig {
     static constexpr double actor_last_layer_scale = 1.0;   // 1: PyTorch's default init throughout
     static constexpr double critic_last_layer_scale = 1.0;
     static constexpr double initial_log_std = 0.0;          // unused: the policy is categorical
+    static constexpr bool scale_actions = false;            // unused: the policy is categorical
     static constexpr bool normalize_observations = false;   // CartPole's numbers are already small
     static constexpr bool normalize_rewards = false;
     static constexpr double obs_clip = 10.0, reward_clip = 10.0;

@@ -1,0 +1,93 @@
+// ppo_pendulum.cpp: PPO learns Pendulum-v1 with a diagonal Gaussian policy.
+//
+//   make run-pendulum               train with the defaults below, then evaluate 100 episodes
+//   ./ppo_pendulum --preset rltools RLtools' PPO Pendulum example, the same work, for timing
+//   ./ppo_pendulum --help           the flags
+//
+// Continuous control needs what the tutorial's best practices list: a Gaussian actor with a
+// state-independent log_std, observation normalization, clipped actions, larger batches, and
+// separate learning rates. All of it is a constant here.
+#include "ppo.hpp"
+
+using ppo::Activation;
+
+// The defaults: chosen by measuring seeds 1 to 5 with `make bench-pendulum` (see the README).
+struct PendulumConfig {
+    using Env = ppo::Pendulum;
+
+    // ---- the actor-critic --------------------------------------------------------------------------
+    using Actor = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;   // observation -> mean torque
+    using Critic = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;  // observation -> V(s)
+    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    static constexpr bool scale_actions = true;               // act in [-1, 1], stretched to [-2, 2]
+    static constexpr double initial_log_std = 0.0;            // std 1 at first: half the torque range
+    static constexpr double actor_last_layer_scale = 1.0;     // 1: PyTorch's default init
+    static constexpr double critic_last_layer_scale = 1.0;
+
+    // ---- the rollout -------------------------------------------------------------------------------
+    static constexpr long long total_steps = 1000000;  // budget of environment steps
+    static constexpr int num_envs = 4;                  // pendulums side by side
+    static constexpr int num_steps = 1024;              // steps per env per rollout (5 episodes each)
+    static constexpr double gamma = 0.9;                // RLtools' and SB3-zoo's choice for Pendulum
+    static constexpr double gae_lambda = 0.95;
+
+    // ---- the update --------------------------------------------------------------------------------
+    static constexpr int update_epochs = 2;
+    static constexpr int num_minibatches = 16;           // 256 samples each
+    static constexpr double clip_range = 0.2;
+    static constexpr double entropy_coef = 0.0;          // the Gaussian's std explores on its own
+    static constexpr double value_coef = 0.5;
+    static constexpr bool clip_value_loss = false;
+    static constexpr bool normalize_advantages = true;
+    static constexpr double max_grad_norm = 0.0;         // 0: no gradient clipping
+    static constexpr double learning_rate_actor = 1e-3;  // separate rates (the tutorial's practice)
+    static constexpr double learning_rate_critic = 1e-3;
+    static constexpr bool anneal_lr = false;
+    static constexpr double adam_eps = 1e-8;             // PyTorch's default
+    static constexpr double target_kl = 0.0;
+
+    // ---- normalization -----------------------------------------------------------------------------
+    static constexpr bool normalize_observations = true;  // running mean/std, frozen at evaluation
+    static constexpr bool normalize_rewards = false;      // divide by the std of the discounted return
+    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
+
+    // ---- stopping and logging ----------------------------------------------------------------------
+    static constexpr bool early_stop = true;           // stop once a periodic evaluation reaches -200
+    static constexpr int eval_every_updates = 1;
+    static constexpr int periodic_eval_episodes = 20;
+    static constexpr int log_every_episodes = 100;
+};
+
+// RLtools' PPO Pendulum example (src/rl/environments/pendulum/ppo/cpu/, its MEDIUM mode), for a
+// like-for-like timing: 4 x 1024 steps per rollout, minibatch 256, 2 epochs, gamma 0.9, 64-64 tanh
+// networks, initial std 2, observation normalization, PyTorch's Adam defaults, no entropy bonus.
+// 300,000 steps rounded up to whole rollouts: 74 of 4096 steps, as RLtools runs. Fixed: no early stop.
+struct RLtoolsPreset {
+    using Env = ppo::Pendulum;
+    using Actor = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
+    using Critic = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
+    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    static constexpr bool scale_actions = true;                     // RLtools acts in [-1, 1]
+    static constexpr double initial_log_std = 0.69314718055994531;  // log(2): std 2
+    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr long long total_steps = 300000;
+    static constexpr int num_envs = 4, num_steps = 1024;
+    static constexpr double gamma = 0.9, gae_lambda = 0.95;
+    static constexpr int update_epochs = 2, num_minibatches = 16;
+    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
+    static constexpr bool clip_value_loss = false, normalize_advantages = true;
+    static constexpr double max_grad_norm = 0.0;
+    static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
+    static constexpr bool anneal_lr = false;
+    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
+    static constexpr bool normalize_observations = true, normalize_rewards = false;
+    static constexpr double obs_clip = 1e9, reward_clip = 1e9;  // RLtools does not clip
+    static constexpr bool early_stop = false;
+    static constexpr int eval_every_updates = 1, periodic_eval_episodes = 0, log_every_episodes = 100;
+};
+
+int main(int argc, char** argv) {
+    const ppo::Options options = ppo::parse_options(argc, argv, {"rltools"});
+    if (options.preset == "rltools") return ppo::run<RLtoolsPreset>(options);
+    return ppo::run<PendulumConfig>(options);
+}

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# make bench / make bench-pendulum: train once per seed with the program's defaults and print the
+# time per rollout step, the time per update sample, and the median time and steps to solve.
+# usage: tests/bench.sh PROGRAM SEED... [-- EXTRA FLAGS]
+# Wall times on a shared machine are noisy: read the medians, and run it more than once.
+set -eu
+program=$1; shift
+seeds=(); extra=()
+while [ $# -gt 0 ]; do
+  if [ "$1" = "--" ]; then shift; extra=("$@"); break; fi
+  seeds+=("$1"); shift
+done
+lines=()
+for seed in "${seeds[@]}"; do
+  line=$("$program" --seed "$seed" --quiet ${extra[@]+"${extra[@]}"} | tail -n 1)
+  echo "$line"
+  lines+=("$line")
+done
+printf '%s\n' "${lines[@]}" | awk '
+  function val(key,   i, kv) { for (i = 1; i <= NF; i++) { split($i, kv, "="); if (kv[1] == key) return kv[2] } return "" }
+  function median(a, n,   i, j, t) {
+    for (i = 2; i <= n; i++) { t = a[i]; for (j = i - 1; j >= 1 && a[j] > t; j--) a[j + 1] = a[j]; a[j + 1] = t }
+    return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+  }
+  { n++; secs[n] = val("train_seconds"); steps[n] = val("env_steps"); step_us[n] = val("rollout_us_per_step");
+    sample_us[n] = val("update_us_per_sample"); solved += val("solved"); env = val("env") }
+  END {
+    printf "\n%s over %d seeds (medians; wall times vary on a shared machine):\n", env, n
+    printf "  rollout:  %.3f us per environment step (acting, stepping, storing)\n", median(step_us, n)
+    printf "  update:   %.3f us per sample through the loss, its gradient and Adam\n", median(sample_us, n)
+    printf "  to solve: %.2f s and %d environment steps (median); %d of %d seeds solved\n", median(secs, n), median(steps, n), solved, n
+  }'
