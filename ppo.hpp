@@ -34,6 +34,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -198,12 +199,14 @@ inline double dot(const double* w, const double* x, int n) {
     return ((a0 + b0) + (a2 + b2)) + ((a1 + b1) + (a3 + b3));
 }
 
-// e^t for |t| <= 40, in plain arithmetic. std::exp is a library call, which the compiler cannot
-// vectorize; this it can, so a whole layer's activations go four at a time. Write t = k ln2 + r
-// with k an integer and |r| <= ln2/2. Then e^t = 2^k e^r: e^r is its Taylor series up to r^13 (the
-// first term left out is under 5e-18 relative), and 2^k is written straight into the exponent
-// bits of a double. Adding 1.5 * 2^52 rounds t / ln2 to the integer k and leaves k in the low bits.
-inline double exp_bounded(double t) {
+// e^t - 1 for |t| <= 40, in plain arithmetic. std::exp is a library call, which the compiler
+// cannot vectorize; this it can, so a whole layer's activations go four at a time. Write t =
+// k ln2 + r with k an integer and |r| <= ln2/2. Then e^t - 1 = 2^k (e^r - 1) + (2^k - 1): e^r - 1 is
+// its Taylor series r + r^2/2! + ... + r^13/13! (the first term left out is under 5e-18 relative),
+// and 2^k is written straight into the exponent bits of a double. Adding 1.5 * 2^52 rounds t / ln2
+// to the integer k and leaves k in the low bits. Computing e^t - 1 rather than e^t keeps full
+// relative precision near t = 0, where tanh needs it.
+inline double expm1_bounded(double t) {
     constexpr double log2e = 1.4426950408889634;
     constexpr double ln2_hi = 0.6931471803691238, ln2_lo = 1.9082149292705877e-10;  // ln2 = hi + lo
     constexpr double shifter = 0x1.8p52;
@@ -216,26 +219,27 @@ inline double exp_bounded(double t) {
         for (int n = 0; n < 14; ++n) { c[std::size_t(n)] = 1.0 / f; f *= n + 1; }
         return c;
     }();
-    double e_r = inverse_factorial[13];
-    for (int n = 12; n >= 0; --n) e_r = e_r * r + inverse_factorial[std::size_t(n)];
+    double series = inverse_factorial[13];  // Horner: (((c13 r + c12) r + ...) r + c1) r
+    for (int n = 12; n >= 1; --n) series = series * r + inverse_factorial[std::size_t(n)];
+    const double e_r_minus_1 = series * r;
     std::uint64_t bits;
     std::memcpy(&bits, &shifted, sizeof bits);
     const std::uint64_t two_to_k_bits = (bits + 1023) << 52;  // the biased exponent k + 1023
     double two_to_k;
     std::memcpy(&two_to_k, &two_to_k_bits, sizeof two_to_k);
-    return e_r * two_to_k;
+    return two_to_k * e_r_minus_1 + (two_to_k - 1.0);
 }
 
-// tanh(x) = 1 - 2 / (e^{2x} + 1), exact in real arithmetic; in double within 4e-16 of std::tanh
-// (absolute: tests/autograd_test.cpp checks it), all a hidden activation needs. Beyond |x| = 20,
-// tanh is +-1 to the last bit, so 2x is clamped to [-40, 40] (NaN stays NaN). On the machine the
-// README names, std::tanh took 17 ns a call; this takes 6 ns alone, and about 1 ns in a layer's
-// loop, where it runs four at a time.
+// tanh(x) = m / (m + 2) with m = e^{2x} - 1, exact in real arithmetic; in double within 5e-16 of
+// std::tanh, relative (tests/autograd_test.cpp checks it). Beyond |x| = 20 tanh is +-1 to the last
+// bit, so 2x is clamped to [-40, 40] (a NaN stays NaN). On the machine the README names, std::tanh
+// took 17 ns a call; in a layer's loop, four at a time, this takes about 1 ns.
 inline double tanh_value(double x) {
     double t = 2.0 * x;
     t = t < -40.0 ? -40.0 : t;
     t = t > 40.0 ? 40.0 : t;
-    return 1.0 - 2.0 / (exp_bounded(t) + 1.0);
+    const double m = expm1_bounded(t);
+    return m / (m + 2.0);
 }
 
 // A layer's activation, applied in place over its n contiguous outputs, and its derivative written
@@ -1119,7 +1123,7 @@ struct RunningMeanStd {
 struct TrainOptions {
     std::uint64_t seed = 1;
     long long total_steps = 0;       // the budget of environment steps
-    bool early_stop = true;          // stop once a periodic evaluation reaches the threshold
+    bool early_stop = true;          // stop once a periodic evaluation is confidently past the threshold
     bool quiet = false;
 };
 
@@ -1131,7 +1135,7 @@ struct CurvePoint {
 
 struct TrainResult {
     long long env_steps = 0;
-    int updates = 0;
+    long long updates = 0;
     int episodes = 0;
     double train_seconds = 0, rollout_seconds = 0, update_seconds = 0;
     long long update_samples = 0;   // samples through the loss: epochs x batch
@@ -1245,16 +1249,17 @@ public:
     TrainResult train(const TrainOptions& options) {
         TrainResult result;
         // The budget, rounded up to whole rollouts.
-        const int num_updates = int(std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size));
-        // An episode lasts at least one step, so the budget bounds how many there can be:
-        // reserving that once means the curve never reallocates during training.
-        result.curve.reserve(std::size_t(num_updates) * A::batch_size + N);
+        const long long num_updates = std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size);
+        // One point per finished episode. Reserved up front for a million episodes (24 MB at most,
+        // and only what is used is touched), so training does not reallocate it; a run with more
+        // episodes than that grows it now and then.
+        result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, 1 << 20)));
         const Clock::time_point start = Clock::now();
         int episodes_logged = 0;
         double recent_sum = 0;  // for "mean of recent returns"
         std::array<double, 100> recent{};
 
-        for (int update = 1; update <= num_updates; ++update) {
+        for (long long update = 1; update <= num_updates; ++update) {
             // ---- rollout: play NumSteps steps in each environment ---------------------------
             const Clock::time_point rollout_start = Clock::now();
             for (int t = 0; t < T; ++t) {
@@ -1309,7 +1314,7 @@ public:
             result.updates = update;
             if (outcome.diverged) {
                 std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
-                std::fprintf(stderr, "update %d: the %s is not finite; training stops and keeps the agent from before this update\n",
+                std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the agent from before this update\n",
                              update, outcome.what);
                 result.diverged = true;
                 break;
@@ -1323,14 +1328,17 @@ public:
                 std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
                             result.episodes, result.curve.back().episode_return, window, recent_sum / window,
                             result.env_steps, result.env_steps / elapsed);
-                std::printf("    update %d: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
+                std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
                             update, outcome.stats.pg_loss, outcome.stats.v_loss, outcome.stats.entropy,
                             outcome.stats.approx_kl, outcome.stats.clipfrac, explained_variance());
             }
             if (options.early_stop && update % Config::eval_every_updates == 0) {
                 const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
-                if (!options.quiet) std::printf("    update %d: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
-                if (check.mean >= Env::solved_return) { result.stopped_early = true; break; }
+                if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
+                // Stop only when the evaluation is past the threshold by two standard errors: the
+                // first evaluation to cross it is often a lucky one, and fresh episodes score lower.
+                const double standard_error = check.std / std::sqrt(double(Config::periodic_eval_episodes));
+                if (check.mean - 2.0 * standard_error >= Env::solved_return) { result.stopped_early = true; break; }
             }
         }
         result.train_seconds = seconds_since(start);
@@ -1536,9 +1544,16 @@ template <class Config>
 LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     using Model = typename Agent<Config>::Model;
     auto fail = [&](LoadStatus status, const std::string& why) { return LoadResult{status, path + ": " + why}; };
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) return fail(LoadStatus::Missing, "is a directory, not a checkpoint file");
     std::ifstream file(path, std::ios::binary);
     if (!file) return fail(LoadStatus::Missing, "cannot open the checkpoint (missing or unreadable)");
-    const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    std::vector<unsigned char> bytes;
+    try {
+        bytes.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
+    } catch (const std::ios_base::failure&) {
+        return fail(LoadStatus::Missing, "cannot read the checkpoint");
+    }
 
     std::size_t at = 0;
     auto read = [&](void* out, std::size_t n) {
@@ -1754,7 +1769,7 @@ int run(const Options& options) {
         auto trainer = std::make_unique<Trainer<Config>>(*agent, options.seed);
         result = trainer->train(train_options);
         if (!options.quiet)
-            std::printf("trained %lld steps in %d updates, %.2f s (rollout %.2f s, update %.2f s)%s\n", result.env_steps,
+            std::printf("trained %lld steps in %lld updates, %.2f s (rollout %.2f s, update %.2f s)%s\n", result.env_steps,
                         result.updates, result.train_seconds, result.rollout_seconds, result.update_seconds,
                         result.stopped_early ? ", stopped early: evaluation reached the threshold" : "");
     }
@@ -1770,7 +1785,7 @@ int run(const Options& options) {
     const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, 1000000007ULL * (options.seed + 1), options.render);
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
-    std::printf("result env=%s seed=%llu env_steps=%lld updates=%d train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
+    std::printf("result env=%s seed=%llu env_steps=%lld updates=%lld train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
                 " rollout_us_per_step=%.3f update_us_per_sample=%.3f\n",
                 Env::name, (unsigned long long)options.seed, result.env_steps, result.updates, result.train_seconds,
                 eval.mean >= Env::solved_return ? 1 : 0, options.eval_episodes, eval.mean, eval.std, per_step_us, per_sample_us);

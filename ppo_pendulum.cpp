@@ -16,8 +16,8 @@ struct PendulumConfig {
     using Env = ppo::Pendulum;
 
     // ---- the actor-critic --------------------------------------------------------------------------
-    using Actor = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;   // observation -> mean torque
-    using Critic = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;  // observation -> V(s)
+    using Actor = ppo::Mlp<3, 1, Activation::Relu, 64, 64>;   // observation -> mean torque
+    using Critic = ppo::Mlp<3, 1, Activation::Relu, 64, 64>;  // observation -> V(s)
     using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
     static constexpr bool scale_actions = true;               // act in [-1, 1], stretched to [-2, 2]
     static constexpr double initial_log_std = 0.0;            // std 1 at first: half the torque range
@@ -54,18 +54,23 @@ struct PendulumConfig {
     // ---- stopping and logging ----------------------------------------------------------------------
     static constexpr bool early_stop = true;           // stop once a periodic evaluation reaches -200
     static constexpr int eval_every_updates = 1;
-    static constexpr int periodic_eval_episodes = 20;
+    static constexpr int periodic_eval_episodes = 100;
     static constexpr int log_every_episodes = 100;
 };
 
-// RLtools' PPO Pendulum example (src/rl/environments/pendulum/ppo/cpu/, its MEDIUM mode), for a
-// like-for-like timing: 4 x 1024 steps per rollout, minibatch 256, 2 epochs, gamma 0.9, 64-64 tanh
-// networks, initial std 2, observation normalization, PyTorch's Adam defaults, no entropy bonus.
-// 300,000 steps rounded up to whole rollouts: 74 of 4096 steps, as RLtools runs. Fixed: no early stop.
+// RLtools' PPO Pendulum example (src/rl/environments/pendulum/ppo/cpu/training.cpp, its MEDIUM
+// mode), for a like-for-like timing: 4 x 1024 steps per rollout, minibatches of 256, 2 epochs,
+// gamma 0.9, two hidden layers of 64, initial std 2 on actions in [-1, 1], observation
+// normalization, PyTorch's Adam defaults, no entropy bonus; 300,000 steps rounded up to whole
+// rollouts (74 of 4096 steps), as RLtools runs; no early stop. RLtools' example does not set the
+// activation, and its loop's default (rl/algorithms/ppo/loop/core/config.h) is relu: `--preset
+// rltools` is that. `--preset rltools-tanh` is the same with tanh, as the issue describing the
+// preset reads it.
+template <Activation HiddenActivation>
 struct RLtoolsPreset {
     using Env = ppo::Pendulum;
-    using Actor = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
-    using Critic = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
+    using Actor = ppo::Mlp<3, 1, HiddenActivation, 64, 64>;
+    using Critic = ppo::Mlp<3, 1, HiddenActivation, 64, 64>;
     using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
     static constexpr bool scale_actions = true;                     // RLtools acts in [-1, 1]
     static constexpr double initial_log_std = 0.69314718055994531;  // log(2): std 2
@@ -83,11 +88,12 @@ struct RLtoolsPreset {
     static constexpr bool normalize_observations = true, normalize_rewards = false;
     static constexpr double obs_clip = 1e9, reward_clip = 1e9;  // RLtools does not clip
     static constexpr bool early_stop = false;
-    static constexpr int eval_every_updates = 1, periodic_eval_episodes = 0, log_every_episodes = 100;
+    static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;
 };
 
 int main(int argc, char** argv) {
-    const ppo::Options options = ppo::parse_options(argc, argv, {"rltools"});
-    if (options.preset == "rltools") return ppo::run<RLtoolsPreset>(options);
+    const ppo::Options options = ppo::parse_options(argc, argv, {"rltools", "rltools-tanh"});
+    if (options.preset == "rltools") return ppo::run<RLtoolsPreset<Activation::Relu>>(options);
+    if (options.preset == "rltools-tanh") return ppo::run<RLtoolsPreset<Activation::Tanh>>(options);
     return ppo::run<PendulumConfig>(options);
 }

@@ -1,0 +1,173 @@
+// Continuous control: the running normalization against a two-pass computation, a short seeded
+// Pendulum run against a random policy, and a checkpoint that carries the observation statistics.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "ppo.hpp"
+
+namespace {
+
+using ppo::Activation;
+
+// A small, quick Pendulum configuration: the shape of ppo_pendulum.cpp's, scaled down.
+struct SmallPendulum {
+    using Env = ppo::Pendulum;
+    using Actor = ppo::Mlp<3, 1, Activation::Relu, 32, 32>;
+    using Critic = ppo::Mlp<3, 1, Activation::Relu, 32, 32>;
+    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    static constexpr bool scale_actions = true;
+    static constexpr double initial_log_std = 0.69314718055994531;
+    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr long long total_steps = 40960;
+    static constexpr int num_envs = 4, num_steps = 512;
+    static constexpr double gamma = 0.9, gae_lambda = 0.95;
+    static constexpr int update_epochs = 4, num_minibatches = 8;
+    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
+    static constexpr bool clip_value_loss = false, normalize_advantages = true;
+    static constexpr double max_grad_norm = 0.0;
+    static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
+    static constexpr bool anneal_lr = false;
+    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
+    static constexpr bool normalize_observations = true, normalize_rewards = true;
+    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
+    static constexpr bool early_stop = false;
+    static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;
+};
+
+// ---- normalization ---------------------------------------------------------------------------------
+
+// RunningMeanStd starts from Gymnasium's prior (mean 0, variance 1, weight 1e-4) and merges one
+// sample at a time. A two-pass computation over the prior and the data must give the same numbers.
+TEST(Normalization, RunningStatisticsMatchTwoPass) {
+    constexpr int dim = 3, n = 5000;
+    ppo::Rng rng(42);
+    std::vector<std::array<double, dim>> data(n);
+    for (auto& x : data) x = {rng.normal() * 3.0 + 5.0, rng.uniform(-1, 1), rng.normal() * 0.01 - 2.0};
+
+    ppo::RunningMeanStd<dim> running;
+    for (const auto& x : data) running.update(x.data());
+
+    const double prior = 1e-4;
+    EXPECT_DOUBLE_EQ(running.count, prior + n);
+    for (int i = 0; i < dim; ++i) {
+        double sum = 0;
+        for (const auto& x : data) sum += x[std::size_t(i)];
+        const double mean = sum / (prior + n);  // the prior's mean is 0
+        double m2 = prior * (1.0 + mean * mean);  // the prior's variance 1, about the joint mean
+        for (const auto& x : data) m2 += (x[std::size_t(i)] - mean) * (x[std::size_t(i)] - mean);
+        const double var = m2 / (prior + n);
+        EXPECT_NEAR(running.mean[std::size_t(i)], mean, 1e-12 * std::max(1.0, std::abs(mean))) << "dimension " << i;
+        EXPECT_NEAR(running.var[std::size_t(i)], var, 1e-10 * var) << "dimension " << i;
+    }
+}
+
+TEST(Normalization, ObservationsAreNormalizedClippedAndFrozenAtEvaluation) {
+    ppo::Agent<SmallPendulum> agent(3);
+    ppo::Rng rng(5);
+    for (int k = 0; k < 2000; ++k) {
+        const std::array<double, 3> raw{rng.normal() * 2 + 1, rng.normal() * 0.5, rng.normal() * 4 - 3};
+        agent.prepare(raw, true);
+    }
+    const auto stats_before = agent.obs_stats;
+    const std::array<double, 3> probe{1.0, 0.0, -3.0};
+    const auto z = agent.prepare(probe, false);  // update = false: the statistics do not move
+    EXPECT_EQ(agent.obs_stats.count, stats_before.count);
+    for (int i = 0; i < 3; ++i) {
+        const double expect = (probe[std::size_t(i)] - stats_before.mean[std::size_t(i)]) /
+                              std::sqrt(stats_before.var[std::size_t(i)] + 1e-8);
+        EXPECT_NEAR(z[std::size_t(i)], expect, 1e-12);
+    }
+    const auto far = agent.prepare({1e6, -1e6, 0.0}, false);
+    EXPECT_EQ(far[0], SmallPendulum::obs_clip);
+    EXPECT_EQ(far[1], -SmallPendulum::obs_clip);
+    agent.stats_frozen = true;  // what evaluate() sets: even update = true changes nothing
+    agent.prepare(probe, true);
+    EXPECT_EQ(agent.obs_stats.count, stats_before.count);
+}
+
+// ---- actions -----------------------------------------------------------------------------------------
+
+TEST(Actions, ScaledContinuousActionsAreClippedThenStretchedToTheBounds) {
+    const double cases[][2] = {{0.0, 0.0}, {0.5, 1.0}, {-1.0, -2.0}, {3.7, 2.0}, {-12.0, -2.0}};
+    for (const auto& c : cases) {
+        const auto out = ppo::env_action<SmallPendulum>(&c[0]);
+        EXPECT_DOUBLE_EQ(out[0], c[1]) << "policy action " << c[0];
+    }
+}
+
+// ---- training ----------------------------------------------------------------------------------------
+
+double random_policy_return(int episodes) {
+    ppo::Pendulum env;
+    ppo::Rng rng(99);
+    double total = 0;
+    for (int e = 0; e < episodes; ++e) {
+        env.reset(1000 + std::uint64_t(e));
+        for (;;) {
+            const double torque = rng.uniform(-2.0, 2.0);
+            const auto step = env.step(&torque);
+            total += step.reward;
+            if (step.terminated || step.truncated) break;
+        }
+    }
+    return total / episodes;
+}
+
+struct TrainedPendulum {
+    std::unique_ptr<ppo::Agent<SmallPendulum>> agent;
+    ppo::TrainResult result;
+};
+
+TrainedPendulum train_small(std::uint64_t seed) {
+    TrainedPendulum out{std::make_unique<ppo::Agent<SmallPendulum>>(seed), {}};
+    auto trainer = std::make_unique<ppo::Trainer<SmallPendulum>>(*out.agent, seed);
+    ppo::TrainOptions options;
+    options.seed = seed;
+    options.total_steps = SmallPendulum::total_steps;
+    options.early_stop = false;
+    options.quiet = true;
+    out.result = trainer->train(options);
+    return out;
+}
+
+TEST(PendulumTraining, ShortRunBeatsARandomPolicy) {
+    const double random_mean = random_policy_return(50);
+    TrainedPendulum run = train_small(1);
+    EXPECT_EQ(run.result.env_steps, SmallPendulum::total_steps);
+    EXPECT_FALSE(run.result.diverged);
+    const ppo::EvalResult eval = ppo::evaluate<SmallPendulum>(*run.agent, 50, 777);
+    // A random policy scores about -1200; 40k steps of PPO do not solve Pendulum but score -200
+    // to -480 (seeds 1 to 6, measured), far better than chance.
+    EXPECT_GT(eval.mean, random_mean + 500.0) << "random " << random_mean << ", trained " << eval.mean;
+}
+
+TEST(PendulumTraining, SameSeedSameRun) {
+    TrainedPendulum a = train_small(2), b = train_small(2);
+    using Model = SmallPendulum::Model;
+    for (int i = 0; i < Model::num_params; ++i) ASSERT_EQ(a.agent->model.params()[i], b.agent->model.params()[i]) << "parameter " << i;
+    EXPECT_EQ(a.agent->obs_stats.mean, b.agent->obs_stats.mean);
+    EXPECT_EQ(a.agent->obs_stats.var, b.agent->obs_stats.var);
+    ASSERT_EQ(a.result.curve.size(), b.result.curve.size());
+    for (std::size_t k = 0; k < a.result.curve.size(); ++k) EXPECT_EQ(a.result.curve[k].episode_return, b.result.curve[k].episode_return);
+}
+
+TEST(PendulumTraining, SavedAndLoadedAgentEvaluatesIdentically) {
+    TrainedPendulum run = train_small(3);
+    const std::string path = (std::filesystem::path(::testing::TempDir()) / "pendulum_roundtrip.ckpt").string();
+    ASSERT_EQ(ppo::save_agent(*run.agent, path), "");
+    ppo::Agent<SmallPendulum> loaded(12345);  // other initial parameters, empty statistics
+    const ppo::LoadResult status = ppo::load_agent(loaded, path);
+    ASSERT_EQ(status.status, ppo::LoadStatus::Ok) << status.message;
+    EXPECT_EQ(loaded.obs_stats.mean, run.agent->obs_stats.mean);
+    EXPECT_EQ(loaded.obs_stats.var, run.agent->obs_stats.var);
+    EXPECT_EQ(loaded.obs_stats.count, run.agent->obs_stats.count);
+    const ppo::EvalResult original = ppo::evaluate<SmallPendulum>(*run.agent, 10, 31);
+    const ppo::EvalResult reloaded = ppo::evaluate<SmallPendulum>(loaded, 10, 31);
+    EXPECT_EQ(original.mean, reloaded.mean);
+    EXPECT_EQ(original.std, reloaded.std);
+    std::remove(path.c_str());
+}
+
+}  // namespace

@@ -1,0 +1,689 @@
+// training_test.cpp: training end to end, checkpoints, and the ppo_cartpole command line.
+//
+// (a) A small CartPole configuration learns: after a short seeded run its deterministic policy
+//     lasts clearly longer than random actions do, measured here on the same environment; runs are
+//     reproducible bit for bit, and the seed matters.
+// (b) Checkpoints round-trip exactly, and every kind of damage is refused with its own status,
+//     leaving the agent as it was.
+// (c) The ppo_cartpole program: flags, exit codes, its result line, --save/--load, --csv/--plot.
+#include <gtest/gtest.h>
+
+#include "ppo.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using ppo::Activation;
+
+// The shape of CartPoleConfig in ppo_cartpole.cpp, small enough to learn in a fraction of a second.
+struct TinyCartPole {
+    using Env = ppo::CartPole;
+    using Actor = ppo::Mlp<4, 2, Activation::Tanh, 32>;
+    using Critic = ppo::Mlp<4, 1, Activation::Tanh, 32>;
+    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+
+    static constexpr long long total_steps = 40960;
+    static constexpr int num_envs = 4;
+    static constexpr int num_steps = 64;
+    static constexpr double gamma = 0.99;
+    static constexpr double gae_lambda = 0.95;
+
+    static constexpr int update_epochs = 4;
+    static constexpr int num_minibatches = 4;
+    static constexpr double clip_range = 0.2;
+    static constexpr double entropy_coef = 0.01;
+    static constexpr double value_coef = 0.5;
+    static constexpr bool clip_value_loss = true;
+    static constexpr bool normalize_advantages = true;
+    static constexpr double max_grad_norm = 0.5;
+    static constexpr double learning_rate_actor = 2.5e-3;
+    static constexpr double learning_rate_critic = 2.5e-3;
+    static constexpr bool anneal_lr = true;
+    static constexpr double adam_eps = 1e-5;
+    static constexpr double target_kl = 0.0;
+
+    static constexpr double actor_last_layer_scale = 1.0;
+    static constexpr double critic_last_layer_scale = 1.0;
+    static constexpr double initial_log_std = 0.0;
+    static constexpr bool scale_actions = false;
+    static constexpr bool normalize_observations = false;
+    static constexpr bool normalize_rewards = false;
+    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
+
+    static constexpr bool early_stop = false;
+    static constexpr int eval_every_updates = 5;
+    static constexpr int periodic_eval_episodes = 20;
+    static constexpr int log_every_episodes = 50;
+};
+
+// The same with observation normalization, so that a checkpoint's statistics matter.
+struct TinyNormalized : TinyCartPole {
+    static constexpr bool normalize_observations = true;
+};
+
+// Other network sizes: its checkpoints must not load into TinyCartPole.
+struct OtherSizes : TinyCartPole {
+    using Actor = ppo::Mlp<4, 2, Activation::Tanh, 16, 16>;
+    using Critic = ppo::Mlp<4, 1, Activation::Tanh, 16>;
+    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+};
+
+template <class Config>
+struct TrainedRun {
+    std::unique_ptr<ppo::Agent<Config>> agent;
+    ppo::TrainResult result;
+};
+
+template <class Config>
+TrainedRun<Config> train(std::uint64_t seed, long long steps) {
+    TrainedRun<Config> run;
+    run.agent = std::make_unique<ppo::Agent<Config>>(seed);
+    auto trainer = std::make_unique<ppo::Trainer<Config>>(*run.agent, seed);
+    ppo::TrainOptions options;
+    options.seed = seed;
+    options.total_steps = steps;
+    options.early_stop = false;
+    options.quiet = true;
+    run.result = trainer->train(options);
+    return run;
+}
+
+template <class Config>
+std::vector<double> parameters(const ppo::Agent<Config>& agent) {
+    using Model = typename ppo::Agent<Config>::Model;
+    return std::vector<double>(agent.model.params(), agent.model.params() + Model::num_params);
+}
+
+bool bit_identical(const std::vector<double>& a, const std::vector<double>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// The mean return of uniformly random actions on CartPole, over `episodes` fresh episodes.
+double random_policy_mean(int episodes, std::uint64_t seed) {
+    ppo::CartPole env;
+    ppo::Rng rng(seed);
+    double sum = 0;
+    for (int e = 0; e < episodes; ++e) {
+        env.reset(seed * 7 + std::uint64_t(e));
+        for (;;) {
+            const double action = rng.below(2);
+            const ppo::StepResult<4> step = env.step(&action);
+            sum += step.reward;
+            if (step.terminated || step.truncated) break;
+        }
+    }
+    return sum / episodes;
+}
+
+// ---- (a) training ----------------------------------------------------------------------------
+
+TEST(TrainingBaseline, RandomPolicyOnCartPole) {
+    const double mean = random_policy_mean(50, 1);
+    // Random actions keep the pole up for about 22 steps (a well-known figure for CartPole).
+    EXPECT_GT(mean, 12.0);
+    EXPECT_LT(mean, 35.0);
+}
+
+class TrainingLearns : public testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(TrainingLearns, TrainedPolicyBeatsRandomPolicy) {
+    const std::uint64_t seed = GetParam();
+    const double random_mean = random_policy_mean(50, seed);
+    ppo::Agent<TinyCartPole> untrained(seed);
+    const double untrained_mean = ppo::evaluate<TinyCartPole>(untrained, 20, 555 + seed).mean;
+
+    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(seed, TinyCartPole::total_steps);
+    const ppo::TrainResult& r = run.result;
+    EXPECT_FALSE(r.diverged);
+    EXPECT_FALSE(r.stopped_early);
+    const ppo::EvalResult trained = ppo::evaluate<TinyCartPole>(*run.agent, 20, 555 + seed);
+    RecordProperty("random_mean", std::to_string(random_mean));
+    RecordProperty("trained_mean", std::to_string(trained.mean));
+    std::printf("seed %llu: random policy %.1f, untrained agent %.1f, trained agent %.1f (std %.1f)\n",
+                (unsigned long long)seed, random_mean, untrained_mean, trained.mean, trained.std);
+    EXPECT_GT(trained.mean, 4.0 * random_mean);
+    EXPECT_GT(trained.mean, 2.0 * untrained_mean);
+    EXPECT_LE(trained.mean, double(ppo::CartPole::max_episode_steps));
+
+    // The training curve rises: the last 20 episodes last longer than the first 20.
+    ASSERT_GE(r.curve.size(), 40u);
+    double first = 0, last = 0;
+    for (std::size_t i = 0; i < 20; ++i) {
+        first += r.curve[i].episode_return / 20;
+        last += r.curve[r.curve.size() - 1 - i].episode_return / 20;
+    }
+    EXPECT_GT(last, 2.0 * first);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, TrainingLearns, testing::Values(1u, 2u, 3u));
+
+// The bookkeeping of a run agrees with the configuration and with itself.
+TEST(Training, ResultBookkeeping) {
+    constexpr long long steps = 5000;  // not a multiple of the batch: rounded up to whole rollouts
+    constexpr int batch = TinyCartPole::num_envs * TinyCartPole::num_steps;
+    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(4, steps);
+    const ppo::TrainResult& r = run.result;
+    EXPECT_EQ(r.updates, int((steps + batch - 1) / batch));
+    EXPECT_EQ(r.env_steps, (long long)r.updates * batch);
+    EXPECT_EQ(r.update_samples, (long long)r.updates * TinyCartPole::update_epochs * batch);  // target_kl is off
+    EXPECT_EQ(r.episodes, int(r.curve.size()));
+    double finished = 0;  // every CartPole step is worth 1, so finished episodes account for the steps
+    for (std::size_t i = 0; i < r.curve.size(); ++i) {
+        EXPECT_EQ(r.curve[i].episode, int(i) + 1);
+        EXPECT_GE(r.curve[i].episode_return, 1.0);
+        EXPECT_LE(r.curve[i].episode_return, 500.0);
+        EXPECT_GT(r.curve[i].env_steps, 0);
+        EXPECT_LE(r.curve[i].env_steps, r.env_steps);
+        if (i > 0) {
+            EXPECT_GE(r.curve[i].env_steps, r.curve[i - 1].env_steps);
+        }
+        finished += r.curve[i].episode_return;
+    }
+    EXPECT_LE(finished, double(r.env_steps));
+    EXPECT_GT(finished, double(r.env_steps - TinyCartPole::num_envs * ppo::CartPole::max_episode_steps));
+    EXPECT_GE(r.train_seconds, r.rollout_seconds);
+    EXPECT_GE(r.train_seconds, r.update_seconds);
+    // Training changed the parameters.
+    const ppo::Agent<TinyCartPole> initial(4);
+    EXPECT_FALSE(bit_identical(parameters(initial), parameters(*run.agent)));
+}
+
+TEST(Training, SameSeedIsBitIdentical) {
+    const TrainedRun<TinyCartPole> a = train<TinyCartPole>(7, 6000);
+    const TrainedRun<TinyCartPole> b = train<TinyCartPole>(7, 6000);
+    EXPECT_TRUE(bit_identical(parameters(*a.agent), parameters(*b.agent)));
+    ASSERT_EQ(a.result.curve.size(), b.result.curve.size());
+    ASSERT_FALSE(a.result.curve.empty());
+    for (std::size_t i = 0; i < a.result.curve.size(); ++i) {
+        EXPECT_EQ(a.result.curve[i].env_steps, b.result.curve[i].env_steps) << "episode " << i;
+        EXPECT_EQ(a.result.curve[i].episode, b.result.curve[i].episode) << "episode " << i;
+        EXPECT_EQ(a.result.curve[i].episode_return, b.result.curve[i].episode_return) << "episode " << i;
+    }
+    EXPECT_EQ(a.result.episodes, b.result.episodes);
+    EXPECT_EQ(a.result.updates, b.result.updates);
+    const ppo::EvalResult ea = ppo::evaluate<TinyCartPole>(*a.agent, 5, 99);
+    const ppo::EvalResult eb = ppo::evaluate<TinyCartPole>(*b.agent, 5, 99);
+    EXPECT_EQ(ea.mean, eb.mean);
+    EXPECT_EQ(ea.std, eb.std);
+}
+
+TEST(Training, NormalizedObservationsAreBitIdenticalToo) {
+    const TrainedRun<TinyNormalized> a = train<TinyNormalized>(9, 3000);
+    const TrainedRun<TinyNormalized> b = train<TinyNormalized>(9, 3000);
+    EXPECT_TRUE(bit_identical(parameters(*a.agent), parameters(*b.agent)));
+    EXPECT_EQ(std::memcmp(&a.agent->obs_stats, &b.agent->obs_stats, sizeof a.agent->obs_stats), 0);
+    EXPECT_GT(a.agent->obs_stats.count, 1000.0);  // the statistics were updated while training
+}
+
+TEST(Training, DifferentSeedsDiffer) {
+    const TrainedRun<TinyCartPole> a = train<TinyCartPole>(7, 3000);
+    const TrainedRun<TinyCartPole> b = train<TinyCartPole>(8, 3000);
+    const std::vector<double> pa = parameters(*a.agent), pb = parameters(*b.agent);
+    int differing = 0;
+    for (std::size_t i = 0; i < pa.size(); ++i) differing += pa[i] != pb[i];
+    EXPECT_GT(differing, int(pa.size()) / 2);
+    // The initializations differ as well, not only the runs.
+    EXPECT_FALSE(bit_identical(parameters(ppo::Agent<TinyCartPole>(7)), parameters(ppo::Agent<TinyCartPole>(8))));
+}
+
+// ---- (b) checkpoints -----------------------------------------------------------------------------
+
+// A fresh directory per test, removed afterwards.
+class TempDir : public testing::Test {
+protected:
+    fs::path dir;
+    void SetUp() override {
+        const testing::TestInfo* info = testing::UnitTest::GetInstance()->current_test_info();
+        std::string name = std::string(info->test_suite_name()) + "_" + info->name();
+        for (char& c : name)
+            if (c == '/') c = '_';
+        dir = fs::path(testing::TempDir()) / ("ppo_training_test_" + std::to_string(getpid()) + "_" + name);
+        fs::remove_all(dir);
+        ASSERT_TRUE(fs::create_directories(dir)) << dir;
+    }
+    void TearDown() override {
+        std::error_code ignored;
+        fs::remove_all(dir, ignored);
+    }
+    std::string path(const std::string& file) const { return (dir / file).string(); }
+};
+
+std::vector<char> read_bytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::vector<char>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+void write_bytes(const std::string& path, const std::vector<char>& bytes) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+}
+
+std::string read_text(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+using NormAgent = ppo::Agent<TinyNormalized>;
+
+bool same_agent(const NormAgent& a, const NormAgent& b) {
+    return bit_identical(parameters(a), parameters(b)) &&
+           std::memcmp(a.obs_stats.mean.data(), b.obs_stats.mean.data(), sizeof a.obs_stats.mean) == 0 &&
+           std::memcmp(a.obs_stats.var.data(), b.obs_stats.var.data(), sizeof a.obs_stats.var) == 0 &&
+           std::memcmp(&a.obs_stats.count, &b.obs_stats.count, sizeof a.obs_stats.count) == 0;
+}
+
+class Checkpoint : public TempDir {
+protected:
+    std::unique_ptr<NormAgent> trained;
+    std::string good;  // a valid checkpoint of `trained`
+    std::vector<char> good_bytes;
+    void SetUp() override {
+        TempDir::SetUp();
+        trained = std::move(train<TinyNormalized>(5, 2048).agent);
+        good = path("agent.ckpt");
+        ASSERT_EQ(ppo::save_agent(*trained, good), "");
+        good_bytes = read_bytes(good);
+        ASSERT_GT(good_bytes.size(), 16u);
+    }
+    // Loads `file` into an agent that is not `trained`, expects `status`, and expects the agent
+    // untouched. Returns the message.
+    std::string expect_refused(const std::string& file, ppo::LoadStatus status) {
+        NormAgent agent(77);
+        agent.obs_stats.mean.fill(0.25);  // not the defaults, to see that nothing is overwritten
+        agent.obs_stats.count = 3;
+        const NormAgent before = agent;
+        const ppo::LoadResult r = ppo::load_agent(agent, file);
+        EXPECT_EQ(int(r.status), int(status)) << r.message;
+        EXPECT_TRUE(same_agent(agent, before)) << "a failed load changed the agent";
+        EXPECT_NE(r.message.find(file), std::string::npos) << "the message names the file: " << r.message;
+        return r.message;
+    }
+    std::string damaged(const std::string& name, const std::vector<char>& bytes) {
+        const std::string p = path(name);
+        write_bytes(p, bytes);
+        return p;
+    }
+    static constexpr std::size_t header = 16;  // magic, version, count
+    std::size_t payload_start() const {
+        std::uint32_t count = 0;
+        std::memcpy(&count, good_bytes.data() + 12, 4);
+        return header + 4 * std::size_t(count);
+    }
+};
+
+TEST_F(Checkpoint, RoundTripIsExact) {
+    ASSERT_GT(trained->obs_stats.count, 1.0);  // the statistics are not the defaults
+    NormAgent loaded(123);  // another initialization
+    ASSERT_FALSE(same_agent(loaded, *trained));
+    const ppo::LoadResult r = ppo::load_agent(loaded, good);
+    EXPECT_EQ(int(r.status), int(ppo::LoadStatus::Ok)) << r.message;
+    EXPECT_EQ(r.message, "");
+    EXPECT_TRUE(same_agent(loaded, *trained));
+    // It plays exactly the same, normalization included.
+    const ppo::EvalResult a = ppo::evaluate<TinyNormalized>(*trained, 5, 2024);
+    const ppo::EvalResult b = ppo::evaluate<TinyNormalized>(loaded, 5, 2024);
+    EXPECT_EQ(a.mean, b.mean);
+    EXPECT_EQ(a.std, b.std);
+    // Saving the loaded agent writes the same bytes.
+    ASSERT_EQ(ppo::save_agent(loaded, path("again.ckpt")), "");
+    EXPECT_EQ(read_bytes(path("again.ckpt")), good_bytes);
+    // The layout is the documented one: magic, version 1, then the size accounts for the payload.
+    EXPECT_EQ(std::memcmp(good_bytes.data(), "PPOCKPT\0", 8), 0);
+    std::uint32_t version = 0;
+    std::memcpy(&version, good_bytes.data() + 8, 4);
+    EXPECT_EQ(version, ppo::checkpoint_version);
+    EXPECT_EQ(good_bytes.size(), payload_start() + 8 * std::size_t(TinyNormalized::Model::num_params + 2 * 4 + 1) + 8);
+}
+
+TEST_F(Checkpoint, SaveLeavesNoTemporaryAndReplacesAnOldFile) {
+    EXPECT_FALSE(fs::exists(good + ".tmp"));
+    // Saving another agent over the file replaces it.
+    const NormAgent other(31);
+    ASSERT_EQ(ppo::save_agent(other, good), "");
+    EXPECT_FALSE(fs::exists(good + ".tmp"));
+    NormAgent loaded(32);
+    ASSERT_EQ(int(ppo::load_agent(loaded, good).status), int(ppo::LoadStatus::Ok));
+    EXPECT_TRUE(same_agent(loaded, other));
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(dir)) files.push_back(entry.path().filename());
+    EXPECT_EQ(files.size(), 1u) << "only agent.ckpt should be there";
+}
+
+TEST_F(Checkpoint, SaveToAnUnwritablePlaceFails) {
+    const std::string missing_dir = path("no_such_dir/agent.ckpt");
+    const std::string error = ppo::save_agent(*trained, missing_dir);
+    EXPECT_NE(error, "");
+    EXPECT_NE(error.find("no_such_dir"), std::string::npos) << error;
+    EXPECT_FALSE(fs::exists(path("no_such_dir")));
+    // A directory that is really a file (this fails even for root, unlike a read-only directory).
+    const std::string under_file = good + "/agent.ckpt";
+    EXPECT_NE(ppo::save_agent(*trained, under_file), "");
+    EXPECT_EQ(read_bytes(good), good_bytes);  // the file in the way is untouched
+    if (geteuid() != 0) {  // a read-only directory stops everyone but root
+        const fs::path ro = dir / "read_only";
+        fs::create_directory(ro);
+        fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+        EXPECT_NE(ppo::save_agent(*trained, (ro / "agent.ckpt").string()), "");
+        fs::permissions(ro, fs::perms::owner_all);
+    }
+}
+
+TEST_F(Checkpoint, MissingFile) {
+    const std::string m = expect_refused(path("does_not_exist.ckpt"), ppo::LoadStatus::Missing);
+    EXPECT_NE(m.find("cannot open"), std::string::npos) << m;
+}
+
+TEST_F(Checkpoint, TruncatedFile) {
+    const std::size_t n = good_bytes.size();
+    for (std::size_t cut : {std::size_t(0), std::size_t(5), std::size_t(12), payload_start() - 2, payload_start() + 3, n / 2, n - 8, n - 1}) {
+        SCOPED_TRACE("cut to " + std::to_string(cut) + " of " + std::to_string(n) + " bytes");
+        const std::vector<char> bytes(good_bytes.begin(), good_bytes.begin() + std::ptrdiff_t(cut));
+        const std::string m = expect_refused(damaged("cut.ckpt", bytes), ppo::LoadStatus::Truncated);
+        EXPECT_NE(m.find("truncated"), std::string::npos) << m;
+    }
+}
+
+TEST_F(Checkpoint, FlippedByteIsCorrupted) {
+    const std::size_t start = payload_start(), n = good_bytes.size();
+    std::vector<std::size_t> offsets{start, start + 1, n - 9, n - 1, n - 8};  // first and last payload bytes, the checksum
+    for (std::size_t at = start + 7; at < n - 8; at += 97) offsets.push_back(at);
+    for (std::size_t at : offsets) {
+        SCOPED_TRACE("byte " + std::to_string(at));
+        std::vector<char> bytes = good_bytes;
+        bytes[at] = char(bytes[at] ^ 0x10);
+        const std::string m = expect_refused(damaged("flipped.ckpt", bytes), ppo::LoadStatus::Corrupted);
+        EXPECT_NE(m.find("checksum"), std::string::npos) << m;
+    }
+}
+
+TEST_F(Checkpoint, TrailingBytesAreCorrupted) {
+    std::vector<char> bytes = good_bytes;
+    bytes.push_back('x');
+    const std::string m = expect_refused(damaged("long.ckpt", bytes), ppo::LoadStatus::Corrupted);
+    EXPECT_NE(m.find("too many"), std::string::npos) << m;
+}
+
+TEST_F(Checkpoint, TextFileIsNotACheckpoint) {
+    const std::string text = path("notes.txt");
+    std::ofstream(text) << "These are not the weights you are looking for.\n";
+    const std::string m = expect_refused(text, ppo::LoadStatus::NotACheckpoint);
+    EXPECT_NE(m.find("not a PPO checkpoint"), std::string::npos) << m;
+}
+
+TEST_F(Checkpoint, OtherVersion) {
+    // Bytes 8..11 hold the version; the version is checked before the checksum, so the stale
+    // checksum does not hide it.
+    std::vector<char> bytes = good_bytes;
+    const std::uint32_t version = ppo::checkpoint_version + 1;
+    std::memcpy(bytes.data() + 8, &version, 4);
+    const std::string m = expect_refused(damaged("v2.ckpt", bytes), ppo::LoadStatus::WrongVersion);
+    EXPECT_NE(m.find("version " + std::to_string(version)), std::string::npos) << m;
+}
+
+TEST_F(Checkpoint, OtherNetworkSizes) {
+    const ppo::Agent<OtherSizes> other(3);
+    const std::string file = path("other.ckpt");
+    ASSERT_EQ(ppo::save_agent(other, file), "");
+    const std::string m = expect_refused(file, ppo::LoadStatus::OtherSizes);
+    EXPECT_NE(m.find("other sizes"), std::string::npos) << m;
+    // And the other way round: this configuration's file does not load into the other.
+    ppo::Agent<OtherSizes> into(4);
+    EXPECT_EQ(int(ppo::load_agent(into, good).status), int(ppo::LoadStatus::OtherSizes));
+    // The same sizes with observation normalization switched off: the file is compatible.
+    ppo::Agent<TinyCartPole> plain(6);
+    EXPECT_EQ(int(ppo::load_agent(plain, good).status), int(ppo::LoadStatus::Ok));
+    EXPECT_TRUE(bit_identical(parameters(plain), parameters(*trained)));
+}
+
+TEST_F(Checkpoint, EveryFailureHasItsOwnMessage) {
+    std::vector<char> flipped = good_bytes;
+    flipped[payload_start() + 20] ^= 1;
+    std::vector<char> v9 = good_bytes;
+    v9[8] = 9;
+    const std::string text = path("t.txt");
+    std::ofstream(text) << "plain text, long enough to hold a header\n";
+    const ppo::Agent<OtherSizes> other(3);
+    ASSERT_EQ(ppo::save_agent(other, path("o.ckpt")), "");
+    const std::vector<std::string> messages{
+        expect_refused(path("nope.ckpt"), ppo::LoadStatus::Missing),
+        expect_refused(damaged("c.ckpt", std::vector<char>(good_bytes.begin(), good_bytes.begin() + 40)), ppo::LoadStatus::Truncated),
+        expect_refused(damaged("f.ckpt", flipped), ppo::LoadStatus::Corrupted),
+        expect_refused(text, ppo::LoadStatus::NotACheckpoint),
+        expect_refused(damaged("v.ckpt", v9), ppo::LoadStatus::WrongVersion),
+        expect_refused(path("o.ckpt"), ppo::LoadStatus::OtherSizes),
+    };
+    for (std::size_t i = 0; i < messages.size(); ++i)
+        for (std::size_t j = i + 1; j < messages.size(); ++j) EXPECT_NE(messages[i], messages[j]);
+}
+
+// ---- (c) the command line --------------------------------------------------------------------------
+
+std::string quoted(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+struct Outcome {
+    int status = -1;  // the exit code
+    std::string out, err;
+};
+
+class Cli : public TempDir {
+protected:
+    int runs = 0;
+    // Runs ppo_cartpole with `args`; stdout and stderr go to files (or both to one, `merged`).
+    Outcome run(const std::string& args, bool merged = false) {
+        const std::string n = std::to_string(runs++);
+        const std::string out = path("stdout" + n), err = path("stderr" + n);
+        const std::string command = quoted(PPO_CARTPOLE_BIN) + " " + args + " > " + quoted(out) +
+                                    (merged ? " 2>&1" : " 2> " + quoted(err)) + " < /dev/null";
+        const int raw = std::system(command.c_str());
+        Outcome o;
+        EXPECT_TRUE(WIFEXITED(raw)) << command;
+        o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        o.out = read_text(out);
+        o.err = merged ? o.out : read_text(err);
+        return o;
+    }
+};
+
+std::vector<std::string> lines_of(const std::string& text) {
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+}
+
+// "result k1=v1 k2=v2 ..." -> the keys in order, and their values.
+std::vector<std::pair<std::string, std::string>> tokens_of(const std::string& line) {
+    std::vector<std::pair<std::string, std::string>> kv;
+    std::istringstream in(line);
+    std::string word;
+    in >> word;  // "result"
+    while (in >> word) {
+        const std::size_t eq = word.find('=');
+        kv.emplace_back(word.substr(0, eq), eq == std::string::npos ? "" : word.substr(eq + 1));
+    }
+    return kv;
+}
+
+bool is_timing(const std::string& key) { return key == "train_seconds" || key.find("_us_") != std::string::npos; }
+
+TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"--bogus", "--bogus"},
+        {"--seed", "--seed"},
+        {"--seed abc", "--seed"},
+        {"--steps -5", "--steps"},
+        {"--eval-episodes 0", "--eval-episodes"},
+        {"--steps 12x", "--steps"},
+        {"--quiet --load", "--load"},
+    };
+    for (const auto& [args, flag] : cases) {
+        SCOPED_TRACE(args);
+        const Outcome o = run(args, true);
+        EXPECT_EQ(o.status, 2) << o.out;
+        EXPECT_NE(o.out.find(flag), std::string::npos) << o.out;
+        EXPECT_NE(o.out.find("usage:"), std::string::npos) << o.out;
+        EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
+    }
+    // The message goes to stderr, not stdout.
+    const Outcome split = run("--bogus");
+    EXPECT_EQ(split.status, 2);
+    EXPECT_EQ(split.out, "");
+    EXPECT_NE(split.err.find("--bogus"), std::string::npos) << split.err;
+}
+
+TEST_F(Cli, HelpExitsZeroAndPrintsUsage) {
+    const Outcome o = run("--help");
+    EXPECT_EQ(o.status, 0);
+    EXPECT_EQ(o.out.rfind("usage:", 0), 0u) << o.out;
+    for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--no-early-stop", "--quiet"})
+        EXPECT_NE(o.out.find(flag), std::string::npos) << flag;
+    EXPECT_EQ(o.err, "");
+}
+
+TEST_F(Cli, LoadingAMissingFileExits1) {
+    const std::string missing = path("nonexistent.ckpt");
+    const Outcome o = run("--quiet --load " + quoted(missing));
+    EXPECT_EQ(o.status, 1);
+    EXPECT_NE(o.err.find("error"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find(missing), std::string::npos) << o.err;
+    EXPECT_EQ(o.out.find("result env="), std::string::npos) << o.out;
+    if (!fs::exists("/nonexistent")) {  // the conventional path that never exists
+        const Outcome root = run("--load /nonexistent");
+        EXPECT_EQ(root.status, 1);
+        EXPECT_NE(root.err.find("/nonexistent"), std::string::npos) << root.err;
+        EXPECT_NE(root.err.find("cannot open"), std::string::npos) << root.err;
+    }
+}
+
+TEST_F(Cli, LoadAndSaveTheSameFileIsRefused) {
+    const Outcome o = run("--load " + quoted(path("a.ckpt")) + " --save " + quoted(path("a.ckpt")), true);
+    EXPECT_EQ(o.status, 2);
+    EXPECT_NE(o.out.find("same file"), std::string::npos) << o.out;
+}
+
+const char* const kShortRun = "--steps 2048 --no-early-stop --quiet --eval-episodes 3 --seed 3";
+
+TEST_F(Cli, ShortRunPrintsOneReproducibleResultLine) {
+    const Outcome first = run(kShortRun);
+    ASSERT_EQ(first.status, 0) << first.err;
+    EXPECT_EQ(first.err, "");
+    const std::vector<std::string> lines = lines_of(first.out);
+    ASSERT_EQ(lines.size(), 1u) << first.out;
+    const std::string& line = lines[0];
+    EXPECT_EQ(line.rfind("result env=CartPole-v1 seed=3 ", 0), 0u) << line;
+
+    std::map<std::string, std::string> kv;
+    for (const auto& [k, v] : tokens_of(line)) kv[k] = v;
+    for (const char* key : {"env", "seed", "env_steps", "updates", "train_seconds", "solved", "eval_episodes", "eval_mean", "eval_std"})
+        EXPECT_EQ(kv.count(key), 1u) << "missing " << key << " in " << line;
+    EXPECT_EQ(kv["eval_episodes"], "3");
+    const long long env_steps = std::atoll(kv["env_steps"].c_str());
+    const int updates = std::atoi(kv["updates"].c_str());
+    // --no-early-stop: the whole budget, rounded up to whole rollouts of env_steps / updates steps.
+    EXPECT_GE(updates, 1);
+    EXPECT_EQ(env_steps % updates, 0);
+    EXPECT_GE(env_steps, 2048);
+    EXPECT_LT(env_steps - 2048, env_steps / updates);
+    const double mean = std::atof(kv["eval_mean"].c_str());
+    EXPECT_GE(mean, 1.0);
+    EXPECT_LE(mean, 500.0);
+    EXPECT_GE(std::atof(kv["eval_std"].c_str()), 0.0);
+    EXPECT_TRUE(kv["solved"] == "0" || kv["solved"] == "1") << kv["solved"];
+    EXPECT_EQ(kv["solved"] == "1", mean >= 475.0);
+
+    // Again: the same line, but for the timings.
+    const Outcome second = run(kShortRun);
+    ASSERT_EQ(second.status, 0) << second.err;
+    const std::vector<std::string> again = lines_of(second.out);
+    ASSERT_EQ(again.size(), 1u) << second.out;
+    auto without_timings = [](const std::string& l) {
+        std::vector<std::pair<std::string, std::string>> kept;
+        for (const auto& t : tokens_of(l))
+            if (!is_timing(t.first)) kept.push_back(t);
+        return kept;
+    };
+    EXPECT_EQ(without_timings(line), without_timings(again[0])) << line << "\n" << again[0];
+    EXPECT_GE(without_timings(line).size(), 8u);  // env, seed, env_steps, updates, solved, eval_*
+}
+
+TEST_F(Cli, SaveThenLoadGivesTheSameEvaluation) {
+    const std::string ckpt = path("agent.ckpt");
+    const Outcome saved = run(std::string(kShortRun) + " --save " + quoted(ckpt));
+    ASSERT_EQ(saved.status, 0) << saved.err;
+    ASSERT_TRUE(fs::exists(ckpt));
+    EXPECT_FALSE(fs::exists(ckpt + ".tmp"));
+    const Outcome loaded = run("--quiet --eval-episodes 3 --seed 3 --load " + quoted(ckpt));
+    ASSERT_EQ(loaded.status, 0) << loaded.err;
+    std::map<std::string, std::string> a, b;
+    for (const auto& [k, v] : tokens_of(lines_of(saved.out).at(0))) a[k] = v;
+    for (const auto& [k, v] : tokens_of(lines_of(loaded.out).at(0))) b[k] = v;
+    ASSERT_EQ(a.count("eval_mean"), 1u);
+    EXPECT_EQ(a["eval_mean"], b["eval_mean"]);
+    EXPECT_EQ(a["eval_std"], b["eval_std"]);
+    EXPECT_EQ(b["env_steps"], "0");  // nothing was trained
+    EXPECT_EQ(b["updates"], "0");
+    // The program's checkpoint is refused by a configuration of other sizes, as in (b).
+    ppo::Agent<TinyCartPole> tiny(1);
+    EXPECT_EQ(int(ppo::load_agent(tiny, ckpt).status), int(ppo::LoadStatus::OtherSizes));
+    // A damaged checkpoint makes the program exit 1 and say why.
+    std::vector<char> bytes = read_bytes(ckpt);
+    bytes[bytes.size() / 2] ^= 0x40;
+    write_bytes(ckpt, bytes);
+    const Outcome damaged = run("--quiet --eval-episodes 3 --seed 3 --load " + quoted(ckpt));
+    EXPECT_EQ(damaged.status, 1);
+    EXPECT_NE(damaged.err.find("checksum"), std::string::npos) << damaged.err;
+}
+
+TEST_F(Cli, CsvAndPlot) {
+    const std::string csv = path("curve.csv"), svg = path("curve.svg");
+    const Outcome o = run(std::string(kShortRun) + " --csv " + quoted(csv) + " --plot " + quoted(svg));
+    ASSERT_EQ(o.status, 0) << o.err;
+    const std::vector<std::string> rows = lines_of(read_text(csv));
+    ASSERT_GE(rows.size(), 2u);
+    EXPECT_EQ(rows[0], "env_steps,episode,return");
+    long long previous_steps = 0;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+        long long steps = 0;
+        int episode = 0;
+        double ret = 0;
+        char tail = 0;
+        ASSERT_EQ(std::sscanf(rows[i].c_str(), "%lld,%d,%lf%c", &steps, &episode, &ret, &tail), 3) << rows[i];
+        EXPECT_EQ(episode, int(i));
+        EXPECT_GE(steps, previous_steps);
+        EXPECT_GE(ret, 1.0);
+        EXPECT_LE(ret, 500.0);
+        previous_steps = steps;
+    }
+    const std::string plot = read_text(svg);
+    EXPECT_EQ(plot.rfind("<svg", 0), 0u) << plot.substr(0, 80);
+    EXPECT_NE(plot.find("</svg>"), std::string::npos);
+    EXPECT_NE(plot.find("<polyline"), std::string::npos);
+    EXPECT_NE(plot.find("CartPole-v1"), std::string::npos);
+    // Writing into a missing directory is an error, reported with exit code 1.
+    const Outcome bad = run(std::string(kShortRun) + " --csv " + quoted(path("missing/curve.csv")));
+    EXPECT_EQ(bad.status, 1);
+    EXPECT_NE(bad.err.find("missing/curve.csv"), std::string::npos) << bad.err;
+}
+
+}  // namespace
