@@ -3,12 +3,13 @@
 # make run-pendulum  the same on Pendulum-v1
 # make test       configure CMake in build/, build the tests, run them with CTest
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
+# make figures    redraw the training curves of tutorial/figures/ (and the README's)
 # make clean
 CXX      ?= g++
 CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -Wall -Wextra -Wpedantic
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum test bench bench-pendulum clean
+.PHONY: all run run-pendulum test bench bench-pendulum figures clean
 
 all: ppo_cartpole ppo_pendulum
 
@@ -35,6 +36,10 @@ bench: ppo_cartpole
 bench-pendulum: ppo_pendulum
 	./tests/bench.sh ./ppo_pendulum $(SEEDS)
 	./tests/bench.sh ./ppo_pendulum 1 2 3 -- --preset rltools --eval-episodes 1000
+
+figures: ppo_cartpole ppo_pendulum
+	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv
+	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv
 
 clean:
 	rm -rf build build-asan ppo_cartpole ppo_pendulum

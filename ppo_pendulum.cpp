@@ -11,40 +11,43 @@
 
 using ppo::Activation;
 
-// The defaults: chosen by measuring seeds 1 to 5 with `make bench-pendulum` (see the README).
+// The defaults: chosen by measuring seeds 1 to 5 with `make bench-pendulum` and
+// tutorial/experiment.sh (the README and the tutorial give the figures). They start from the
+// RLtools preset below and change what measurement favoured: 4 epochs instead of 2 (fewer
+// environment steps to solve, and fewer seconds), and early stopping.
 struct PendulumConfig {
     using Env = ppo::Pendulum;
 
     // ---- the actor-critic --------------------------------------------------------------------------
-    using Actor = ppo::Mlp<3, 1, Activation::Relu, 64, 64>;   // observation -> mean torque
+    using Actor = ppo::Mlp<3, 1, Activation::Relu, 64, 64>;   // observation -> mean action
     using Critic = ppo::Mlp<3, 1, Activation::Relu, 64, 64>;  // observation -> V(s)
     using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
     static constexpr bool scale_actions = true;               // act in [-1, 1], stretched to [-2, 2]
-    static constexpr double initial_log_std = 0.0;            // std 1 at first: half the torque range
+    static constexpr double initial_log_std = 0.0;            // std 1 at first, on [-1, 1]
     static constexpr double actor_last_layer_scale = 1.0;     // 1: PyTorch's default init
     static constexpr double critic_last_layer_scale = 1.0;
 
     // ---- the rollout -------------------------------------------------------------------------------
-    static constexpr long long total_steps = 1000000;  // budget of environment steps
+    static constexpr long long total_steps = 1000000;  // budget; early stop ends far sooner
     static constexpr int num_envs = 4;                  // pendulums side by side
     static constexpr int num_steps = 1024;              // steps per env per rollout (5 episodes each)
     static constexpr double gamma = 0.9;                // RLtools' and SB3-zoo's choice for Pendulum
-    static constexpr double gae_lambda = 0.95;
+    static constexpr double gae_lambda = 0.95;          // GAE's bias/variance knob
 
     // ---- the update --------------------------------------------------------------------------------
-    static constexpr int update_epochs = 2;
+    static constexpr int update_epochs = 4;              // passes over each rollout (RLtools: 2)
     static constexpr int num_minibatches = 16;           // 256 samples each
-    static constexpr double clip_range = 0.2;
+    static constexpr double clip_range = 0.2;            // epsilon: how far the ratio may move
     static constexpr double entropy_coef = 0.0;          // the Gaussian's std explores on its own
-    static constexpr double value_coef = 0.5;
+    static constexpr double value_coef = 0.5;            // weight of the critic's loss
     static constexpr bool clip_value_loss = false;
-    static constexpr bool normalize_advantages = true;
+    static constexpr bool normalize_advantages = true;   // per minibatch
     static constexpr double max_grad_norm = 0.0;         // 0: no gradient clipping
     static constexpr double learning_rate_actor = 1e-3;  // separate rates (the tutorial's practice)
     static constexpr double learning_rate_critic = 1e-3;
     static constexpr bool anneal_lr = false;
     static constexpr double adam_eps = 1e-8;             // PyTorch's default
-    static constexpr double target_kl = 0.0;
+    static constexpr double target_kl = 0.0;             // 0: no early stop on KL
 
     // ---- normalization -----------------------------------------------------------------------------
     static constexpr bool normalize_observations = true;  // running mean/std, frozen at evaluation
@@ -52,9 +55,9 @@ struct PendulumConfig {
     static constexpr double obs_clip = 10.0, reward_clip = 10.0;
 
     // ---- stopping and logging ----------------------------------------------------------------------
-    static constexpr bool early_stop = true;           // stop once a periodic evaluation reaches -200
-    static constexpr int eval_every_updates = 1;
-    static constexpr int periodic_eval_episodes = 100;
+    static constexpr bool early_stop = true;             // stop once an evaluation is past -200
+    static constexpr int eval_every_updates = 1;         // deterministic check after every update
+    static constexpr int periodic_eval_episodes = 100;   // as many as the final evaluation
     static constexpr int log_every_episodes = 100;
 };
 

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Change constants of a program, build the copy, train it on several seeds, print the medians.
+# The programs' hyperparameters are compile-time constants, so an experiment is a rebuild:
+#
+#   tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.02
+#   tutorial/experiment.sh ppo_cartpole.cpp update_epochs=10 num_minibatches=8 -- --no-early-stop
+#   SEEDS="1 2 3" tutorial/experiment.sh ppo_pendulum.cpp normalize_observations=false
+#
+# Each NAME=VALUE replaces the value of `static constexpr ... NAME = ...;` in the program's first
+# configuration struct (the defaults). Flags after -- go to every run. Nothing in the project
+# changes: the copy lives in a temporary folder. With no NAME=VALUE it measures the defaults.
+set -eu
+here=$(cd "$(dirname "$0")/.." && pwd)
+program=$1; shift
+changes=(); flags=()
+while [ $# -gt 0 ]; do
+  if [ "$1" = "--" ]; then shift; flags=("$@"); break; fi
+  changes+=("$1"); shift
+done
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cp "$here/$program" "$work/program.cpp"
+for change in ${changes[@]+"${changes[@]}"}; do
+  name=${change%%=*}; value=${change#*=}
+  # Only inside the first config struct: from its `struct` line to the first line that is `};`.
+  if ! grep -Eq "static constexpr [a-z: ]+ $name = " "$work/program.cpp"; then
+    echo "experiment.sh: no constant '$name' in $program" >&2; exit 2
+  fi
+  sed -E -i "0,/^};/ s/(static constexpr [a-z: ]+ $name = )[^;]*;/\1$value;/" "$work/program.cpp"
+done
+${CXX:-g++} -std=c++17 -O3 -march=native -fno-trapping-math -I"$here" -o "$work/program" "$work/program.cpp"
+echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
+"$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | tail -n 4
