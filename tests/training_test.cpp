@@ -230,6 +230,29 @@ TEST(Training, NormalizedObservationsAreBitIdenticalToo) {
     EXPECT_GT(a.agent->obs_stats.count, 1000.0);  // the statistics were updated while training
 }
 
+// A learning rate no run could survive: the first Adam step throws the parameters to ~1e300, the
+// next loss overflows. Training must stop, say which update, and keep the agent from before it.
+struct Diverging : TinyCartPole {
+    static constexpr double learning_rate_actor = 1e300;
+    static constexpr double learning_rate_critic = 1e300;
+};
+
+TEST(Training, NonFiniteLossStopsTrainingAndKeepsTheLastGoodAgent) {
+    const std::uint64_t seed = 4;
+    const ppo::Agent<Diverging> untrained(seed);
+    testing::internal::CaptureStderr();
+    TrainedRun<Diverging> run = train<Diverging>(seed, 40960);
+    const std::string message = testing::internal::GetCapturedStderr();
+    EXPECT_TRUE(run.result.diverged);
+    EXPECT_EQ(run.result.updates, 1);
+    EXPECT_NE(message.find("update 1:"), std::string::npos) << message;
+    EXPECT_NE(message.find("not finite"), std::string::npos) << message;
+    // The agent is the one from before update 1: the untrained one, bit for bit, and finite.
+    const std::vector<double> kept = parameters(*run.agent);
+    EXPECT_TRUE(bit_identical(kept, parameters(untrained)));
+    for (double p : kept) ASSERT_TRUE(std::isfinite(p));
+}
+
 TEST(Training, DifferentSeedsDiffer) {
     const TrainedRun<TinyCartPole> a = train<TinyCartPole>(7, 3000);
     const TrainedRun<TinyCartPole> b = train<TinyCartPole>(8, 3000);
