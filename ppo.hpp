@@ -1771,7 +1771,7 @@ int run(const Options& options) {
         if (!options.quiet)
             std::printf("trained %lld steps in %lld updates, %.2f s (rollout %.2f s, update %.2f s)%s\n", result.env_steps,
                         result.updates, result.train_seconds, result.rollout_seconds, result.update_seconds,
-                        result.stopped_early ? ", stopped early: evaluation reached the threshold" : "");
+                        result.stopped_early ? ", stopped early: an evaluation passed the threshold by two standard errors" : "");
     }
     auto report = [](const std::string& error) { if (!error.empty()) std::fprintf(stderr, "error: %s\n", error.c_str()); return error.empty(); };
     bool ok = true;

@@ -13,8 +13,8 @@ using ppo::Activation;
 
 // The defaults: chosen by measuring seeds 1 to 5 with `make bench-pendulum` and
 // tutorial/experiment.sh (the README and the tutorial give the figures). They start from the
-// RLtools preset below and change what measurement favoured: 4 epochs instead of 2 (fewer
-// environment steps to solve, and fewer seconds), and early stopping.
+// RLtools preset below and change what measurement favoured: 4 epochs instead of 2, a critic
+// learning three times faster than the actor, and early stopping.
 struct PendulumConfig {
     using Env = ppo::Pendulum;
 
@@ -43,8 +43,8 @@ struct PendulumConfig {
     static constexpr bool clip_value_loss = false;
     static constexpr bool normalize_advantages = true;   // per minibatch
     static constexpr double max_grad_norm = 0.0;         // 0: no gradient clipping
-    static constexpr double learning_rate_actor = 1e-3;  // separate rates (the tutorial's practice)
-    static constexpr double learning_rate_critic = 1e-3;
+    static constexpr double learning_rate_actor = 1e-3;  // separate rates, the tutorial's practice:
+    static constexpr double learning_rate_critic = 3e-3; // a faster critic (measured: 70k steps vs 127k)
     static constexpr bool anneal_lr = false;
     static constexpr double adam_eps = 1e-8;             // PyTorch's default
     static constexpr double target_kl = 0.0;             // 0: no early stop on KL

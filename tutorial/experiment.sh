@@ -5,6 +5,7 @@
 #   tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.02
 #   tutorial/experiment.sh ppo_cartpole.cpp update_epochs=10 num_minibatches=8 -- --no-early-stop
 #   SEEDS="1 2 3" tutorial/experiment.sh ppo_pendulum.cpp normalize_observations=false
+#   VERBOSE=1 tutorial/experiment.sh ppo_cartpole.cpp     (also every seed's result line)
 #
 # Each NAME=VALUE replaces the value of `static constexpr ... NAME = ...;` in the program's first
 # configuration struct (the defaults). Flags after -- go to every run. Nothing in the project
@@ -30,4 +31,4 @@ for change in ${changes[@]+"${changes[@]}"}; do
 done
 ${CXX:-g++} -std=c++17 -O3 -march=native -fno-trapping-math -I"$here" -o "$work/program" "$work/program.cpp"
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
-"$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | tail -n 4
+"$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 4; fi
