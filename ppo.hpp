@@ -1141,7 +1141,8 @@ struct TrainResult {
     long long update_samples = 0;   // samples through the loss: epochs x batch
     bool stopped_early = false;     // a periodic evaluation reached the threshold
     bool diverged = false;          // a loss or gradient was NaN or infinite
-    std::vector<CurvePoint> curve;  // one point per finished episode
+    std::vector<CurvePoint> curve;        // one point per finished episode
+    std::vector<CurvePoint> evaluations;  // one per periodic evaluation: its mean return
 };
 
 struct EvalResult {
@@ -1254,6 +1255,7 @@ public:
         // and only what is used is touched), so training does not reallocate it; a run with more
         // episodes than that grows it now and then.
         result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, 1 << 20)));
+        result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / Config::eval_every_updates + 1, 1 << 20)));
         const Clock::time_point start = Clock::now();
         int episodes_logged = 0;
         double recent_sum = 0;  // for "mean of recent returns"
@@ -1334,6 +1336,7 @@ public:
             }
             if (options.early_stop && update % Config::eval_every_updates == 0) {
                 const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
+                result.evaluations.push_back({result.env_steps, result.episodes, check.mean});
                 if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
                 // Stop only when the evaluation is past the threshold by two standard errors: the
                 // first evaluation to cross it is often a lucky one, and fresh episodes score lower.
@@ -1596,8 +1599,10 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
 // 16. The training curve: CSV and an SVG plot
 // =================================================================================================
 // The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
-// (plain text, opens in any browser): each episode's return as a light line, the mean of the
-// last 20 as a dark one, against environment steps.
+// (plain text, opens in any browser): each training episode's return as a light line, the mean
+// of the last 20 as a dark one, the periodic deterministic evaluations in orange, and the
+// threshold dashed, against environment steps. Training episodes sample their actions, so they
+// score below the evaluations, which take the most likely action.
 
 inline std::string write_csv(const std::vector<CurvePoint>& curve, const std::string& path) {
     std::FILE* f = std::fopen(path.c_str(), "w");
@@ -1615,15 +1620,17 @@ inline double nice_step(double span, int target) {
     return 10.0 * power;
 }
 
-inline std::string svg_plot(const std::vector<CurvePoint>& curve, const std::string& title) {
-    const double width = 720, height = 420, left = 70, right = 20, top = 40, bottom = 50;
-    double x_max = 1, y_min = 0, y_max = 1;
-    if (!curve.empty()) {
-        x_max = double(curve.back().env_steps);
-        y_min = y_max = curve.front().episode_return;
-        for (const CurvePoint& p : curve) { y_min = std::min(y_min, p.episode_return); y_max = std::max(y_max, p.episode_return); }
-        if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
-    }
+inline std::string svg_plot(const TrainResult& result, double threshold, const std::string& title) {
+    const std::vector<CurvePoint>& curve = result.curve;
+    const double width = 720, height = 440, left = 70, right = 20, top = 60, bottom = 50;
+    double x_max = 1, y_min = threshold, y_max = threshold;
+    for (const std::vector<CurvePoint>* points : {&curve, &result.evaluations})
+        for (const CurvePoint& p : *points) {
+            x_max = std::max(x_max, double(p.env_steps));
+            y_min = std::min(y_min, p.episode_return);
+            y_max = std::max(y_max, p.episode_return);
+        }
+    if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
     auto sx = [&](double x) { return left + x / x_max * (width - left - right); };
     auto sy = [&](double y) { return top + (y_max - y) / (y_max - y_min) * (height - top - bottom); };
     std::string s;
@@ -1647,6 +1654,10 @@ inline std::string svg_plot(const std::vector<CurvePoint>& curve, const std::str
                   "<text x=\"18\" y=\"%g\" text-anchor=\"middle\" transform=\"rotate(-90 18 %g)\">episode return</text>\n",
                   (left + width - right) / 2, height - 12, (top + height - bottom) / 2, (top + height - bottom) / 2);
     s += buf;
+    std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>\n",
+                  left, sy(threshold), width - right, sy(threshold));
+    s += buf;
+    // Training episodes (sampled actions): each one light, the mean of the last 20 dark.
     std::string raw = "<polyline fill=\"none\" stroke=\"#9ecae1\" stroke-width=\"1\" points=\"";
     std::string mean = "<polyline fill=\"none\" stroke=\"#08519c\" stroke-width=\"2\" points=\"";
     double window_sum = 0;
@@ -1659,7 +1670,22 @@ inline std::string svg_plot(const std::vector<CurvePoint>& curve, const std::str
         mean += buf;
     }
     s += raw + "\"/>\n" + mean + "\"/>\n";
-    std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\" fill=\"#08519c\">mean of last 20 episodes</text>\n", left + 10, top + 14);
+    // The periodic deterministic evaluations (the most likely action), which decide early stopping.
+    std::string evals = "<polyline fill=\"none\" stroke=\"#e6550d\" stroke-width=\"2\" points=\"";
+    for (const CurvePoint& p : result.evaluations) {
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(p.env_steps)), sy(p.episode_return));
+        evals += buf;
+    }
+    s += evals + "\"/>\n";
+    for (const CurvePoint& p : result.evaluations) {
+        std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"#e6550d\"/>\n", sx(double(p.env_steps)), sy(p.episode_return));
+        s += buf;
+    }
+    std::snprintf(buf, sizeof buf,
+                  "<text x=\"%g\" y=\"%g\" fill=\"#08519c\">training episodes: mean of last 20</text>\n"
+                  "<text x=\"%g\" y=\"%g\" fill=\"#e6550d\">deterministic evaluations</text>\n"
+                  "<text x=\"%g\" y=\"%.1f\" fill=\"#777\" text-anchor=\"end\">solved: %g</text>\n",
+                  left, top - 12, left + 260, top - 12, width - right - 4, sy(threshold) - 4, threshold);
     return s + buf + "</svg>\n";
 }
 
@@ -1778,7 +1804,7 @@ int run(const Options& options) {
     if (!options.save_path.empty()) ok = report(save_agent(*agent, options.save_path)) && ok;
     if (!options.csv_path.empty()) ok = report(write_csv(result.curve, options.csv_path)) && ok;
     if (!options.plot_path.empty())
-        ok = report(write_text_file(svg_plot(result.curve, std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)),
+        ok = report(write_text_file(svg_plot(result, Env::solved_return, std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)),
                                     options.plot_path)) && ok;
 
     // Fresh episodes: seeds that training and the periodic evaluations never used.

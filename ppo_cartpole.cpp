@@ -37,8 +37,8 @@ struct CartPoleConfig {
     static constexpr bool clip_value_loss = true;       // CleanRL's clipped value loss
     static constexpr bool normalize_advantages = true;  // per minibatch (the tutorial's best practice)
     static constexpr double max_grad_norm = 0.5;        // global gradient-norm clip (0: off)
-    static constexpr double learning_rate_actor = 2.5e-4;   // Adam's step (CleanRL: 2.5e-4)
-    static constexpr double learning_rate_critic = 2.5e-4;  // the same: one optimizer, as the tutorial
+    static constexpr double learning_rate_actor = 1e-3;   // Adam's step; CleanRL's 2.5e-4 is slower here
+    static constexpr double learning_rate_critic = 1e-3;  // the same: one optimizer, as the tutorial
     static constexpr bool anneal_lr = true;             // decay the rates linearly to 0 over the budget
     static constexpr double adam_eps = 1e-5;            // CleanRL's Adam epsilon
     static constexpr double target_kl = 0.0;            // stop an update's epochs past this KL (0: off)
