@@ -35,7 +35,7 @@ bench: ppo_cartpole
 
 bench-pendulum: ppo_pendulum
 	./tests/bench.sh ./ppo_pendulum $(SEEDS)
-	./tests/bench.sh ./ppo_pendulum 1 2 3 -- --preset rltools --eval-episodes 1000
+	./tests/bench.sh ./ppo_pendulum $(SEEDS) -- --preset rltools --eval-episodes 1000
 
 figures: ppo_cartpole ppo_pendulum
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv

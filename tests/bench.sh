@@ -23,10 +23,12 @@ printf '%s\n' "${lines[@]}" | awk '
     return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
   }
   { n++; secs[n] = val("train_seconds"); steps[n] = val("env_steps"); step_us[n] = val("rollout_us_per_step");
-    sample_us[n] = val("update_us_per_sample"); solved += val("solved"); env = val("env") }
+    sample_us[n] = val("update_us_per_sample"); solved += val("solved"); env = val("env");
+    ret[n] = val("eval_mean"); ret_sum += val("eval_mean") }
   END {
     printf "\n%s over %d seeds (medians; wall times vary on a shared machine):\n", env, n
     printf "  rollout:  %.3f us per environment step (acting, stepping, storing)\n", median(step_us, n)
     printf "  update:   %.3f us per sample through the loss, its gradient and Adam\n", median(sample_us, n)
-    printf "  to solve: %.2f s and %d environment steps (median); %d of %d seeds solved\n", median(secs, n), median(steps, n), solved, n
+    printf "  training: %.2f s and %d environment steps (median), until solved or the budget ran out\n", median(secs, n), median(steps, n)
+    printf "  final evaluation: %d of %d seeds solved; mean return median %.1f, mean %.1f\n", solved, n, median(ret, n), ret_sum / n
   }'

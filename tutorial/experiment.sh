@@ -31,4 +31,4 @@ for change in ${changes[@]+"${changes[@]}"}; do
 done
 ${CXX:-g++} -std=c++17 -O3 -march=native -fno-trapping-math -I"$here" -o "$work/program" "$work/program.cpp"
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
-"$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 4; fi
+"$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 5; fi
