@@ -1111,6 +1111,22 @@ struct RunningMeanStd {
     }
 };
 
+// Gymnasium's NormalizeReward, one running discounted return per environment:
+//     G = gamma * G * (1 - terminated) + r,   r_scaled = r / sqrt(Var[G] + 1e-8)
+// (only a termination resets G, as in Gymnasium), then clipped to +-clip as CleanRL does.
+template <int NumEnvs>
+struct RewardScaler {
+    std::array<double, NumEnvs> discounted_return{};
+    RunningMeanStd<1> return_stats;
+
+    double scale(int env, double reward, bool terminated, double gamma, double clip) {
+        double& g = discounted_return[std::size_t(env)];
+        g = g * gamma * (terminated ? 0.0 : 1.0) + reward;
+        return_stats.update(&g);
+        return std::clamp(reward / std::sqrt(return_stats.var[0] + 1e-8), -clip, clip);
+    }
+};
+
 // =================================================================================================
 // 13. Training
 // =================================================================================================
@@ -1236,8 +1252,8 @@ public:
     Adam<Model::num_params> adam;
     std::array<Env, N> envs;
     std::array<std::array<double, obs_dim>, N> obs{};  // the networks' view of each env's observation
-    std::array<double, N> episode_return{}, discounted_return{};
-    RunningMeanStd<1> return_stats;
+    std::array<double, N> episode_return{};
+    RewardScaler<N> reward_scaler;
     std::array<int, A::batch_size> indices{};
     std::array<double, Model::num_params> last_good_params{};
     Rng rng;
@@ -1276,7 +1292,9 @@ public:
                     const auto to_env = env_action<Config>(action);
                     const StepResult<obs_dim> step = envs[std::size_t(e)].step(to_env.data());
                     episode_return[std::size_t(e)] += step.reward;
-                    memory.rewards[std::size_t(slot)] = scale_reward(e, step.reward, step.terminated);
+                    memory.rewards[std::size_t(slot)] = Config::normalize_rewards
+                        ? reward_scaler.scale(e, step.reward, step.terminated, Config::gamma, Config::reward_clip)
+                        : step.reward;
                     memory.terminated[std::size_t(slot)] = step.terminated;
                     memory.truncated[std::size_t(slot)] = step.truncated && !step.terminated;
                     memory.bootstrap_values[std::size_t(slot)] = 0.0;
@@ -1291,7 +1309,6 @@ public:
                     recent_sum += episode_return[std::size_t(e)] - recent[r];
                     recent[r] = episode_return[std::size_t(e)];
                     episode_return[std::size_t(e)] = 0.0;
-                    discounted_return[std::size_t(e)] = 0.0;
                     obs[std::size_t(e)] = agent.prepare(envs[std::size_t(e)].reset(), true);
                 }
             }
@@ -1355,15 +1372,6 @@ private:
         bool diverged = false;
         const char* what = "";
     };
-
-    // Gymnasium's NormalizeReward: divide by the running std of the discounted return.
-    double scale_reward(int e, double reward, bool terminated) {
-        if (!Config::normalize_rewards) return reward;
-        double& g = discounted_return[std::size_t(e)];
-        g = g * Config::gamma * (terminated ? 0.0 : 1.0) + reward;
-        return_stats.update(&g);
-        return std::clamp(reward / std::sqrt(return_stats.var[0] + 1e-8), -Config::reward_clip, Config::reward_clip);
-    }
 
     // How much of the returns' variance the critic explains: 1 is perfect, 0 no better than a
     // constant, negative worse (CleanRL logs it).

@@ -87,6 +87,36 @@ TEST(Normalization, ObservationsAreNormalizedClippedAndFrozenAtEvaluation) {
     EXPECT_EQ(agent.obs_stats.count, stats_before.count);
 }
 
+// NormalizeReward: each reward divided by the running standard deviation of the discounted
+// return (reset only by a termination), computed here the slow way, from all returns so far.
+TEST(Normalization, RewardScalingMatchesGymnasiumsRule) {
+    constexpr double gamma = 0.9, clip = 10.0;
+    ppo::RewardScaler<2> scaler;
+    ppo::Rng rng(8);
+    std::array<double, 2> g{};
+    std::vector<double> returns;  // every discounted return seen so far, both environments
+    for (int t = 0; t < 300; ++t) {
+        for (int e = 0; e < 2; ++e) {
+            const double reward = rng.normal() * 3.0 - 1.0;
+            const bool terminated = rng.uniform() < 0.05;  // a time limit is not passed: it never resets G
+            g[std::size_t(e)] = g[std::size_t(e)] * gamma * (terminated ? 0.0 : 1.0) + reward;
+            returns.push_back(g[std::size_t(e)]);
+            const double prior = 1e-4, n = prior + double(returns.size());
+            double sum = 0;
+            for (double r : returns) sum += r;
+            const double mean = sum / n;
+            double m2 = prior * (1.0 + mean * mean);
+            for (double r : returns) m2 += (r - mean) * (r - mean);
+            const double expect = std::clamp(reward / std::sqrt(m2 / n + 1e-8), -clip, clip);
+            EXPECT_NEAR(scaler.scale(e, reward, terminated, gamma, clip), expect, 1e-10 * std::max(1.0, std::abs(expect)))
+                << "step " << t << " env " << e;
+        }
+    }
+    // A reward far beyond the returns seen so far is clipped.
+    ppo::RewardScaler<1> fresh;
+    EXPECT_EQ(fresh.scale(0, 1e6, false, gamma, clip), clip);
+}
+
 // ---- actions -----------------------------------------------------------------------------------------
 
 TEST(Actions, ScaledContinuousActionsAreClippedThenStretchedToTheBounds) {
