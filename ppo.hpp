@@ -96,9 +96,12 @@ struct Rng {
 //    so we build one sample's graph, backpropagate it (scaled by 1/batch) into the parameters,
 //    then rewind the tape to just after the parameters. Parameter gradients accumulate over the
 //    minibatch; the tape only ever holds one sample, so it is small and stays in cache.
-//  - A neuron b + sum_i w_i x_i would be 2n scalar nodes. One n-ary node, the dot product over two
-//    contiguous ranges of the tape, replaces them: a layer becomes `out` dot nodes whose forward
-//    and backward loops run over contiguous memory, which the compiler vectorizes.
+//  - A neuron act(b + sum_i w_i x_i) would be 2n + 1 scalar nodes: n products, n sums and the
+//    activation. One n-ary node replaces them: a dot product over two contiguous ranges of the
+//    tape (the weights, the previous layer's outputs), plus the bias and the activation. A layer
+//    becomes `out` nodes whose forward and backward loops run over contiguous memory, which the
+//    compiler vectorizes. Measured: CartPole's update went from 4.7 to 3.3 us per sample when the
+//    activation moved into the neuron node.
 //
 // Each op below is a pair: the forward function that makes the node, and right under it the
 // backward rule that Tape::backward applies to it.
@@ -142,8 +145,8 @@ public:
     double* grads() { return grad_.data(); }
     const double* values() const { return value_.data(); }
     const double* grads() const { return grad_.data(); }
-    double& value(int i) { return value_[std::size_t(i)]; }
-    double& grad(int i) { return grad_[std::size_t(i)]; }
+    double& value(int i) { return value_[i]; }
+    double& grad(int i) { return grad_[i]; }
     Var var(int i) { return Var{this, i}; }
 
     // Make a node: write its value, clear its gradient, remember its op and arguments.
@@ -155,14 +158,14 @@ public:
             std::abort();
         }
         const int i = size_++;
-        value_[std::size_t(i)] = v;
-        grad_[std::size_t(i)] = 0.0;
-        node_[std::size_t(i)] = Node{op, activation, a, b, c, count};
+        value_[i] = v;
+        grad_[i] = 0.0;
+        node_[i] = Node{op, activation, a, b, c, count};
         return Var{this, i};
     }
     Var constant(double v) { return push(Op::Leaf, v); }
 
-    // The parameters are the first `count` leaves; `rewind` comes back to this mark.
+    // Everything pushed before the mark (the parameters) stays; `rewind` comes back to it.
     void set_mark() { mark_ = size_; }
     void rewind() { size_ = mark_; }
     int mark() const { return mark_; }
@@ -216,11 +219,11 @@ inline double expm1_bounded(double t) {
     constexpr std::array<double, 14> inverse_factorial = [] {
         std::array<double, 14> c{};
         double f = 1.0;
-        for (int n = 0; n < 14; ++n) { c[std::size_t(n)] = 1.0 / f; f *= n + 1; }
+        for (int n = 0; n < 14; ++n) { c[n] = 1.0 / f; f *= n + 1; }
         return c;
     }();
     double series = inverse_factorial[13];  // Horner: (((c13 r + c12) r + ...) r + c1) r
-    for (int n = 12; n >= 1; --n) series = series * r + inverse_factorial[std::size_t(n)];
+    for (int n = 12; n >= 1; --n) series = series * r + inverse_factorial[n];
     const double e_r_minus_1 = series * r;
     std::uint64_t bits;
     std::memcpy(&bits, &shifted, sizeof bits);
@@ -381,10 +384,10 @@ inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
 inline void Tape::backward(Var root, double seed) {
     grad(root.index) += seed;
     for (int i = root.index; i >= mark_; --i) {
-        const Node& n = node_[std::size_t(i)];
-        const double g = grad_[std::size_t(i)];
+        const Node& n = node_[i];
+        const double g = grad_[i];
         if (g == 0.0) continue;  // nothing flows from here (an unused branch, a clipped ratio)
-        const double y = value_[std::size_t(i)];
+        const double y = value_[i];
         switch (n.op) {
             case Op::Leaf: break;
             case Op::Add: backward_add(*this, n, g); break;
@@ -548,12 +551,12 @@ struct Categorical {
             if (u < cumulative) { chosen = i; break; }
         }
         action[0] = chosen;
-        return log_p[std::size_t(chosen)];
+        return log_p[chosen];
     }
     static double log_prob(const double* logits, const double*, const double* action) {
         std::array<double, NumActions> log_p{};
         log_softmax(logits, log_p.data());
-        return log_p[std::size_t(int(action[0]))];
+        return log_p[int(action[0])];
     }
     static double entropy(const double* logits, const double*) {
         std::array<double, NumActions> log_p{};
@@ -635,8 +638,8 @@ struct Gaussian {
 // The tutorial's ActorCritic holds two networks that read the same state: the actor (the policy)
 // and the critic (the value V(s)). So does ours. Its parameters sit at the front of the tape in
 // the order [actor | policy's own (log_std) | critic], the order of the reference vectors.
-// The tutorial's forward(x) returns (probs, value); ours has the same on plain arrays (`act`,
-// `value`) and, for the loss, on the tape.
+// The tutorial's forward(x) returns (probs, value); ours has the same on plain arrays
+// (`actor_outputs`, `value`) and, for the loss, on the tape (each network's forward, section 9).
 
 template <class PolicyT, class ActorNet, class CriticNet>
 struct ActorCritic {
@@ -864,12 +867,13 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
         // The value term. Clipped, the new value may move at most `clip` from the old one before
         // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
         const Var value = tape.var(Model::Critic::forward(tape, Model::critic_offset, obs));
-        Var v_loss = 0.5 * square(value - batch.returns[row]);
+        Var squared_error = square(value - batch.returns[row]);
         if (settings.clip_value_loss) {
             const double old_value = batch.old_values[row];
             const Var clipped = clamp(value - old_value, -clip, clip) + old_value;
-            v_loss = 0.5 * max(square(value - batch.returns[row]), square(clipped - batch.returns[row]));
+            squared_error = max(squared_error, square(clipped - batch.returns[row]));
         }
+        const Var v_loss = 0.5 * squared_error;
 
         const Var loss = pg_loss - settings.entropy_coef * entropy + settings.value_coef * v_loss;
         tape.backward(loss, weight);
@@ -921,10 +925,10 @@ struct Adam {
         const double correction1 = 1.0 - std::pow(beta1, double(t));
         const double correction2_sqrt = std::sqrt(1.0 - std::pow(beta2, double(t)));
         for (int i = 0; i < NumParams; ++i) {
-            m[std::size_t(i)] = beta1 * m[std::size_t(i)] + (1.0 - beta1) * grads[i];
-            v[std::size_t(i)] = beta2 * v[std::size_t(i)] + (1.0 - beta2) * grads[i] * grads[i];
+            m[i] = beta1 * m[i] + (1.0 - beta1) * grads[i];
+            v[i] = beta2 * v[i] + (1.0 - beta2) * grads[i] * grads[i];
             const double lr = i < split ? lr_first : lr_second;
-            params[i] -= (lr / correction1) * m[std::size_t(i)] / (std::sqrt(v[std::size_t(i)]) / correction2_sqrt + eps);
+            params[i] -= (lr / correction1) * m[i] / (std::sqrt(v[i]) / correction2_sqrt + eps);
         }
     }
 };
@@ -966,7 +970,7 @@ struct CartPole {
 
     std::array<double, 4> observation() const {
         std::array<double, 4> obs{};
-        for (int i = 0; i < 4; ++i) obs[std::size_t(i)] = double(float(state[std::size_t(i)]));
+        for (int i = 0; i < 4; ++i) obs[i] = double(float(state[i]));
         return obs;
     }
     void set_state(const double* s) { std::copy(s, s + 4, state.begin()); }
@@ -978,7 +982,8 @@ struct CartPole {
         return observation();
     }
 
-    // `action` is 0 (push left) or 1 (push right); semi-implicit nothing: plain Euler, as Gymnasium.
+    // `action` is 0 (push left) or 1 (push right). Gymnasium's default integrator, explicit Euler:
+    // every variable moves by its rate at the start of the step.
     StepResult<4> step(const double* action) {
         const double x = state[0], x_dot = state[1], theta = state[2], theta_dot = state[3];
         const double force = action[0] > 0.5 ? force_mag : -force_mag;
@@ -1004,10 +1009,10 @@ struct CartPole {
         for (int k = 1; k <= 8; ++k) {  // the pole, 8 rows long; columns are about half a row high
             const int col = cart + int(std::lround(2.0 * k * std::sin(state[2])));
             const int row = base - int(std::lround(k * std::cos(state[2])));
-            if (row >= 0 && row < height && col >= 0 && col < width) rows[std::size_t(row)][std::size_t(col)] = 'o';
+            if (row >= 0 && row < height && col >= 0 && col < width) rows[row][col] = 'o';
         }
         for (int c = cart - 3; c <= cart + 3; ++c)
-            if (c >= 0 && c < width) rows[base][std::size_t(c)] = '#';
+            if (c >= 0 && c < width) rows[base][c] = '#';
         rows[height - 1] = std::string(width, '=');
         std::string out;
         for (const std::string& r : rows) out += r + "\n";
@@ -1070,7 +1075,7 @@ struct Pendulum {
         for (int k = 1; k <= 8; ++k) {
             const int col = cx + int(std::lround(2.0 * k * std::sin(state[0])));
             const int row = cy - int(std::lround(k * std::cos(state[0])));
-            rows[std::size_t(row)][std::size_t(col)] = (k == 8) ? 'O' : '.';
+            rows[row][col] = (k == 8) ? 'O' : '.';
         }
         rows[cy][cx] = '+';
         std::string out;
@@ -1091,7 +1096,8 @@ struct Pendulum {
 // a batch's statistics into the running ones; with a batch of one it is Welford's update.
 // Observations become (obs - mean) / sqrt(var + 1e-8), clipped. Rewards are divided by the running
 // standard deviation of the discounted return, which keeps value targets near unit scale.
-// The statistics are frozen at evaluation and saved in the checkpoint.
+// The observation statistics are frozen at evaluation and saved in the checkpoint; the reward
+// statistics matter only while training.
 
 template <int Dim>
 struct RunningMeanStd {
@@ -1102,10 +1108,10 @@ struct RunningMeanStd {
     void update(const double* x) {
         const double total = count + 1.0;
         for (int i = 0; i < Dim; ++i) {
-            const double delta = x[i] - mean[std::size_t(i)];
-            mean[std::size_t(i)] += delta / total;
+            const double delta = x[i] - mean[i];
+            mean[i] += delta / total;
             // M2 of the union = M2_a + M2_b + delta^2 * n_a * n_b / n, with M2_b = 0 for one sample.
-            var[std::size_t(i)] = (var[std::size_t(i)] * count + delta * delta * count / total) / total;
+            var[i] = (var[i] * count + delta * delta * count / total) / total;
         }
         count = total;
     }
@@ -1120,7 +1126,7 @@ struct RewardScaler {
     RunningMeanStd<1> return_stats;
 
     double scale(int env, double reward, bool terminated, double gamma, double clip) {
-        double& g = discounted_return[std::size_t(env)];
+        double& g = discounted_return[env];
         g = g * gamma * (terminated ? 0.0 : 1.0) + reward;
         return_stats.update(&g);
         return std::clamp(reward / std::sqrt(return_stats.var[0] + 1e-8), -clip, clip);
@@ -1205,8 +1211,8 @@ struct Agent {
         if (update && !stats_frozen) obs_stats.update(raw.data());
         std::array<double, obs_dim> out{};
         for (int i = 0; i < obs_dim; ++i) {
-            const double z = (raw[std::size_t(i)] - obs_stats.mean[std::size_t(i)]) / std::sqrt(obs_stats.var[std::size_t(i)] + 1e-8);
-            out[std::size_t(i)] = std::clamp(z, -Config::obs_clip, Config::obs_clip);
+            const double z = (raw[i] - obs_stats.mean[i]) / std::sqrt(obs_stats.var[i] + 1e-8);
+            out[i] = std::clamp(z, -Config::obs_clip, Config::obs_clip);
         }
         return out;
     }
@@ -1223,12 +1229,12 @@ std::array<double, Config::Model::action_size> env_action(const double* action) 
     std::array<double, Config::Model::action_size> out{};
     for (int j = 0; j < Config::Model::action_size; ++j) {
         if constexpr (Config::Model::Policy::discrete) {
-            out[std::size_t(j)] = action[j];
+            out[j] = action[j];
         } else if constexpr (Config::scale_actions) {
             const double unit = std::clamp(action[j], -1.0, 1.0);
-            out[std::size_t(j)] = Env::action_low + (unit + 1.0) * 0.5 * (Env::action_high - Env::action_low);
+            out[j] = Env::action_low + (unit + 1.0) * 0.5 * (Env::action_high - Env::action_low);
         } else {
-            out[std::size_t(j)] = std::clamp(action[j], Env::action_low, Env::action_high);
+            out[j] = std::clamp(action[j], Env::action_low, Env::action_high);
         }
     }
     return out;
@@ -1260,7 +1266,7 @@ public:
 
     explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
         adam.eps = Config::adam_eps;
-        for (int e = 0; e < N; ++e) obs[std::size_t(e)] = agent.prepare(envs[std::size_t(e)].reset(seed * 1000 + std::uint64_t(e)), true);
+        for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(seed * 1000 + std::uint64_t(e)), true);
     }
 
     TrainResult train(const TrainOptions& options) {
@@ -1283,47 +1289,47 @@ public:
             for (int t = 0; t < T; ++t) {
                 for (int e = 0; e < N; ++e) {
                     const int slot = memory.slot(e, t);
-                    double* action = &memory.actions[std::size_t(slot * action_size)];
-                    std::copy(obs[std::size_t(e)].begin(), obs[std::size_t(e)].end(), &memory.observations[std::size_t(slot * obs_dim)]);
-                    const ActionChoice choice = select_action(agent.model, obs[std::size_t(e)].data(), rng, action);
-                    memory.log_probs[std::size_t(slot)] = choice.log_prob;
-                    memory.values[std::size_t(slot)] = choice.value;
+                    double* action = &memory.actions[slot * action_size];
+                    std::copy(obs[e].begin(), obs[e].end(), &memory.observations[slot * obs_dim]);
+                    const ActionChoice choice = select_action(agent.model, obs[e].data(), rng, action);
+                    memory.log_probs[slot] = choice.log_prob;
+                    memory.values[slot] = choice.value;
 
                     const auto to_env = env_action<Config>(action);
-                    const StepResult<obs_dim> step = envs[std::size_t(e)].step(to_env.data());
-                    episode_return[std::size_t(e)] += step.reward;
-                    memory.rewards[std::size_t(slot)] = Config::normalize_rewards
+                    const StepResult<obs_dim> step = envs[e].step(to_env.data());
+                    episode_return[e] += step.reward;
+                    memory.rewards[slot] = Config::normalize_rewards
                         ? reward_scaler.scale(e, step.reward, step.terminated, Config::gamma, Config::reward_clip)
                         : step.reward;
-                    memory.terminated[std::size_t(slot)] = step.terminated;
-                    memory.truncated[std::size_t(slot)] = step.truncated && !step.terminated;
-                    memory.bootstrap_values[std::size_t(slot)] = 0.0;
-                    obs[std::size_t(e)] = agent.prepare(step.observation, true);
+                    memory.terminated[slot] = step.terminated;
+                    memory.truncated[slot] = step.truncated && !step.terminated;
+                    memory.bootstrap_values[slot] = 0.0;
+                    obs[e] = agent.prepare(step.observation, true);
                     if (!(step.terminated || step.truncated)) continue;
 
                     // The episode ended. A time limit bootstraps from the value of where it was cut.
-                    if (memory.truncated[std::size_t(slot)]) memory.bootstrap_values[std::size_t(slot)] = agent.model.value(obs[std::size_t(e)].data());
+                    if (memory.truncated[slot]) memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
                     ++result.episodes;
-                    result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[std::size_t(e)]});
+                    result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[e]});
                     const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
-                    recent_sum += episode_return[std::size_t(e)] - recent[r];
-                    recent[r] = episode_return[std::size_t(e)];
-                    episode_return[std::size_t(e)] = 0.0;
-                    obs[std::size_t(e)] = agent.prepare(envs[std::size_t(e)].reset(), true);
+                    recent_sum += episode_return[e] - recent[r];
+                    recent[r] = episode_return[e];
+                    episode_return[e] = 0.0;
+                    obs[e] = agent.prepare(envs[e].reset(), true);
                 }
             }
             result.env_steps += A::batch_size;
-            for (int e = 0; e < N; ++e) memory.last_values[std::size_t(e)] = agent.model.value(obs[std::size_t(e)].data());
+            for (int e = 0; e < N; ++e) memory.last_values[e] = agent.model.value(obs[e].data());
             result.rollout_seconds += seconds_since(rollout_start);
 
             // ---- advantages, then the update --------------------------------------------------
             const Clock::time_point update_start = Clock::now();
             for (int e = 0; e < N; ++e) {
                 const int s = memory.slot(e, 0);
-                compute_advantages(T, &memory.rewards[std::size_t(s)], &memory.values[std::size_t(s)], &memory.terminated[std::size_t(s)],
-                                   &memory.truncated[std::size_t(s)], &memory.bootstrap_values[std::size_t(s)],
-                                   memory.last_values[std::size_t(e)], Config::gamma, Config::gae_lambda,
-                                   &memory.advantages[std::size_t(s)], &memory.returns[std::size_t(s)]);
+                compute_advantages(T, &memory.rewards[s], &memory.values[s], &memory.terminated[s],
+                                   &memory.truncated[s], &memory.bootstrap_values[s],
+                                   memory.last_values[e], Config::gamma, Config::gae_lambda,
+                                   &memory.advantages[s], &memory.returns[s]);
             }
             const double frac = Config::anneal_lr ? 1.0 - double(update - 1) / num_updates : 1.0;
             std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
@@ -1378,15 +1384,15 @@ private:
     double explained_variance() const {
         double mean_r = 0, mean_d = 0;
         for (int i = 0; i < A::batch_size; ++i) {
-            mean_r += memory.returns[std::size_t(i)];
-            mean_d += memory.returns[std::size_t(i)] - memory.values[std::size_t(i)];
+            mean_r += memory.returns[i];
+            mean_d += memory.returns[i] - memory.values[i];
         }
         mean_r /= A::batch_size;
         mean_d /= A::batch_size;
         double var_r = 0, var_d = 0;
         for (int i = 0; i < A::batch_size; ++i) {
-            const double r = memory.returns[std::size_t(i)] - mean_r;
-            const double d = memory.returns[std::size_t(i)] - memory.values[std::size_t(i)] - mean_d;
+            const double r = memory.returns[i] - mean_r;
+            const double d = memory.returns[i] - memory.values[i] - mean_d;
             var_r += r * r;
             var_d += d * d;
         }
@@ -1398,11 +1404,11 @@ private:
         UpdateOutcome outcome;
         const LossSettings settings{Config::clip_range, Config::value_coef, Config::entropy_coef,
                                     Config::clip_value_loss, Config::normalize_advantages};
-        for (int i = 0; i < A::batch_size; ++i) indices[std::size_t(i)] = i;
+        for (int i = 0; i < A::batch_size; ++i) indices[i] = i;
         for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
-            for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[std::size_t(i)], indices[std::size_t(rng.below(i + 1))]);
+            for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
             for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
-                const Minibatch batch{A::minibatch_size, &indices[std::size_t(start)], memory.observations.data(),
+                const Minibatch batch{A::minibatch_size, &indices[start], memory.observations.data(),
                                       memory.actions.data(), memory.log_probs.data(), memory.advantages.data(),
                                       memory.returns.data(), memory.values.data()};
                 outcome.stats = loss_and_gradients(agent.model, batch, settings);
