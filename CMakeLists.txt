@@ -36,6 +36,13 @@ endif()
 add_dependencies(ppo_tests ppo_cartpole)
 
 include(GoogleTest)
-# PRE_TEST: the test list is read when ctest runs, so PPO_EXTRA_VECTORS set at that moment
-# adds its files' test cases.
+# The test binary decides at start-up which vector files are test cases (tests/vectors/, and the
+# folder PPO_EXTRA_VECTORS names), so the list of tests must be read afresh at every ctest run.
+# PRE_TEST discovery reads it when ctest runs, but caches it until the binary changes: this
+# script, run by ctest before the discovery's own, forgets that cache.
+set(PPO_FORGET_TEST_LIST "${CMAKE_CURRENT_BINARY_DIR}/forget_test_list.cmake")
+file(WRITE "${PPO_FORGET_TEST_LIST}"
+  "file(GLOB cached \"${CMAKE_CURRENT_BINARY_DIR}/ppo_tests*_tests.cmake\")\n"
+  "if(cached)\n  file(REMOVE \${cached})\nendif()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${PPO_FORGET_TEST_LIST}")
 gtest_discover_tests(ppo_tests DISCOVERY_MODE PRE_TEST)

@@ -13,9 +13,9 @@ struct CartPoleConfig {
 
     // ---- the actor-critic: two networks that read the 4 numbers of the observation -------------
     // The tutorial's ActorCritic: one hidden layer of 128 relu units each. Measured against
-    // CleanRL's 64-64 tanh (make bench, seeds 1-5): it solves in fewer seconds (0.44 s vs 1.67 s
-    // median) because a forward pass is 6x fewer multiplies and relu costs nothing. To try
-    // CleanRL's, set the activation to Tanh and the widths to 64, 64.
+    // CleanRL's 64-64 tanh (make bench, seeds 1-5): it solves in fewer seconds (0.29 s vs 0.47 s
+    // median) though in more steps (20,480 vs 15,360): a forward pass is 6x fewer multiplies and
+    // relu costs nothing. To try CleanRL's, set the activation to Tanh and the widths to 64, 64.
     static constexpr auto activation = ppo::Activation::Relu;
     using Actor = ppo::Mlp<4, 2, activation, 128>;   // observation -> 2 logits
     using Critic = ppo::Mlp<4, 1, activation, 128>;  // observation -> V(s)
@@ -50,7 +50,8 @@ struct CartPoleConfig {
     static constexpr bool scale_actions = false;            // unused: the policy is categorical
     static constexpr bool normalize_observations = false;   // CartPole's numbers are already small
     static constexpr bool normalize_rewards = false;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
+    static constexpr double obs_clip = 10.0;                // bound of a normalized observation
+    static constexpr double reward_clip = 10.0;             // bound of a scaled reward
 
     // ---- stopping and logging ------------------------------------------------------------------
     static constexpr bool early_stop = true;           // stop once a periodic evaluation solves it

@@ -52,7 +52,8 @@ struct PendulumConfig {
     // ---- normalization -----------------------------------------------------------------------------
     static constexpr bool normalize_observations = true;  // running mean/std, frozen at evaluation
     static constexpr bool normalize_rewards = false;      // divide by the std of the discounted return
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
+    static constexpr double obs_clip = 10.0;              // bound of a normalized observation
+    static constexpr double reward_clip = 10.0;           // bound of a scaled reward
 
     // ---- stopping and logging ----------------------------------------------------------------------
     static constexpr bool early_stop = true;             // stop once an evaluation is past -200

@@ -29,6 +29,7 @@ printf '%s\n' "${lines[@]}" | awk '
     printf "\n%s over %d seeds (medians; wall times vary on a shared machine):\n", env, n
     printf "  rollout:  %.3f us per environment step (acting, stepping, storing)\n", median(step_us, n)
     printf "  update:   %.3f us per sample through the loss, its gradient and Adam\n", median(sample_us, n)
-    printf "  training: %.2f s and %d environment steps (median), until solved or the budget ran out\n", median(secs, n), median(steps, n)
+    m = median(steps, n)  # an even number of seeds can give a half
+    printf "  training: %.2f s and " (m == int(m) ? "%d" : "%.1f") " environment steps (median), until solved or the budget ran out\n", median(secs, n), m
     printf "  final evaluation: %d of %d seeds solved; mean return median %.1f, mean %.1f\n", solved, n, median(ret, n), ret_sum / n
   }'

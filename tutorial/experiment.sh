@@ -23,9 +23,13 @@ trap 'rm -rf "$work"' EXIT
 cp "$here/$program" "$work/program.cpp"
 for change in ${changes[@]+"${changes[@]}"}; do
   name=${change%%=*}; value=${change#*=}
-  # Only inside the first config struct: from its `struct` line to the first line that is `};`.
-  if ! grep -Eq "static constexpr [a-z: ]+ $name = " "$work/program.cpp"; then
-    echo "experiment.sh: no constant '$name' in $program" >&2; exit 2
+  # Only inside the first config struct: from the top to the first line that is `};`.
+  line=$(sed -n '0,/^};/p' "$work/program.cpp" | grep -E "static constexpr [a-z: ]+ $name = " || true)
+  if [ -z "$line" ]; then
+    echo "experiment.sh: no constant '$name' in the first configuration of $program" >&2; exit 2
+  fi
+  if echo "$line" | grep -Eq ', *[a-z_]+ = '; then
+    echo "experiment.sh: '$name' shares its line with another constant in $program; edit it there" >&2; exit 2
   fi
   sed -E -i "0,/^};/ s/(static constexpr [a-z: ]+ $name = )[^;]*;/\1$value;/" "$work/program.cpp"
 done
