@@ -35,6 +35,21 @@ if(TARGET ppo_pendulum)
 endif()
 add_dependencies(ppo_tests ppo_cartpole)
 
+# A configuration that cannot work must fail to compile, with a message that says why.
+set(PPO_BAD_CONFIGS
+  "1|the minibatches must divide the batch"
+  "2|the clip range must lie in \\(0, 1\\)"
+  "3|the networks' input size must be the environment's observation size")
+foreach(bad IN LISTS PPO_BAD_CONFIGS)
+  string(REPLACE "|" ";" parts "${bad}")
+  list(GET parts 0 number)
+  list(GET parts 1 message)
+  add_test(NAME StaticAssert.BadConfig${number}
+    COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -DBAD_CASE=${number}
+            -I${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/bad_config.cpp)
+  set_tests_properties(StaticAssert.BadConfig${number} PROPERTIES PASS_REGULAR_EXPRESSION "${message}")
+endforeach()
+
 include(GoogleTest)
 # The test binary decides at start-up which vector files are test cases (tests/vectors/, and the
 # folder PPO_EXTRA_VECTORS names), so the list of tests must be read afresh at every ctest run.
