@@ -16,7 +16,7 @@ struct CartPoleConfig {
     // CleanRL's 64-64 tanh (make bench, seeds 1-5): it solves in fewer seconds (0.29 s vs 0.47 s
     // median) though in more steps (20,480 vs 15,360): a forward pass is 6x fewer multiplies and
     // relu costs nothing. To try CleanRL's, set the activation to Tanh and the widths to 64, 64.
-    static constexpr auto activation = ppo::Activation::Relu;
+    static constexpr auto activation = ppo::Activation::Relu;  // after each hidden layer
     using Actor = ppo::Mlp<4, 2, activation, 128>;   // observation -> 2 logits
     using Critic = ppo::Mlp<4, 1, activation, 128>;  // observation -> V(s)
     using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
@@ -45,11 +45,11 @@ struct CartPoleConfig {
 
     // ---- initialization and normalization ------------------------------------------------------
     static constexpr double actor_last_layer_scale = 1.0;   // 1: PyTorch's default init throughout
-    static constexpr double critic_last_layer_scale = 1.0;
+    static constexpr double critic_last_layer_scale = 1.0;  // the same for the critic's last layer
     static constexpr double initial_log_std = 0.0;          // unused: the policy is categorical
     static constexpr bool scale_actions = false;            // unused: the policy is categorical
     static constexpr bool normalize_observations = false;   // CartPole's numbers are already small
-    static constexpr bool normalize_rewards = false;
+    static constexpr bool normalize_rewards = false;        // rewards are all 1: nothing to scale
     static constexpr double obs_clip = 10.0;                // bound of a normalized observation
     static constexpr double reward_clip = 10.0;             // bound of a scaled reward
 

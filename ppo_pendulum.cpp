@@ -26,7 +26,7 @@ struct PendulumConfig {
     static constexpr bool scale_actions = true;               // act in [-1, 1], stretched to [-2, 2]
     static constexpr double initial_log_std = 0.0;            // std 1 at first, on [-1, 1]
     static constexpr double actor_last_layer_scale = 1.0;     // 1: PyTorch's default init
-    static constexpr double critic_last_layer_scale = 1.0;
+    static constexpr double critic_last_layer_scale = 1.0;    // the same for the critic's last layer
 
     // ---- the rollout -------------------------------------------------------------------------------
     static constexpr long long total_steps = 1000000;  // budget; early stop ends far sooner
@@ -41,12 +41,12 @@ struct PendulumConfig {
     static constexpr double clip_range = 0.2;            // epsilon: how far the ratio may move
     static constexpr double entropy_coef = 0.0;          // the Gaussian's std explores on its own
     static constexpr double value_coef = 0.5;            // weight of the critic's loss
-    static constexpr bool clip_value_loss = false;
+    static constexpr bool clip_value_loss = false;       // RLtools does not clip the value loss
     static constexpr bool normalize_advantages = true;   // per minibatch
     static constexpr double max_grad_norm = 0.0;         // 0: no gradient clipping
     static constexpr double learning_rate_actor = 1e-3;  // separate rates, the tutorial's practice:
     static constexpr double learning_rate_critic = 3e-3; // a faster critic (measured: 49k steps vs 61k)
-    static constexpr bool anneal_lr = false;
+    static constexpr bool anneal_lr = false;             // early stop ends training, not a schedule
     static constexpr double adam_eps = 1e-8;             // PyTorch's default
     static constexpr double target_kl = 0.0;             // 0: no early stop on KL
 
@@ -60,7 +60,7 @@ struct PendulumConfig {
     static constexpr bool early_stop = true;             // stop once an evaluation is past -200
     static constexpr int eval_every_updates = 1;         // deterministic check after every update
     static constexpr int periodic_eval_episodes = 100;   // as many as the final evaluation
-    static constexpr int log_every_episodes = 100;
+    static constexpr int log_every_episodes = 100;       // a progress line every 100 episodes
 };
 
 // RLtools' PPO Pendulum example (src/rl/environments/pendulum/ppo/cpu/training.cpp, its MEDIUM
