@@ -650,6 +650,19 @@ TEST_F(Cli, ShortRunPrintsOneReproducibleResultLine) {
     EXPECT_GE(without_timings(line).size(), 8u);  // env, seed, env_steps, updates, solved, eval_*
 }
 
+// What `make run` does: the program with its default constants and seed solves CartPole-v1,
+// stopping early, well within its budget.
+TEST_F(Cli, TheDefaultsSolveCartPole) {
+    const Outcome o = run("--quiet");
+    ASSERT_EQ(o.status, 0) << o.err;
+    std::map<std::string, std::string> kv;
+    for (const auto& [k, v] : tokens_of(o.out)) kv[k] = v;
+    EXPECT_EQ(kv["solved"], "1") << o.out;
+    EXPECT_GE(std::atof(kv["eval_mean"].c_str()), 475.0) << o.out;
+    EXPECT_EQ(kv["eval_episodes"], "100");
+    EXPECT_LT(std::atoll(kv["env_steps"].c_str()), 500000) << "it should stop early, not use the whole budget";
+}
+
 TEST_F(Cli, SaveThenLoadGivesTheSameEvaluation) {
     const std::string ckpt = path("agent.ckpt");
     const Outcome saved = run(std::string(kShortRun) + " --save " + quoted(ckpt));
