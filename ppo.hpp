@@ -1523,6 +1523,27 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
     out.insert(out.end(), p, p + sizeof(T) * count);
 }
 
+// Every file the programs write (checkpoint, CSV, SVG) goes through here: written to PATH.tmp, then
+// renamed over PATH. Returns an empty string on success, else what went wrong.
+inline std::string write_file(const std::string& path, const void* data, std::size_t size) {
+    const std::string temporary = path + ".tmp";
+    {
+        std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
+        if (!file) return "cannot write " + temporary;
+        file.write(static_cast<const char*>(data), std::streamsize(size));
+        file.flush();
+        if (!file) { std::remove(temporary.c_str()); return "writing " + temporary + " failed"; }
+    }
+    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        std::remove(temporary.c_str());
+        return "cannot rename " + temporary + " to " + path;
+    }
+    return "";
+}
+inline std::string write_file(const std::string& path, const std::string& text) {
+    return write_file(path, text.data(), text.size());
+}
+
 // Returns an empty string on success, else what went wrong.
 template <class Config>
 std::string save_agent(const Agent<Config>& agent, const std::string& path) {
@@ -1540,20 +1561,7 @@ std::string save_agent(const Agent<Config>& agent, const std::string& path) {
     append_bytes(bytes, &agent.obs_stats.count, 1);
     const std::uint64_t checksum = fnv1a(bytes.data(), bytes.size());
     append_bytes(bytes, &checksum, 1);
-
-    const std::string temporary = path + ".tmp";
-    {
-        std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-        if (!file) return "cannot write " + temporary;
-        file.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-        file.flush();
-        if (!file) { std::remove(temporary.c_str()); return "writing " + temporary + " failed"; }
-    }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-        std::remove(temporary.c_str());
-        return "cannot rename " + temporary + " to " + path;
-    }
-    return "";
+    return write_file(path, bytes.data(), bytes.size());
 }
 
 // Loads into `agent` only if every check passes; on failure the agent is untouched.
@@ -1618,12 +1626,14 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
 // threshold dashed, against environment steps. Training episodes sample their actions, so they
 // score below the evaluations, which take the most likely action.
 
-inline std::string write_csv(const std::vector<CurvePoint>& curve, const std::string& path) {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return "cannot write " + path;
-    std::fprintf(f, "env_steps,episode,return\n");
-    for (const CurvePoint& p : curve) std::fprintf(f, "%lld,%d,%.17g\n", p.env_steps, p.episode, p.episode_return);
-    return std::fclose(f) == 0 ? "" : "writing " + path + " failed";
+inline std::string csv_text(const std::vector<CurvePoint>& curve) {
+    std::string s = "env_steps,episode,return\n";
+    char line[96];
+    for (const CurvePoint& p : curve) {
+        std::snprintf(line, sizeof line, "%lld,%d,%.17g\n", p.env_steps, p.episode, p.episode_return);
+        s += line;
+    }
+    return s;
 }
 
 // A round step for about `target` ticks across `span`: 1, 2 or 5 times a power of ten.
@@ -1701,13 +1711,6 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
                   "<text x=\"%g\" y=\"%.1f\" fill=\"#777\" text-anchor=\"end\">solved: %g</text>\n",
                   left, top - 12, left + 260, top - 12, width - right - 4, sy(threshold) - 4, threshold);
     return s + buf + "</svg>\n";
-}
-
-inline std::string write_text_file(const std::string& text, const std::string& path) {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return "cannot write " + path;
-    std::fputs(text.c_str(), f);
-    return std::fclose(f) == 0 ? "" : "writing " + path + " failed";
 }
 
 // =================================================================================================
@@ -1816,10 +1819,10 @@ int run(const Options& options) {
     auto report = [](const std::string& error) { if (!error.empty()) std::fprintf(stderr, "error: %s\n", error.c_str()); return error.empty(); };
     bool ok = true;
     if (!options.save_path.empty()) ok = report(save_agent(*agent, options.save_path)) && ok;
-    if (!options.csv_path.empty()) ok = report(write_csv(result.curve, options.csv_path)) && ok;
+    if (!options.csv_path.empty()) ok = report(write_file(options.csv_path, csv_text(result.curve))) && ok;
     if (!options.plot_path.empty())
-        ok = report(write_text_file(svg_plot(result, Env::solved_return, std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)),
-                                    options.plot_path)) && ok;
+        ok = report(write_file(options.plot_path, svg_plot(result, Env::solved_return,
+                                                           std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;
 
     // Fresh episodes: seeds that training and the periodic evaluations never used.
     const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, 1000000007ULL * (options.seed + 1), options.render);
