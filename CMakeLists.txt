@@ -13,6 +13,8 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # FP exceptions are never trapped here; saying so lets g++ vectorize the loops of activate() in
 # ppo.hpp (comparisons inside a loop).
 add_compile_options(-fno-trapping-math)
+# The same numbers on every machine: never fuse a multiply and an add into one rounding (FMA).
+add_compile_options(-ffp-contract=off)
 
 add_executable(ppo_cartpole ppo_cartpole.cpp)
 if(EXISTS ${CMAKE_SOURCE_DIR}/ppo_pendulum.cpp)

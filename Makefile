@@ -7,6 +7,9 @@
 # make clean
 CXX      ?= g++
 CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -Wall -Wextra -Wpedantic
+# What the results' sameness needs, whatever CXXFLAGS a user gives: never fuse a multiply and an
+# add into one rounding (FMA), which compilers do or not depending on the CPU and the flags.
+PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
 .PHONY: all run run-pendulum test bench bench-pendulum figures clean
@@ -14,13 +17,13 @@ SEEDS    ?= 1 2 3 4 5
 all: ppo_cartpole ppo_pendulum
 
 ppo_cartpole: ppo_cartpole.cpp ppo.hpp
-	$(CXX) $(CXXFLAGS) -o $@ ppo_cartpole.cpp
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_cartpole.cpp
 
 run: ppo_cartpole
 	./ppo_cartpole
 
 ppo_pendulum: ppo_pendulum.cpp ppo.hpp
-	$(CXX) $(CXXFLAGS) -o $@ ppo_pendulum.cpp
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_pendulum.cpp
 
 run-pendulum: ppo_pendulum
 	./ppo_pendulum

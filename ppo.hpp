@@ -5,7 +5,8 @@
 //
 //   PyTorch tutorial                         this file
 //   ---------------------------------------  ------------------------------------------------
-//   torch's autograd, nn.Linear, Adam        1. random numbers   2. autograd   3. networks
+//   torch.manual_seed, torch's math          1. the same numbers everywhere
+//   torch's autograd, nn.Linear, Adam        2. autograd   3. networks
 //   Categorical (and "use a Gaussian")       4. policies
 //   class ActorCritic                        5. the actor-critic
 //   class PPOMemory                          6. the memory buffer
@@ -23,6 +24,13 @@
 // Everything is double precision, so the tests can compare against PyTorch's float64 numbers to
 // about 1e-9. Sizes are template parameters, so every array has a size known at compile time and
 // nothing is allocated on the heap while training.
+//
+// The same seed gives the same run, to the last bit, on every compiler, flag set and CPU. That
+// takes three rules, kept throughout: every sum is added in an order written in the source (never
+// one that depends on the vector width); a multiply and an add are never fused into one rounding
+// (FMA), which compilers do or not depending on flags, so build with -ffp-contract=off (the
+// Makefile and CMakeLists.txt always add it); and no C library function whose last bit varies
+// between machines feeds training or the physics: section 1 has our own exp, log, sin, cos, tanh.
 #pragma once
 
 #include <algorithm>
@@ -34,12 +42,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
+#include <limits>
 #include <memory>
-#include <string>
 #include <thread>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -49,11 +55,178 @@ namespace ppo {
 constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C++
 
 // =================================================================================================
-// 1. Random numbers
+// 1. The same numbers everywhere: random numbers and the math functions
 // =================================================================================================
 // The tutorial seeds torch, numpy and the environment. We have one small generator of our own
 // (splitmix64) instead of <random>'s distributions, because the standard leaves their algorithms
 // to each library: with our own, the same seed gives the same run on every compiler.
+//
+// The math functions are ours for the same reason. std::exp and friends are correct to about one
+// unit in the last place (ulp), but which bit they round to is the library's choice: glibc picks
+// an FMA-compiled variant at run time on CPUs that have FMA, and other libraries round otherwise.
+// A difference in one last bit of one step grows until two machines train different agents. These
+// use only +, -, *, / and exact bit operations, so they round the same everywhere; the tests check
+// each against the correctly rounded value and against std:: (tests/autograd_test.cpp).
+
+namespace portable {
+
+inline double from_bits(std::uint64_t bits) { double d; std::memcpy(&d, &bits, sizeof d); return d; }
+inline std::uint64_t to_bits(double d) { std::uint64_t bits; std::memcpy(&bits, &d, sizeof bits); return bits; }
+// 2^k for k in [-1022, 1023], written straight into the exponent bits.
+inline double two_to(std::int64_t k) { return from_bits(std::uint64_t(k + 1023) << 52); }
+// Adding and subtracting 1.5 * 2^52 rounds any |x| < 2^51 to the nearest integer.
+inline double round_to_integer(double x) { return (x + 0x1.8p52) - 0x1.8p52; }
+
+constexpr double ln2_hi = 0x1.62e42fee00000p-1;  // ln 2 = ln2_hi + ln2_lo; ln2_hi has 32 bits,
+constexpr double ln2_lo = 0x1.a39ef35793c76p-33; // so k * ln2_hi is exact for |k| < 2^21
+
+// e^r - 1 - r for |r| <= ln2/2: the Taylor series r^2/2! + ... + r^13/13! (the first term left
+// out is under 5e-18 relative). Kept apart from r so that callers add the small part last.
+inline double expm1_tail(double r) {
+    constexpr std::array<double, 14> inverse_factorial = [] {
+        std::array<double, 14> c{};
+        double f = 1.0;
+        for (int n = 0; n < 14; ++n) { c[n] = 1.0 / f; f *= n + 1; }
+        return c;
+    }();
+    double series = inverse_factorial[13];  // Horner: ((c13 r + c12) r + ... + c2) r^2
+    for (int n = 12; n >= 2; --n) series = series * r + inverse_factorial[n];
+    return (r * r) * series;
+}
+
+// e^x. Write x = k ln2 + r with k an integer and |r| <= ln2/2; then e^x = 2^k e^r.
+inline double exp(double x) {
+    if (x != x) return x;                        // NaN
+    if (x > 709.782712893384) return HUGE_VAL;   // beyond the largest double
+    if (x < -745.1332191019412) return 0.0;      // below the smallest
+    const double k = round_to_integer(x * 1.4426950408889634);  // x / ln2
+    const double r = (x - k * ln2_hi) - k * ln2_lo;              // in two steps: k ln2 loses no bits
+    const double e_r = 1.0 + (r + expm1_tail(r));
+    const std::int64_t half = std::int64_t(k) / 2;  // 2^k in two factors, so each is a normal double
+    return (e_r * two_to(half)) * two_to(std::int64_t(k) - half);
+}
+
+// e^t - 1 for |t| <= 40, branch-free so that a loop of them vectorizes (tanh, below).
+// e^t - 1 = (2^k - 1) + 2^k r + 2^k (e^r - 1 - r), added in that order: the first two are nearly
+// exact, and the small third part is added last.
+inline double expm1_bounded(double t) {
+    const double k = round_to_integer(t * 1.4426950408889634);
+    const double r = (t - k * ln2_hi) - k * ln2_lo;
+    const double two_k = two_to(std::int64_t(k));
+    return ((two_k - 1.0) + two_k * r) + two_k * expm1_tail(r);
+}
+
+// tanh(x), odd, so computed for a = |x| and given x's sign. Below a = 0.55 its Taylor series
+// a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from tanh' = 1 - tanh^2). Above, from
+// m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit. Both branches are
+// plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing).
+inline double tanh(double x) {
+    constexpr int terms = 20;
+    constexpr std::array<double, terms> series = [] {
+        std::array<double, terms> c{};  // tanh a = sum c[n] a^(2n+1)
+        c[0] = 1.0;
+        for (int n = 1; n < terms; ++n) {
+            double s = 0.0;
+            for (int k = 0; k < n; ++k) s += c[k] * c[n - 1 - k];
+            c[n] = -s / (2 * n + 1);
+        }
+        return c;
+    }();
+    double a = std::fabs(x);
+    a = a > 20.0 ? 20.0 : a;  // a NaN stays NaN
+    const double z = a * a;
+    double p = series[terms - 1];
+    for (int n = terms - 2; n >= 1; --n) p = p * z + series[n];
+    const double small = a + a * z * p;
+    const double m = expm1_bounded(2.0 * a);
+    const double large = m / (m + 2.0);
+    return std::copysign(a < 0.55 ? small : large, x);
+}
+
+// log(x). Write x = 2^e m with m in [sqrt(1/2), sqrt(2)) and f = m - 1. With s = f / (2 + f),
+// log(1 + f) = 2 atanh(s) = 2s + (2/3) s^3 + (2/5) s^5 + ..., and |s| < 0.172, so ten terms
+// suffice. It is summed as f - (f^2/2 - s (f^2/2 + R)), R = (2/3) s^2 + (2/5) s^4 + ..., which
+// keeps the big part f exact and rounds only the small ones.
+inline double log(double x) {
+    if (x != x || x < 0.0) return std::numeric_limits<double>::quiet_NaN();
+    if (x == 0.0) return -HUGE_VAL;
+    if (x == HUGE_VAL) return x;
+    int e = 0;
+    if (x < 0x1p-1022) { x *= 0x1p54; e = -54; }  // a subnormal: make it normal first
+    const std::uint64_t bits = to_bits(x);
+    e += int(bits >> 52) - 1023;
+    double m = from_bits((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL);  // in [1, 2)
+    if (m > 1.4142135623730951) { m *= 0.5; e += 1; }
+    const double f = m - 1.0, s = f / (2.0 + f), s2 = s * s;
+    double R = 2.0 / 19.0;
+    for (int n = 8; n >= 1; --n) R = R * s2 + 2.0 / (2 * n + 1);
+    R *= s2;
+    const double half_f2 = 0.5 * f * f, k = double(e);
+    return k * ln2_hi - ((half_f2 - (s * (half_f2 + R) + k * ln2_lo)) - f);
+}
+
+// sin and cos. Write x = k pi/2 + y with |y| <= pi/4; then sin x is one of +-sin y, +-cos y,
+// chosen by k mod 4. y must be exact to the last bit even when x is close to a multiple of pi/2,
+// so pi/2 is used in three pieces (33 + 33 + 53 bits) and y is kept as hi + lo. Exact for
+// |x| < 2^20 (about a million radians), which any angle here is; beyond, still the same on every
+// machine, only less accurate.
+struct ReducedAngle {
+    double hi, lo;  // y = hi + lo, |y| <= pi/4
+    int quadrant;   // k mod 4
+};
+inline ReducedAngle reduce_angle(double x) {
+    constexpr double two_over_pi = 0x1.45f306dc9c883p-1;
+    constexpr double pio2_1 = 0x1.921fb544p+0;             // the first 33 bits of pi/2
+    constexpr double pio2_2 = 0x1.0b4611a6p-34;            // the next 33
+    constexpr double pio2_3 = 0x1.3198a2e037073p-69;       // the next 53
+    const double k = round_to_integer(x * two_over_pi);
+    const double r1 = x - k * pio2_1;                      // exact: k * pio2_1 has <= 53 bits
+    const double w = k * pio2_2;                           // exact likewise
+    const double r2 = r1 - w;
+    const double w_lo = k * pio2_3 - ((r1 - r2) - w);      // what r2 lost, and the last piece
+    const double hi = r2 - w_lo;
+    return {hi, (r2 - hi) - w_lo, int(std::int64_t(k) & 3)};
+}
+// sin(y + lo) for |y| <= pi/4: y - y^3/3! + ... - y^15/15! + y^17/17!, plus lo * cos y.
+inline double sin_reduced(double y, double lo) {
+    constexpr std::array<double, 8> c{-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
+                                      1.0 / 6227020800, -1.0 / 1307674368000, 1.0 / 355687428096000};
+    const double z = y * y;
+    double p = c[7];
+    for (int n = 6; n >= 0; --n) p = p * z + c[n];
+    return y + (z * y * p + lo * (1.0 - 0.5 * z));
+}
+// cos(y + lo) for |y| <= pi/4: 1 - y^2/2! + ... + y^16/16!, minus lo * sin y. 1 - y^2/2 is
+// rounded once and its rounding error added back, so the result keeps every bit.
+inline double cos_reduced(double y, double lo) {
+    constexpr std::array<double, 7> c{1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600,
+                                      -1.0 / 87178291200, 1.0 / 20922789888000};
+    const double z = y * y;
+    double p = c[6];
+    for (int n = 5; n >= 0; --n) p = p * z + c[n];
+    const double half_z = 0.5 * z, w = 1.0 - half_z;
+    return w + (((1.0 - w) - half_z) + (z * z * p - y * lo));
+}
+inline double sin(double x) {
+    const ReducedAngle r = reduce_angle(x);
+    switch (r.quadrant) {
+        case 0: return sin_reduced(r.hi, r.lo);
+        case 1: return cos_reduced(r.hi, r.lo);
+        case 2: return -sin_reduced(r.hi, r.lo);
+        default: return -cos_reduced(r.hi, r.lo);
+    }
+}
+inline double cos(double x) {
+    const ReducedAngle r = reduce_angle(x);
+    switch (r.quadrant) {
+        case 0: return cos_reduced(r.hi, r.lo);
+        case 1: return -sin_reduced(r.hi, r.lo);
+        case 2: return -cos_reduced(r.hi, r.lo);
+        default: return sin_reduced(r.hi, r.lo);
+    }
+}
+
+}  // namespace portable
 
 struct Rng {
     std::uint64_t state;
@@ -70,8 +243,8 @@ struct Rng {
     double uniform(double low, double high) { return low + (high - low) * uniform(); }
     // Box-Muller; 1 - uniform() lies in (0, 1], so the logarithm is finite.
     double normal() {
-        const double radius = std::sqrt(-2.0 * std::log(1.0 - uniform()));
-        return radius * std::cos(2.0 * pi * uniform());
+        const double radius = std::sqrt(-2.0 * portable::log(1.0 - uniform()));
+        return radius * portable::cos(2.0 * pi * uniform());
     }
     int below(int n) { return int(next() % std::uint64_t(n)); }
 };
@@ -80,49 +253,49 @@ struct Rng {
 // 2. Autograd: a scalar tape
 // =================================================================================================
 // PyTorch gave the tutorial `loss.backward()`. Here is the same idea at its smallest, micrograd's:
-// every number the loss is built from is a node that remembers which op made it and from what;
-// backward walks the nodes in reverse and applies each op's chain rule.
+// every number the loss is built from is a node that remembers what made it and from what;
+// backward walks the nodes in reverse and applies each one's chain rule.
 //
-// micrograd keeps each node on the heap with a closure for its backward rule. That is clear but
-// slow: an allocation per number and an indirect call per rule. We keep the idea and change the
-// storage, for speed:
+// micrograd keeps each node on the heap with a closure for its backward rule. We keep the idea and
+// change the storage, for speed:
 //
 //  - All nodes live in one tape allocated once: arrays of values, gradients and node records,
 //    indexed by position. Making a node is writing at the end of the arrays; there is no heap
-//    allocation, no shared_ptr and no std::function anywhere in a training step.
+//    allocation, no shared_ptr and no std::function anywhere in a training step. A node's record
+//    holds its backward rule as a plain function pointer: micrograd's `_backward`, without a closure.
 //  - Nodes are created in order, so the tape is already topologically sorted: backward is a single
 //    loop from the last node down to the first, no graph search.
 //  - The network parameters are the first nodes of the tape. PPO's loss is a mean over samples,
 //    so we build one sample's graph, backpropagate it (scaled by 1/batch) into the parameters,
-//    then rewind the tape to just after the parameters. Parameter gradients accumulate over the
-//    minibatch; the tape only ever holds one sample, so it is small and stays in cache.
-//  - A neuron act(b + sum_i w_i x_i) would be 2n + 1 scalar nodes: n products, n sums and the
-//    activation. One n-ary node replaces them: a dot product over two contiguous ranges of the
-//    tape (the weights, the previous layer's outputs), plus the bias and the activation. A layer
-//    becomes `out` nodes whose forward and backward loops run over contiguous memory, which the
-//    compiler vectorizes. Measured: CartPole's update went from 4.7 to 3.3 us per sample when the
-//    activation moved into the neuron node.
+//    then rewind the tape to just after the parameters. The tape only ever holds one sample, so
+//    it is small and stays in cache.
 //
-// Each op below is a pair: the forward function that makes the node, and right under it the
-// backward rule that Tape::backward applies to it.
+// 2.1 is the tape itself, 2.2 the ops (each forward with its backward rule right under it), and
+// 2.3 the one op that does nearly all the arithmetic, a whole layer of neurons, made fast.
 
-// The activation a neuron applies after its dot product (see the Dot op below).
-enum class Activation : std::uint8_t { Identity, Relu, Tanh };
-
-enum class Op : std::uint8_t {
-    Leaf, Add, Sub, Mul, Div, Neg, Exp, Log, Tanh, Relu, Square, Max, Min, Clamp, Dot, LogSumExp
-};
-
-// One node's record: which op made it and from which nodes. `a`, `b`, `c` are tape indices;
-// Dot and LogSumExp use `a`, `b` as the starts of ranges of `count` nodes; Dot also records the
-// activation its neuron applies.
-struct Node {
-    Op op;
-    Activation activation;
-    std::int32_t a, b, c, count;
-};
+// ---- 2.1 Nodes, the tape and backward ------------------------------------------------------------
 
 class Tape;
+struct Node;
+
+// A backward rule. `g` is d loss / d (this node) and `y` this node's value; the rule adds
+// g * d(this node) / d(input) to the gradient of each of its inputs. Every op's rule has this one
+// signature, so the tape can call any of them.
+using BackwardRule = void (*)(Tape& tape, const Node& node, double g, double y);
+
+// The activation a neuron or a layer applies after its sum (2.2, 2.3).
+enum class Activation : std::uint8_t { Identity, Relu, Tanh };
+
+// One node's record: its backward rule and which nodes it was made from.
+struct Node {
+    BackwardRule backward = nullptr;  // none: a leaf (a parameter, an input, a constant)
+    std::int32_t a = -1, b = -1, c = -1;  // the tape indices of its inputs (each op says which)
+    std::int32_t count = 0;           // dot, logsumexp: the length of their input ranges; layer: inputs
+    std::int32_t span = 1;            // consecutive nodes the record covers (a layer: its outputs)
+    std::int32_t slot = -1;           // layer: where it keeps this sample's rows in a minibatch (2.3)
+    Activation activation = Activation::Identity;  // dot, layer: applied after the sum
+    bool input_gradient = true;       // layer: false when its inputs need none (the observation)
+};
 
 // A handle to a node: the tape it lives on and its index. It is what a torch.Tensor of one
 // element is to PyTorch, and it is passed by value.
@@ -131,6 +304,52 @@ struct Var {
     std::int32_t index;
     double value() const;
     double grad() const;
+};
+
+// Doubles that start at a 64-byte boundary: a cache line, and the widest vector register, so
+// that no vector load straddles two cache lines (measured: that alone made a 64 x 64 layer's
+// forward 2.5 times slower). `grow` keeps the values and makes the new ones zero.
+class AlignedDoubles {
+public:
+    AlignedDoubles() = default;
+    explicit AlignedDoubles(std::size_t n) { grow(n); }
+    AlignedDoubles(const AlignedDoubles& other) { *this = other; }
+    AlignedDoubles& operator=(const AlignedDoubles& other) {
+        if (this != &other) {
+            data_.reset();
+            size_ = 0;
+            grow(other.size_);
+            if (size_ > 0) std::copy(other.data(), other.data() + size_, data());
+        }
+        return *this;
+    }
+    AlignedDoubles(AlignedDoubles&&) = default;
+    AlignedDoubles& operator=(AlignedDoubles&&) = default;
+    void grow(std::size_t n) {
+        if (n <= size_) return;
+        double* fresh = static_cast<double*>(::operator new[](n * sizeof(double), std::align_val_t(64)));
+        std::fill(fresh, fresh + n, 0.0);
+        if (size_ > 0) std::copy(data_.get(), data_.get() + size_, fresh);
+        data_.reset(fresh);
+        size_ = n;
+    }
+    double* data() { return data_.get(); }
+    const double* data() const { return data_.get(); }
+    std::size_t size() const { return size_; }
+
+private:
+    struct Free { void operator()(double* p) const { ::operator delete[](p, std::align_val_t(64)); } };
+    std::unique_ptr<double[], Free> data_;
+    std::size_t size_ = 0;
+};
+
+// What a layer keeps of each sample of a minibatch: its inputs and the gradient at its sums, one
+// row per sample, so that its weight gradient is one matrix product at the end (2.3).
+struct LayerRows {
+    int weights = 0, inputs = 0, outputs = 0;
+    void (*sum_weight_gradient)(const LayerRows& rows, int count, double* grad_weights) = nullptr;
+    AlignedDoubles x;   // [sample][inputs]
+    AlignedDoubles dz;  // [sample][outputs]
 };
 
 class Tape {
@@ -145,50 +364,242 @@ public:
     double* grads() { return grad_.data(); }
     const double* values() const { return value_.data(); }
     const double* grads() const { return grad_.data(); }
-    double& value(int i) { return value_[i]; }
-    double& grad(int i) { return grad_[i]; }
+    double& value(int i) { return value_.data()[i]; }
+    double& grad(int i) { return grad_.data()[i]; }
     Var var(int i) { return Var{this, i}; }
 
-    // Make a node: write its value, clear its gradient, remember its op and arguments.
-    Var push(Op op, double v, int a = -1, int b = -1, int c = -1, int count = 0,
-             Activation activation = Activation::Identity) {
-        if (size_ >= capacity_) {
-            std::fprintf(stderr, "ppo: tape capacity %d exceeded (a graph is bigger than its count)\n",
-                         capacity_);
+    // Make `n` consecutive nodes; returns the first. The caller writes their values and records.
+    int reserve(int n) {
+        if (size_ + n > capacity_) {
+            std::fprintf(stderr, "ppo: tape capacity %d exceeded (a graph is bigger than its count)\n", capacity_);
             std::abort();
         }
-        const int i = size_++;
-        value_[i] = v;
-        grad_[i] = 0.0;
-        node_[i] = Node{op, activation, a, b, c, count};
+        const int first = size_;
+        size_ += n;
+        return first;
+    }
+    Node& record(int i) { return node_[i]; }
+    // Make one node: its record and its value. Its gradient is cleared later, by backward.
+    Var push(const Node& record, double v) {
+        const int i = reserve(1);
+        node_[i] = record;
+        value(i) = v;
         return Var{this, i};
     }
-    Var constant(double v) { return push(Op::Leaf, v); }
+    Var constant(double v) { return push(Node{}, v); }
 
     // Everything pushed before the mark (the parameters) stays; `rewind` comes back to it.
     void set_mark() { mark_ = size_; }
-    void rewind() { size_ = mark_; }
+    void rewind() { size_ = mark_; layers_made_ = 0; }
     int mark() const { return mark_; }
 
     void backward(Var root, double seed = 1.0);
+
+    // A minibatch of `samples` graphs, one after the other: begin_sample(k) rewinds for sample k,
+    // and each layer keeps its rows (2.3) until end_minibatch adds up their weight gradients. The
+    // first minibatch allocates the rows; later ones of no greater size reuse them.
+    void begin_minibatch(int samples) { samples_ = samples; }
+    void begin_sample(int k) { rewind(); sample_ = k; }
+    void end_minibatch() {
+        for (const LayerRows& rows : rows_) rows.sum_weight_gradient(rows, samples_, grads() + rows.weights);
+        samples_ = 0;
+        rewind();
+    }
+    void abandon_minibatch() { samples_ = 0; rewind(); }
+    // The rows of the next layer of this sample, or -1 outside a minibatch.
+    int layer_slot(int weights, int inputs, int outputs, void (*sum)(const LayerRows&, int, double*)) {
+        if (samples_ == 0) return -1;
+        const int slot = layers_made_++;
+        if (slot == int(rows_.size())) rows_.push_back(LayerRows{weights, inputs, outputs, sum, {}, {}});
+        LayerRows& rows = rows_[std::size_t(slot)];
+        if (rows.weights != weights || rows.inputs != inputs || rows.outputs != outputs) {
+            std::fprintf(stderr, "ppo: every sample of a minibatch must make the same layers in the same order\n");
+            std::abort();
+        }
+        rows.x.grow(std::size_t(samples_) * std::size_t(inputs));
+        rows.dz.grow(std::size_t(samples_) * std::size_t(outputs));
+        return slot;
+    }
+    double* layer_x(int slot) { LayerRows& r = rows_[std::size_t(slot)]; return r.x.data() + sample_ * r.inputs; }
+    double* layer_dz(int slot) { LayerRows& r = rows_[std::size_t(slot)]; return r.dz.data() + sample_ * r.outputs; }
 
 private:
     int capacity_;
     int size_ = 0;
     int mark_ = 0;
-    std::vector<double> value_, grad_;
+    AlignedDoubles value_, grad_;
     std::vector<Node> node_;
+    std::vector<LayerRows> rows_;
+    int samples_ = 0, sample_ = 0, layers_made_ = 0;
 };
 
 inline double Var::value() const { return tape->value(index); }
 inline double Var::grad() const { return tape->grad(index); }
 
-// dot(w, x, n): the sum of n products, in eight separate partial sums. Without -ffast-math a
-// compiler may not reorder a floating-point sum, so one running sum cannot be vectorized; and one
-// 4-wide vector of partial sums still waits on its own previous add (an FMA takes ~4 cycles).
-// Eight partial sums are two independent 4-wide chains. Measured here (g++ -O3 -march=native) on
-// a 64-long dot: 34 ns with one sum, 11 ns with four, 9 ns with eight, 10 ns with sixteen. The
-// order of the adds is written out, so the result is the same at any optimization level.
+// Backpropagate from `root`: clear the gradients of this sample's nodes (everything after the
+// mark; the parameters' gradients before it accumulate), seed the root's, then apply every node's
+// rule from the last node made down to the mark. Nodes made after the root get no gradient, so
+// their rules add nothing. A layer's record covers all its outputs: one step of the loop.
+inline void Tape::backward(Var root, double seed) {
+    std::fill(grads() + mark_, grads() + size_, 0.0);
+    grad(root.index) += seed;
+    for (int i = size_ - 1; i >= mark_; i -= node_[std::size_t(i)].span) {
+        const Node& n = node_[std::size_t(i)];
+        if (n.backward == nullptr) continue;  // a leaf
+        if (n.span == 1 && grad(i) == 0.0) continue;  // nothing flows from here (an unused branch, a clipped ratio)
+        n.backward(*this, n, grad(i), value(i));
+    }
+}
+
+// ---- 2.2 The ops: each forward (which makes the node) and, under it, its backward rule ------------
+
+// y = a + b;  dy/da = 1, dy/db = 1
+inline void backward_add(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) += g; }
+inline Var operator+(Var a, Var b) { return a.tape->push({backward_add, a.index, b.index}, a.value() + b.value()); }
+
+// y = a - b;  dy/da = 1, dy/db = -1
+inline void backward_sub(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) -= g; }
+inline Var operator-(Var a, Var b) { return a.tape->push({backward_sub, a.index, b.index}, a.value() - b.value()); }
+
+// y = a * b;  dy/da = b, dy/db = a
+inline void backward_mul(Tape& t, const Node& n, double g, double) {
+    t.grad(n.a) += g * t.value(n.b);
+    t.grad(n.b) += g * t.value(n.a);
+}
+inline Var operator*(Var a, Var b) { return a.tape->push({backward_mul, a.index, b.index}, a.value() * b.value()); }
+
+// y = a / b;  dy/da = 1/b, dy/db = -a/b^2
+inline void backward_div(Tape& t, const Node& n, double g, double) {
+    const double b = t.value(n.b);
+    t.grad(n.a) += g / b;
+    t.grad(n.b) -= g * t.value(n.a) / (b * b);
+}
+inline Var operator/(Var a, Var b) { return a.tape->push({backward_div, a.index, b.index}, a.value() / b.value()); }
+
+// y = -a;  dy/da = -1
+inline void backward_neg(Tape& t, const Node& n, double g, double) { t.grad(n.a) -= g; }
+inline Var operator-(Var a) { return a.tape->push({backward_neg, a.index}, -a.value()); }
+
+// y = exp(a);  dy/da = exp(a) = y
+inline void backward_exp(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * y; }
+inline Var exp(Var a) { return a.tape->push({backward_exp, a.index}, portable::exp(a.value())); }
+
+// y = log(a);  dy/da = 1/a
+inline void backward_log(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g / t.value(n.a); }
+inline Var log(Var a) { return a.tape->push({backward_log, a.index}, portable::log(a.value())); }
+
+// y = tanh(a);  dy/da = 1 - y^2
+inline void backward_tanh(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); }
+inline Var tanh(Var a) { return a.tape->push({backward_tanh, a.index}, portable::tanh(a.value())); }
+
+// y = max(a, 0);  dy/da = 1 where a > 0, else 0 (PyTorch's choice at a = 0)
+inline void backward_relu(Tape& t, const Node& n, double g, double y) { if (y > 0.0) t.grad(n.a) += g; }
+inline Var relu(Var a) { return a.tape->push({backward_relu, a.index}, a.value() > 0.0 ? a.value() : 0.0); }
+
+// y = a^2;  dy/da = 2a
+inline void backward_square(Tape& t, const Node& n, double g, double) { t.grad(n.a) += 2.0 * g * t.value(n.a); }
+inline Var square(Var a) { return a.tape->push({backward_square, a.index}, a.value() * a.value()); }
+
+// y = max(a, b) and min(a, b): the gradient goes to the chosen input. On a tie PyTorch's
+// torch.max/torch.min split it in half, and so do we, so that gradients match theirs exactly.
+inline void backward_chosen(Tape& t, const Node& n, double g, double y) {
+    const double a = t.value(n.a), b = t.value(n.b);
+    if (a == b) { t.grad(n.a) += 0.5 * g; t.grad(n.b) += 0.5 * g; return; }
+    t.grad(y == a ? n.a : n.b) += g;
+}
+inline Var max(Var a, Var b) { return a.tape->push({backward_chosen, a.index, b.index}, std::max(a.value(), b.value())); }
+inline Var min(Var a, Var b) { return a.tape->push({backward_chosen, a.index, b.index}, std::min(a.value(), b.value())); }
+
+// y = clamp(a, low, high);  dy/da = 1 where low <= a <= high (inclusive, as torch.clamp), else 0.
+// The bounds are constants, kept as leaf nodes so the node record stays three indices.
+inline void backward_clamp(Tape& t, const Node& n, double g, double) {
+    const double a = t.value(n.a);
+    if (a >= t.value(n.b) && a <= t.value(n.c)) t.grad(n.a) += g;
+}
+inline Var clamp(Var a, double low, double high) {
+    Tape& t = *a.tape;
+    const Var lo = t.constant(low), hi = t.constant(high);
+    return t.push({backward_clamp, a.index, lo.index, hi.index}, std::min(std::max(a.value(), low), high));
+}
+
+// The activations, applied in place over n values, and their slopes in terms of the output y
+// (which is what the tape keeps): relu' = 1 where y > 0 (PyTorch's choice at 0), tanh' = 1 - y^2.
+// g++ vectorizes these loops only when told that floating-point exceptions are not trapped
+// (-fno-trapping-math, in the Makefile and CMakeLists.txt); without it they run one value at a time,
+// to the same result.
+inline void activate(Activation activation, double* v, int n) {
+    if (activation == Activation::Relu)
+        for (int i = 0; i < n; ++i) v[i] = v[i] > 0.0 ? v[i] : 0.0;
+    else if (activation == Activation::Tanh)
+        for (int i = 0; i < n; ++i) v[i] = portable::tanh(v[i]);
+}
+inline double activation_slope(Activation activation, double y) {
+    switch (activation) {
+        case Activation::Relu: return y > 0.0 ? 1.0 : 0.0;
+        case Activation::Tanh: return 1.0 - y * y;
+        default: return 1.0;
+    }
+}
+
+// The neuron: y = act(bias + w[0] x[0] + ... + w[n-1] x[n-1]), where w and x are `count`
+// consecutive nodes starting at `w`, `x` (bias < 0: none). With z the sum and act' = dy/dz:
+// dy/dw[i] = act' x[i], dy/dx[i] = act' w[i], dy/dbias = act'. One node instead of the 2n + 1
+// that products and sums would make. This is the plain version of 2.3's layer, which the tests
+// compare it with; the categorical policy also uses it, for the entropy's sum.
+inline void backward_dot(Tape& t, const Node& n, double g, double y) {
+    g *= activation_slope(n.activation, y);
+    for (int i = 0; i < n.count; ++i) t.grad(n.a + i) += g * t.value(n.b + i);
+    for (int i = 0; i < n.count; ++i) t.grad(n.b + i) += g * t.value(n.a + i);
+    if (n.c >= 0) t.grad(n.c) += g;
+}
+inline Var dot(Tape& t, int w, int x, int count, int bias = -1, Activation activation = Activation::Identity) {
+    double v = bias >= 0 ? t.value(bias) : 0.0;
+    for (int i = 0; i < count; ++i) v += t.value(w + i) * t.value(x + i);
+    activate(activation, &v, 1);
+    return t.push({backward_dot, w, x, bias, count, 1, -1, activation}, v);
+}
+
+// y = log(sum_i exp(x[i])) over `count` consecutive nodes, computed as m + log(sum exp(x - m))
+// with m = max x so that no exp overflows.  dy/dx[i] = exp(x[i] - y), the softmax.
+inline void backward_logsumexp(Tape& t, const Node& n, double g, double y) {
+    for (int i = 0; i < n.count; ++i) t.grad(n.a + i) += g * portable::exp(t.value(n.a + i) - y);
+}
+inline Var logsumexp(Tape& t, int x, int count) {
+    const double* v = &t.value(x);
+    const double m = *std::max_element(v, v + count);
+    double sum = 0.0;
+    for (int i = 0; i < count; ++i) sum += portable::exp(v[i] - m);
+    return t.push({backward_logsumexp, x, -1, -1, count}, m + portable::log(sum));
+}
+
+// Mixed with plain numbers: the number becomes a constant leaf.
+inline Var operator+(Var a, double b) { return a + a.tape->constant(b); }
+inline Var operator-(Var a, double b) { return a - a.tape->constant(b); }
+inline Var operator-(double a, Var b) { return b.tape->constant(a) - b; }
+inline Var operator*(double a, Var b) { return b.tape->constant(a) * b; }
+inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
+
+// ---- 2.3 The fast op: a whole layer of neurons as one record --------------------------------------
+// A layer z = b + W x, y = act(z), with `In` inputs and `Out` outputs, does nearly all of PPO's
+// arithmetic. Built of Out neurons (2.2) it would be correct and slow. The layer op keeps what the
+// tape teaches, each output is a node with its value and gradient, and changes how the work is
+// done:
+//  - one record for the layer, at its last output, so backward takes one step for all of it;
+//  - the weights are stored W[in][out] (PyTorch's nn.Linear stores W[out][in]), so the outputs are
+//    consecutive in memory and computed side by side in the CPU's vector lanes;
+//  - no gradient for inputs that need none (the observation, an input to no parameter);
+//  - inside a minibatch, the weight gradient is not added sample by sample (a read and a write of
+//    all of W per sample): each sample's inputs x and sum gradients dz are kept as rows, and
+//    end_minibatch adds dW = sum over samples of x dz^T as one matrix product (llm.c's
+//    matmul_backward), whose running sums stay in registers.
+// Every sum is added in an order fixed by the source and the layer's sizes, never by the vector
+// width, so the results are the same bits on every machine (see the top of the file).
+
+// dot(w, x, n): the sum of n products, in eight separate partial sums. One running sum cannot be
+// vectorized (a compiler may not reorder a floating-point sum), and one vector of partial sums
+// still waits on its own previous add; eight are two independent 4-wide chains, or one 8-wide.
+// Measured here on a 64-long dot: 34 ns with one sum, 11 ns with four, 9 ns with eight. The
+// order of the adds is written out, so the result does not depend on how it is vectorized.
 inline double dot(const double* w, const double* x, int n) {
     double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
     const int whole = n - n % 8;
@@ -202,211 +613,176 @@ inline double dot(const double* w, const double* x, int n) {
     return ((a0 + b0) + (a2 + b2)) + ((a1 + b1) + (a3 + b3));
 }
 
-// e^t - 1 for |t| <= 40, in plain arithmetic. std::exp is a library call, which the compiler
-// cannot vectorize; this it can, so a whole layer's activations go four at a time. Write t =
-// k ln2 + r with k an integer and |r| <= ln2/2. Then e^t - 1 = 2^k (e^r - 1) + (2^k - 1): e^r - 1 is
-// its Taylor series r + r^2/2! + ... + r^13/13! (the first term left out is under 5e-18 relative),
-// and 2^k is written straight into the exponent bits of a double. Adding 1.5 * 2^52 rounds t / ln2
-// to the integer k and leaves k in the low bits. Computing e^t - 1 rather than e^t keeps full
-// relative precision near t = 0, where tanh needs it.
-inline double expm1_bounded(double t) {
-    constexpr double log2e = 1.4426950408889634;
-    constexpr double ln2_hi = 0.6931471803691238, ln2_lo = 1.9082149292705877e-10;  // ln2 = hi + lo
-    constexpr double shifter = 0x1.8p52;
-    const double shifted = t * log2e + shifter;
-    const double k = shifted - shifter;
-    const double r = (t - k * ln2_hi) - k * ln2_lo;  // in two steps, so k ln2 loses no bits
-    constexpr std::array<double, 14> inverse_factorial = [] {
-        std::array<double, 14> c{};
-        double f = 1.0;
-        for (int n = 0; n < 14; ++n) { c[n] = 1.0 / f; f *= n + 1; }
-        return c;
-    }();
-    double series = inverse_factorial[13];  // Horner: (((c13 r + c12) r + ...) r + c1) r
-    for (int n = 12; n >= 1; --n) series = series * r + inverse_factorial[n];
-    const double e_r_minus_1 = series * r;
-    std::uint64_t bits;
-    std::memcpy(&bits, &shifted, sizeof bits);
-    const std::uint64_t two_to_k_bits = (bits + 1023) << 52;  // the biased exponent k + 1023
-    double two_to_k;
-    std::memcpy(&two_to_k, &two_to_k_bits, sizeof two_to_k);
-    return two_to_k * e_r_minus_1 + (two_to_k - 1.0);
-}
-
-// tanh(x) = m / (m + 2) with m = e^{2x} - 1, exact in real arithmetic; in double within 5e-16 of
-// std::tanh, relative (tests/autograd_test.cpp checks it). Beyond |x| = 20 tanh is +-1 to the last
-// bit, so 2x is clamped to [-40, 40] (a NaN stays NaN). On the machine the README names, std::tanh
-// took 17 ns a call; in a layer's loop, four at a time, this takes about 1 ns.
-inline double tanh_value(double x) {
-    double t = 2.0 * x;
-    t = t < -40.0 ? -40.0 : t;
-    t = t > 40.0 ? 40.0 : t;
-    const double m = expm1_bounded(t);
-    return m / (m + 2.0);
-}
-
-// A layer's activation, applied in place over its n contiguous outputs, and its derivative written
-// in terms of the output y, which is what the tape keeps. g++ vectorizes these loops only when told
-// that floating-point exceptions are not trapped (-fno-trapping-math, in the Makefile and
-// CMakeLists.txt); without it they run one value at a time. (Vector code may fuse multiply-adds
-// where scalar code does not, so the two builds can differ in the last bit; each is repeatable.)
-inline void activate(Activation activation, double* v, int n) {
-    if (activation == Activation::Relu)
-        for (int i = 0; i < n; ++i) v[i] = v[i] > 0.0 ? v[i] : 0.0;
-    else if (activation == Activation::Tanh)
-        for (int i = 0; i < n; ++i) v[i] = tanh_value(v[i]);
-}
-inline double activation_slope(Activation activation, double y) {
-    switch (activation) {
-        case Activation::Relu: return y > 0.0 ? 1.0 : 0.0;  // PyTorch's choice at 0
-        case Activation::Tanh: return 1.0 - y * y;
-        default: return 1.0;
+// The plain layer forward, for reference (the tests compare the fast one with it):
+// z[o] = b[o] + sum_i W[i][o] x[i], one running sum per output.
+inline void layer_forward_plain(const double* w, const double* b, const double* x, int in, int out, double* z) {
+    for (int o = 0; o < out; ++o) {
+        double s = b[o];
+        for (int i = 0; i < in; ++i) s += w[i * out + o] * x[i];
+        z[o] = s;
     }
 }
 
-// ---- forward rules (make the node) and backward rules (d output / d inputs) -------------------
-// In each backward rule, `g` is d loss / d (this node), `y` this node's value, and the rule adds
-// g * d y / d input to each input's gradient.
+// How many doubles one vector register holds on the CPU compiled for. It sets how many sums the
+// kernels below work on at once (enough to keep the CPU's adders busy), never the order in which
+// any one sum is added, so it changes the speed and not one bit of a result.
+#if defined(__AVX512F__)
+constexpr int vector_lanes = 8;
+#elif defined(__AVX__)
+constexpr int vector_lanes = 4;
+#else
+constexpr int vector_lanes = 2;
+#endif
 
-// y = a + b;  dy/da = 1, dy/db = 1
-inline Var operator+(Var a, Var b) { return a.tape->push(Op::Add, a.value() + b.value(), a.index, b.index); }
-inline void backward_add(Tape& t, const Node& n, double g) { t.grad(n.a) += g; t.grad(n.b) += g; }
-
-// y = a - b;  dy/da = 1, dy/db = -1
-inline Var operator-(Var a, Var b) { return a.tape->push(Op::Sub, a.value() - b.value(), a.index, b.index); }
-inline void backward_sub(Tape& t, const Node& n, double g) { t.grad(n.a) += g; t.grad(n.b) -= g; }
-
-// y = a * b;  dy/da = b, dy/db = a
-inline Var operator*(Var a, Var b) { return a.tape->push(Op::Mul, a.value() * b.value(), a.index, b.index); }
-inline void backward_mul(Tape& t, const Node& n, double g) {
-    t.grad(n.a) += g * t.value(n.b);
-    t.grad(n.b) += g * t.value(n.a);
+// The fast layer forward. A wide layer (8 outputs or more) splits each output's sum in two, the
+// even and the odd inputs, and works on a block of outputs at once: 2 x 4 vectors of sums stay in
+// registers while the inputs stream past, eight independent chains of adds (one chain would wait
+// on its own previous add at every step). A narrow layer (the logits, the value) has too few
+// outputs to fill the lanes, so each output's sum is split into P = 8/Out partial sums over
+// interleaved inputs. Either way the partial sums are added pairwise at the end, then the bias.
+template <int Block>
+void layer_forward_block(const double* w, const double* b, const double* x, int in, int out, double* z) {
+    double even[Block] = {}, odd[Block] = {};
+    int i = 0;
+    for (; i + 1 < in; i += 2)
+        for (int k = 0; k < Block; ++k) {
+            even[k] += w[i * out + k] * x[i];
+            odd[k] += w[(i + 1) * out + k] * x[i + 1];
+        }
+    if (i < in)
+        for (int k = 0; k < Block; ++k) even[k] += w[i * out + k] * x[i];
+    for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
+}
+template <int In, int Out>
+void layer_forward(const double* w, const double* b, const double* x, double* z) {
+    if constexpr (Out >= 8) {
+        constexpr int block = 4 * vector_lanes, whole = Out - Out % block;
+        for (int o = 0; o < whole; o += block) layer_forward_block<block>(w + o, b + o, x, In, Out, z + o);
+        if constexpr (Out % block != 0) layer_forward_block<Out % block>(w + whole, b + whole, x, In, Out, z + whole);
+    } else {
+        constexpr int P = 8 / Out, whole = In - In % P;
+        double sum[P][Out] = {};
+        for (int i = 0; i < whole; i += P)
+            for (int p = 0; p < P; ++p)
+                for (int o = 0; o < Out; ++o) sum[p][o] += w[(i + p) * Out + o] * x[i + p];
+        for (int i = whole; i < In; ++i)
+            for (int o = 0; o < Out; ++o) sum[0][o] += w[i * Out + o] * x[i];
+        for (int half = P / 2; half >= 1; half /= 2)  // pairwise: (s0 + s1) + (s2 + s3), ...
+            for (int p = 0; p < half; ++p)
+                for (int o = 0; o < Out; ++o) sum[p][o] = sum[2 * p][o] + sum[2 * p + 1][o];
+        for (int o = 0; o < Out; ++o) z[o] = b[o] + sum[0][o];
+    }
 }
 
-// y = a / b;  dy/da = 1/b, dy/db = -a/b^2
-inline Var operator/(Var a, Var b) { return a.tape->push(Op::Div, a.value() / b.value(), a.index, b.index); }
-inline void backward_div(Tape& t, const Node& n, double g) {
-    const double b = t.value(n.b);
-    t.grad(n.a) += g / b;
-    t.grad(n.b) -= g * t.value(n.a) / (b * b);
+// The weight gradient of one sample, plain: dW[i][o] += x[i] dz[o] (a rank-1 update of all of W).
+inline void add_outer_product(double* grad_w, const double* x, const double* dz, int in, int out) {
+    for (int i = 0; i < in; ++i)
+        for (int o = 0; o < out; ++o) grad_w[i * out + o] += x[i] * dz[o];
 }
 
-// y = -a;  dy/da = -1
-inline Var operator-(Var a) { return a.tape->push(Op::Neg, -a.value(), a.index); }
-inline void backward_neg(Tape& t, const Node& n, double g) { t.grad(n.a) -= g; }
-
-// y = exp(a);  dy/da = exp(a) = y
-inline Var exp(Var a) { return a.tape->push(Op::Exp, std::exp(a.value()), a.index); }
-inline void backward_exp(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * y; }
-
-// y = log(a);  dy/da = 1/a
-inline Var log(Var a) { return a.tape->push(Op::Log, std::log(a.value()), a.index); }
-inline void backward_log(Tape& t, const Node& n, double g) { t.grad(n.a) += g / t.value(n.a); }
-
-// y = tanh(a);  dy/da = 1 - y^2
-inline Var tanh(Var a) { return a.tape->push(Op::Tanh, tanh_value(a.value()), a.index); }
-inline void backward_tanh(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); }
-
-// y = max(a, 0);  dy/da = 1 where a > 0, else 0 (PyTorch's choice at a = 0)
-inline Var relu(Var a) { return a.tape->push(Op::Relu, a.value() > 0.0 ? a.value() : 0.0, a.index); }
-inline void backward_relu(Tape& t, const Node& n, double g, double y) { if (y > 0.0) t.grad(n.a) += g; }
-
-// y = a^2;  dy/da = 2a
-inline Var square(Var a) { return a.tape->push(Op::Square, a.value() * a.value(), a.index); }
-inline void backward_square(Tape& t, const Node& n, double g) { t.grad(n.a) += 2.0 * g * t.value(n.a); }
-
-// y = max(a, b) and min(a, b): the gradient goes to the chosen input. On a tie PyTorch's
-// torch.max/torch.min split it in half, and so do we, so that gradients match theirs exactly.
-inline Var max(Var a, Var b) { return a.tape->push(Op::Max, std::max(a.value(), b.value()), a.index, b.index); }
-inline Var min(Var a, Var b) { return a.tape->push(Op::Min, std::min(a.value(), b.value()), a.index, b.index); }
-inline void backward_max_min(Tape& t, const Node& n, double g, bool is_max) {
-    const double a = t.value(n.a), b = t.value(n.b);
-    if (a == b) { t.grad(n.a) += 0.5 * g; t.grad(n.b) += 0.5 * g; return; }
-    const bool a_chosen = is_max ? a > b : a < b;
-    t.grad(a_chosen ? n.a : n.b) += g;
-}
-
-// y = clamp(a, low, high);  dy/da = 1 where low <= a <= high (inclusive, as torch.clamp), else 0.
-// The bounds are constants, kept as leaf nodes so the node record stays three indices.
-inline Var clamp(Var a, double low, double high) {
-    Tape& t = *a.tape;
-    const Var lo = t.constant(low), hi = t.constant(high);
-    return t.push(Op::Clamp, std::min(std::max(a.value(), low), high), a.index, lo.index, hi.index);
-}
-inline void backward_clamp(Tape& t, const Node& n, double g) {
-    const double a = t.value(n.a);
-    if (a >= t.value(n.b) && a <= t.value(n.c)) t.grad(n.a) += g;
-}
-
-// The neuron: y = act(bias + sum_i w[i] x[i]), where w and x are `count` consecutive nodes starting
-// at `w`, `x` (bias < 0: none; act: Identity, Relu or Tanh). With z = bias + w.x and act' = dy/dz:
-// dy/dw[i] = act' x[i], dy/dx[i] = act' w[i], dy/dbias = act'. Carrying the activation in the node
-// keeps a hidden layer of n neurons to n nodes rather than 2n.
-inline Var dot(Tape& t, int w, int x, int count, int bias = -1, Activation activation = Activation::Identity) {
-    double v = (bias >= 0 ? t.value(bias) : 0.0) + dot(&t.value(w), &t.value(x), count);
-    activate(activation, &v, 1);
-    return t.push(Op::Dot, v, w, x, bias, count, activation);
-}
-inline void backward_dot(Tape& t, const Node& n, double g, double y) {
-    g *= activation_slope(n.activation, y);
-    if (g == 0.0) return;  // a relu that was off
-    double* grad_w = &t.grad(n.a);
-    double* grad_x = &t.grad(n.b);
-    const double* w = &t.value(n.a);
-    const double* x = &t.value(n.b);
-    for (int i = 0; i < n.count; ++i) grad_w[i] += g * x[i];
-    for (int i = 0; i < n.count; ++i) grad_x[i] += g * w[i];
-    if (n.c >= 0) t.grad(n.c) += g;
-}
-
-// y = log(sum_i exp(x[i])) over `count` consecutive nodes, computed as m + log(sum exp(x - m))
-// with m = max x so that no exp overflows.  dy/dx[i] = exp(x[i] - y), the softmax.
-inline Var logsumexp(Tape& t, int x, int count) {
-    const double* v = &t.value(x);
-    const double m = *std::max_element(v, v + count);
-    double sum = 0.0;
-    for (int i = 0; i < count; ++i) sum += std::exp(v[i] - m);
-    return t.push(Op::LogSumExp, m + std::log(sum), x, -1, -1, count);
-}
-inline void backward_logsumexp(Tape& t, const Node& n, double g, double y) {
-    for (int i = 0; i < n.count; ++i) t.grad(n.a + i) += g * std::exp(t.value(n.a + i) - y);
-}
-
-// Mixed with plain numbers: the number becomes a constant leaf.
-inline Var operator+(Var a, double b) { return a + a.tape->constant(b); }
-inline Var operator-(Var a, double b) { return a - a.tape->constant(b); }
-inline Var operator-(double a, Var b) { return b.tape->constant(a) - b; }
-inline Var operator*(double a, Var b) { return b.tape->constant(a) * b; }
-inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
-
-// Backpropagate from `root`: seed its gradient and apply every node's rule, last node first.
-// Only the nodes after the mark (this sample's graph) are visited; parameters are leaves.
-inline void Tape::backward(Var root, double seed) {
-    grad(root.index) += seed;
-    for (int i = root.index; i >= mark_; --i) {
-        const Node& n = node_[i];
-        const double g = grad_[i];
-        if (g == 0.0) continue;  // nothing flows from here (an unused branch, a clipped ratio)
-        const double y = value_[i];
-        switch (n.op) {
-            case Op::Leaf: break;
-            case Op::Add: backward_add(*this, n, g); break;
-            case Op::Sub: backward_sub(*this, n, g); break;
-            case Op::Mul: backward_mul(*this, n, g); break;
-            case Op::Div: backward_div(*this, n, g); break;
-            case Op::Neg: backward_neg(*this, n, g); break;
-            case Op::Exp: backward_exp(*this, n, g, y); break;
-            case Op::Log: backward_log(*this, n, g); break;
-            case Op::Tanh: backward_tanh(*this, n, g, y); break;
-            case Op::Relu: backward_relu(*this, n, g, y); break;
-            case Op::Square: backward_square(*this, n, g); break;
-            case Op::Max: backward_max_min(*this, n, g, true); break;
-            case Op::Min: backward_max_min(*this, n, g, false); break;
-            case Op::Clamp: backward_clamp(*this, n, g); break;
-            case Op::Dot: backward_dot(*this, n, g, y); break;
-            case Op::LogSumExp: backward_logsumexp(*this, n, g, y); break;
+// The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o], in tiles of
+// entries whose running sums stay in registers over all the samples (eight vectors of them).
+// A wide layer's tile is one row of W, NO outputs long, the outputs in the vector lanes: per
+// sample, one x[s][i] times NO consecutive dz[s][o]. A narrow layer (Out < 8) has too few outputs
+// for that, so its tile is NI inputs by all Out outputs. Each entry is summed over the samples in
+// order from zero, as the plain updates are, so the two give the same bits.
+template <int NI, int NO>
+void weight_gradient_tile(const double* x, const double* dz, int samples, int in, int out, double* grad_w) {
+    double sum[NI][NO] = {};
+    for (int s = 0; s < samples; ++s) {
+        const double* xs = x + s * in;
+        const double* dzs = dz + s * out;
+        for (int i = 0; i < NI; ++i) {
+            const double xi = xs[i];
+            for (int o = 0; o < NO; ++o) sum[i][o] += xi * dzs[o];
         }
     }
+    for (int i = 0; i < NI; ++i)
+        for (int o = 0; o < NO; ++o) grad_w[i * out + o] += sum[i][o];
+}
+template <int In, int Out, int NI>
+void weight_gradient_rows(const double* x, const double* dz, int samples, double* grad_w) {
+    constexpr int NO = std::min(Out, 8 * vector_lanes / NI), whole = Out - Out % NO;
+    for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO>(x, dz + o, samples, In, Out, grad_w + o);
+    if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO>(x, dz + whole, samples, In, Out, grad_w + whole);
+}
+template <int In, int Out>
+void sum_weight_gradient(const LayerRows& rows, int samples, double* grad_w) {
+    const double* x = rows.x.data();
+    const double* dz = rows.dz.data();
+    if constexpr (Out >= 8) {
+        constexpr int NI = std::min(In, 2), whole_i = In - In % NI;
+        for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, samples, grad_w + i * Out);
+        if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, samples, grad_w + whole_i * Out);
+    } else {
+        constexpr int NI = std::min(In, std::max(1, 8 * vector_lanes / Out)), whole = In - In % NI;
+        for (int i = 0; i < whole; i += NI) weight_gradient_tile<NI, Out>(x + i, dz, samples, In, Out, grad_w + i * Out);
+        if constexpr (In % NI != 0)
+            weight_gradient_tile<In % NI, Out>(x + whole, dz, samples, In, Out, grad_w + whole * Out);
+    }
+}
+
+// dx[i] += sum_o W[i][o] dz[o]: a dot product per input (a row of W), four rows at a time so that
+// four independent sums are in flight; each row is the same eight-partial dot as dot() above.
+template <int In, int Out>
+void add_input_gradient(const double* w, const double* dz, double* grad_x) {
+    constexpr int whole = In - In % 4;
+    for (int i = 0; i < whole; i += 4) {
+        double sum[4][8] = {};
+        constexpr int blocks = Out - Out % 8;
+        for (int o = 0; o < blocks; o += 8)
+            for (int r = 0; r < 4; ++r)
+                for (int k = 0; k < 8; ++k) sum[r][k] += w[(i + r) * Out + o + k] * dz[o + k];
+        for (int o = blocks; o < Out; ++o)
+            for (int r = 0; r < 4; ++r) sum[r][0] += w[(i + r) * Out + o] * dz[o];
+        for (int r = 0; r < 4; ++r) {
+            const double* a = sum[r];
+            grad_x[i + r] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+        }
+    }
+    for (int i = whole; i < In; ++i) grad_x[i] += dot(w + i * Out, dz, Out);
+}
+
+// The layer's backward rule. Its record: a = its weights (W, then b), b = its first input,
+// c = its first output, count = In, span = Out. With dz = dy * act'(y), the gradient at the sums:
+// db += dz; dx[i] += sum_o W[i][o] dz[o] (if the inputs need it); dW += x dz^T, now (outside a
+// minibatch) or at end_minibatch (inside one, from the kept rows).
+template <int In, int Out>
+void backward_layer(Tape& t, const Node& n, double, double) {
+    const double* y = &t.value(n.c);
+    const double* grad_y = &t.grad(n.c);
+    std::array<double, Out> dz;
+    if (n.activation == Activation::Relu)
+        for (int o = 0; o < Out; ++o) dz[o] = y[o] > 0.0 ? grad_y[o] : 0.0;
+    else if (n.activation == Activation::Tanh)
+        for (int o = 0; o < Out; ++o) dz[o] = grad_y[o] * (1.0 - y[o] * y[o]);
+    else
+        for (int o = 0; o < Out; ++o) dz[o] = grad_y[o];
+    const double* w = &t.value(n.a);
+    double* grad_w = &t.grad(n.a);
+    double* grad_b = grad_w + In * Out;
+    for (int o = 0; o < Out; ++o) grad_b[o] += dz[o];
+    if (n.input_gradient) add_input_gradient<In, Out>(w, dz.data(), &t.grad(n.b));
+    if (n.slot >= 0) std::copy(dz.begin(), dz.end(), t.layer_dz(n.slot));
+    else add_outer_product(grad_w, &t.value(n.b), dz.data(), In, Out);
+}
+
+// The layer's forward: Out nodes for y = act(b + W x), from the weights at `weights` and the In
+// consecutive nodes at `x`. Inside a minibatch it also keeps this sample's row of inputs (and a
+// zero row of dz, which backward overwrites if the loss reaches the layer). Returns the first output.
+template <int In, int Out>
+int layer(Tape& t, int weights, int x, Activation activation, bool input_gradient) {
+    const int first = t.reserve(Out);
+    const double* w = &t.value(weights);
+    layer_forward<In, Out>(w, w + In * Out, &t.value(x), &t.value(first));
+    activate(activation, &t.value(first), Out);
+    const int slot = t.layer_slot(weights, In, Out, sum_weight_gradient<In, Out>);
+    if (slot >= 0) {
+        std::copy(&t.value(x), &t.value(x) + In, t.layer_x(slot));
+        std::fill(t.layer_dz(slot), t.layer_dz(slot) + Out, 0.0);
+    }
+    t.record(first + Out - 1) = Node{backward_layer<In, Out>, weights, x, first, In, Out, slot, activation, input_gradient};
+    return first;
 }
 
 // =================================================================================================
@@ -414,12 +790,14 @@ inline void Tape::backward(Var root, double seed) {
 // =================================================================================================
 // The tutorial's nn.Sequential(nn.Linear(4, 128), nn.ReLU(), nn.Linear(128, 2)) becomes
 // Mlp<4, 2, Activation::Relu, 128>: input size, output size, activation, then the hidden widths
-// (any number of them). The parameters are a flat array in PyTorch's order, layer by layer:
-// W[out][in] row-major, then b[out], so a layer computes y[o] = b[o] + sum_i W[o][i] x[i].
+// (any number of them). The parameters are a flat array, layer by layer: W[in][out] row-major,
+// then b[out], so a layer computes z[o] = b[o] + sum_i W[i][o] x[i]. (PyTorch's order is W[out][in];
+// to_torch and from_torch convert, for the reference vectors.)
 //
 // The network does not own its parameters: they live at the front of the tape (section 2), and
 // the network knows only its layout. It has two forwards: one on the tape, for the loss, and one
 // on plain arrays, for acting and evaluating, where no gradient is needed and no tape is touched.
+// Both use the same layer_forward, so their values are identical.
 
 inline const char* activation_name(Activation a) {
     return a == Activation::Relu ? "relu" : a == Activation::Tanh ? "tanh" : "identity";
@@ -433,24 +811,25 @@ struct Mlp {
     static constexpr Activation activation = Act;
     static constexpr int num_layers = int(sizeof...(Hidden)) + 1;
     static constexpr std::array<int, num_layers + 1> widths{In, Hidden..., Out};
-
-    static constexpr int num_params = [] {
-        int n = 0;
-        for (int l = 0; l < num_layers; ++l) n += widths[l + 1] * widths[l] + widths[l + 1];
-        return n;
+    // Where layer l's parameters start; the last entry is the total.
+    static constexpr std::array<int, num_layers + 1> offsets = [] {
+        std::array<int, num_layers + 1> at{};
+        for (int l = 0; l < num_layers; ++l) at[l + 1] = at[l] + widths[l] * widths[l + 1] + widths[l + 1];
+        return at;
     }();
+    static constexpr int num_params = offsets[num_layers];
     static constexpr int max_width = [] {
         int m = 0;
         for (int w : widths) m = std::max(m, w);
         return m;
     }();
-    // Nodes one forward pass puts on the tape: one per neuron.
+    // Nodes one forward pass puts on the tape: one per unit.
     static constexpr int tape_nodes = [] {
         int n = 0;
         for (int l = 0; l < num_layers; ++l) n += widths[l + 1];
         return n;
     }();
-    static Activation layer_activation(int l) { return l + 1 == num_layers ? Activation::Identity : Act; }
+    static constexpr Activation layer_activation(int l) { return l + 1 == num_layers ? Activation::Identity : Act; }
 
     // PyTorch's default nn.Linear initialization: W and b uniform in +-1/sqrt(fan_in).
     // `last_layer_scale` multiplies the final layer's weights (CleanRL uses 0.01 for the actor,
@@ -465,48 +844,51 @@ struct Mlp {
         }
     }
 
-    // Forward on plain arrays: x[In] -> y[Out]. Two stack buffers take turns as a layer's input
-    // and output. Each layer is its dot products, then its activation over the whole layer.
+    // PyTorch's layout (W[out][in] per layer) to ours (W[in][out]) and back; biases are the same.
+    static void from_torch(const double* torch, double* ours) { convert(torch, ours, true); }
+    static void to_torch(const double* ours, double* torch) { convert(ours, torch, false); }
+
+    // Forward on plain arrays: x[In] -> y[Out], one layer after another (L counts at compile time,
+    // so each layer's sizes are constants and its buffer is on the stack).
+    template <int L = 0>
     static void forward(const double* params, const double* x, double* y) {
-        // Rounded up to whole 8-wide blocks of dot(): g++ 12 otherwise warns, wrongly, that the
-        // unrolled loop may read past the end of a small buffer.
-        std::array<double, (max_width + 7) / 8 * 8> buffer_a{}, buffer_b{};
-        const double* input = x;
-        double* output = buffer_a.data();
-        for (int l = 0; l < num_layers; ++l) {
-            const int in = widths[l], out = widths[l + 1];
-            if (l + 1 == num_layers) output = y;
-            const double* weights = params;
-            const double* bias = params + out * in;
-            for (int o = 0; o < out; ++o) output[o] = bias[o] + dot(weights + o * in, input, in);
-            activate(layer_activation(l), output, out);
-            params += out * in + out;
-            input = output;
-            output = (output == buffer_a.data()) ? buffer_b.data() : buffer_a.data();
+        constexpr int in = widths[L], out = widths[L + 1];
+        const double* w = params + offsets[L];
+        if constexpr (L + 1 == num_layers) {
+            layer_forward<in, out>(w, w + in * out, x, y);  // the output layer is linear
+        } else {
+            std::array<double, out> hidden;
+            layer_forward<in, out>(w, w + in * out, x, hidden.data());
+            activate(Act, hidden.data(), out);
+            forward<L + 1>(params, hidden.data(), y);
         }
     }
 
     // Forward on the tape: `params` is the tape index of the first parameter, `x` of the first of
-    // In consecutive input nodes. Each layer pushes one neuron node per output, whose inputs are
-    // the previous layer's consecutive nodes. Returns the index of the first of Out output nodes.
-    // The same arithmetic as the plain forward, in the same order, so the values are identical.
-    static int forward(Tape& tape, int params, int x) {
+    // In consecutive input nodes; `input_gradient` is false when those need no gradient (an
+    // observation). One layer node per layer. Returns the index of the first of Out output nodes.
+    template <int L = 0>
+    static int forward(Tape& tape, int params, int x, bool input_gradient = true) {
+        const int first = layer<widths[L], widths[L + 1]>(tape, params + offsets[L], x, layer_activation(L), input_gradient);
+        if constexpr (L + 1 == num_layers) return first;
+        else return forward<L + 1>(tape, params, first, true);
+    }
+
+private:
+    static void convert(const double* from, double* to, bool from_torch) {
         for (int l = 0; l < num_layers; ++l) {
             const int in = widths[l], out = widths[l + 1];
-            const Activation activation = layer_activation(l);
-            const int first = tape.size();
-            for (int o = 0; o < out; ++o) {
-                const int w = params + o * in, b = params + out * in + o;
-                tape.push(Op::Dot, tape.value(b) + dot(&tape.value(w), &tape.value(x), in), w, x, b, in, activation);
-            }
-            activate(activation, &tape.value(first), out);  // the pushed values become act(z), all at once
-            params += out * in + out;
-            x = first;
+            const double* f = from + offsets[l];
+            double* t = to + offsets[l];
+            for (int o = 0; o < out; ++o)
+                for (int i = 0; i < in; ++i) {
+                    if (from_torch) t[i * out + o] = f[o * in + i];
+                    else t[o * in + i] = f[i * out + o];
+                }
+            std::copy(f + in * out, f + in * out + out, t + in * out);
         }
-        return x;
     }
 };
-
 // =================================================================================================
 // 4. Policies: how the actor's outputs become a distribution over actions
 // =================================================================================================
@@ -535,8 +917,8 @@ struct Categorical {
     static void log_softmax(const double* logits, double* out) {
         const double m = *std::max_element(logits, logits + NumActions);
         double sum = 0.0;
-        for (int i = 0; i < NumActions; ++i) sum += std::exp(logits[i] - m);
-        const double lse = m + std::log(sum);
+        for (int i = 0; i < NumActions; ++i) sum += portable::exp(logits[i] - m);
+        const double lse = m + portable::log(sum);
         for (int i = 0; i < NumActions; ++i) out[i] = logits[i] - lse;
     }
     // Draw an action (inverse transform: the first action whose cumulative probability passes u).
@@ -547,7 +929,7 @@ struct Categorical {
         double cumulative = 0.0;
         int chosen = NumActions - 1;
         for (int i = 0; i < NumActions; ++i) {
-            cumulative += std::exp(log_p[i]);
+            cumulative += portable::exp(log_p[i]);
             if (u < cumulative) { chosen = i; break; }
         }
         action[0] = chosen;
@@ -562,7 +944,7 @@ struct Categorical {
         std::array<double, NumActions> log_p{};
         log_softmax(logits, log_p.data());
         double h = 0.0;
-        for (double lp : log_p) h -= std::exp(lp) * lp;
+        for (double lp : log_p) h -= portable::exp(lp) * lp;
         return h;
     }
     // The evaluation's torch.argmax(probs): the most likely action.
@@ -601,13 +983,13 @@ struct Gaussian {
     static double log_prob(const double* mean, const double* log_std, const double* action) {
         double total = 0.0;
         for (int j = 0; j < ActionDim; ++j) {
-            const double z = (action[j] - mean[j]) / std::exp(log_std[j]);
+            const double z = (action[j] - mean[j]) / portable::exp(log_std[j]);
             total += -0.5 * z * z - log_std[j] - half_log_two_pi;
         }
         return total;
     }
     static double sample(const double* mean, const double* log_std, Rng& rng, double* action) {
-        for (int j = 0; j < ActionDim; ++j) action[j] = mean[j] + std::exp(log_std[j]) * rng.normal();
+        for (int j = 0; j < ActionDim; ++j) action[j] = mean[j] + portable::exp(log_std[j]) * rng.normal();
         return log_prob(mean, log_std, action);
     }
     // The entropy of a Gaussian does not depend on the mean: sum_j 0.5 + log sqrt(2 pi) + log std_j.
@@ -637,7 +1019,8 @@ struct Gaussian {
 // =================================================================================================
 // The tutorial's ActorCritic holds two networks that read the same state: the actor (the policy)
 // and the critic (the value V(s)). So does ours. Its parameters sit at the front of the tape in
-// the order [actor | policy's own (log_std) | critic], the order of the reference vectors.
+// the order [actor | policy's own (log_std) | critic], the order of the reference vectors, with
+// up to 7 unused zeros before the critic so that it starts on a cache line.
 // The tutorial's forward(x) returns (probs, value); ours has the same on plain arrays
 // (`actor_outputs`, `value`) and, for the loss, on the tape (each network's forward, section 9).
 
@@ -654,7 +1037,8 @@ struct ActorCritic {
     static constexpr int action_size = Policy::action_size;
     static constexpr int actor_offset = 0;
     static constexpr int own_offset = ActorNet::num_params;
-    static constexpr int critic_offset = own_offset + Policy::num_own_params;
+    // The critic starts on a cache line (a multiple of 8 doubles): its weights' rows then do too.
+    static constexpr int critic_offset = (own_offset + Policy::num_own_params + 7) / 8 * 8;
     static constexpr int num_params = critic_offset + CriticNet::num_params;
     // One sample's graph: the observation leaves, both networks, the policy's log-prob and
     // entropy, and the loss itself (about 40 nodes, counted generously).
@@ -686,6 +1070,18 @@ struct ActorCritic {
         return v;
     }
     const double* own_params() const { return params() + own_offset; }
+
+    // Make the rows that the layers keep in a minibatch of `samples` (2.3), before training, so
+    // that training itself allocates nothing: one sample's forward inside a minibatch makes them.
+    void reserve_minibatch(int samples) {
+        tape.begin_minibatch(samples);
+        tape.begin_sample(0);
+        const int obs = tape.size();
+        for (int i = 0; i < obs_dim; ++i) tape.constant(0.0);
+        ActorNet::forward(tape, actor_offset, obs, false);
+        CriticNet::forward(tape, critic_offset, obs, false);
+        tape.abandon_minibatch();
+    }
 };
 
 // =================================================================================================
@@ -801,7 +1197,7 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
 //
 // Because the loss is a mean of per-sample terms, we build and backpropagate one sample at a time
 // (seeding its gradient with 1/B) and rewind the tape in between: the gradient of the mean is the
-// sum of these.
+// sum of these. The layers add up their weight gradients once, at the end of the minibatch (2.3).
 
 struct LossSettings {
     double clip_range = 0.2;          // epsilon in clamp(ratio, 1 - epsilon, 1 + epsilon)
@@ -849,14 +1245,15 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     const double clip = settings.clip_range;
     const double weight = 1.0 / batch.size;
     LossStats stats;
+    tape.begin_minibatch(batch.size);
     for (int k = 0; k < batch.size; ++k) {
         const int row = batch.indices[k];
-        tape.rewind();
+        tape.begin_sample(k);
         const int obs = tape.size();
         for (int i = 0; i < Model::obs_dim; ++i) tape.constant(batch.observations[row * Model::obs_dim + i]);
 
-        // The policy term.
-        const int actor_out = Model::Actor::forward(tape, Model::actor_offset, obs);
+        // The policy term. The observation needs no gradient (it is not a parameter).
+        const int actor_out = Model::Actor::forward(tape, Model::actor_offset, obs, false);
         const auto [log_prob, entropy] = Model::Policy::log_prob_entropy(
             tape, actor_out, Model::own_offset, batch.actions + row * Model::action_size);
         const Var log_ratio = log_prob - batch.old_log_probs[row];
@@ -866,7 +1263,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
 
         // The value term. Clipped, the new value may move at most `clip` from the old one before
         // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
-        const Var value = tape.var(Model::Critic::forward(tape, Model::critic_offset, obs));
+        const Var value = tape.var(Model::Critic::forward(tape, Model::critic_offset, obs, false));
         Var squared_error = square(value - batch.returns[row]);
         if (settings.clip_value_loss) {
             const double old_value = batch.old_values[row];
@@ -886,7 +1283,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
         stats.approx_kl += weight * ((r - 1.0) - log_ratio.value());  // the k3 estimator of KL
         stats.clipfrac += weight * (std::abs(r - 1.0) > clip ? 1.0 : 0.0);
     }
-    tape.rewind();
+    tape.end_minibatch();  // the weight gradients: one matrix product per layer (2.3)
     return stats;
 }
 
@@ -911,24 +1308,34 @@ inline double clip_gradients(double* grads, int count, double max_norm) {
 //     param -= (lr / (1 - b1^t)) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
 // `step` takes a learning rate for each of two ranges of parameters, [0, split) and
 // [split, count), so the actor and the critic can learn at different rates (a best practice of
-// the tutorial); with one rate for both it is the tutorial's single optimizer.
+// the tutorial); with one rate for both it is the tutorial's single optimizer. The powers b^t
+// are running products rather than std::pow, whose last bit varies between C libraries.
 
 template <int NumParams>
 struct Adam {
     static constexpr double beta1 = 0.9, beta2 = 0.999;
     double eps = 1e-5;
     long long t = 0;
+
+    double beta1_to_t = 1.0, beta2_to_t = 1.0;  // b1^t and b2^t, one multiplication per step (no pow)
     std::array<double, NumParams> m{}, v{};
 
     void step(double* params, const double* grads, int split, double lr_first, double lr_second) {
         ++t;
-        const double correction1 = 1.0 - std::pow(beta1, double(t));
-        const double correction2_sqrt = std::sqrt(1.0 - std::pow(beta2, double(t)));
-        for (int i = 0; i < NumParams; ++i) {
+        beta1_to_t *= beta1;
+        beta2_to_t *= beta2;
+        const double correction1 = 1.0 - beta1_to_t;
+        const double correction2_sqrt = std::sqrt(1.0 - beta2_to_t);
+        update(params, grads, 0, split, lr_first / correction1, correction2_sqrt);
+        update(params, grads, split, NumParams, lr_second / correction1, correction2_sqrt);
+    }
+
+private:
+    void update(double* params, const double* grads, int begin, int end, double step_size, double correction2_sqrt) {
+        for (int i = begin; i < end; ++i) {
             m[i] = beta1 * m[i] + (1.0 - beta1) * grads[i];
             v[i] = beta2 * v[i] + (1.0 - beta2) * grads[i] * grads[i];
-            const double lr = i < split ? lr_first : lr_second;
-            params[i] -= (lr / correction1) * m[i] / (std::sqrt(v[i]) / correction2_sqrt + eps);
+            params[i] -= step_size * m[i] / (std::sqrt(v[i]) / correction2_sqrt + eps);
         }
     }
 };
@@ -987,7 +1394,7 @@ struct CartPole {
     StepResult<4> step(const double* action) {
         const double x = state[0], x_dot = state[1], theta = state[2], theta_dot = state[3];
         const double force = action[0] > 0.5 ? force_mag : -force_mag;
-        const double costheta = std::cos(theta), sintheta = std::sin(theta);
+        const double costheta = portable::cos(theta), sintheta = portable::sin(theta);
         const double temp = (force + polemass_length * theta_dot * theta_dot * sintheta) / total_mass;
         const double thetaacc = (gravity * sintheta - costheta * temp) /
                                 (length * (4.0 / 3.0 - masspole * costheta * costheta / total_mass));
@@ -1007,8 +1414,8 @@ struct CartPole {
         const int cart = int(std::lround((state[0] + x_threshold) / (2 * x_threshold) * (width - 1)));
         const int base = height - 2;
         for (int k = 1; k <= 8; ++k) {  // the pole, 8 rows long; columns are about half a row high
-            const int col = cart + int(std::lround(2.0 * k * std::sin(state[2])));
-            const int row = base - int(std::lround(k * std::cos(state[2])));
+            const int col = cart + int(std::lround(2.0 * k * portable::sin(state[2])));
+            const int row = base - int(std::lround(k * portable::cos(state[2])));
             if (row >= 0 && row < height && col >= 0 && col < width) rows[row][col] = 'o';
         }
         for (int c = cart - 3; c <= cart + 3; ++c)
@@ -1043,7 +1450,7 @@ struct Pendulum {
         return r - pi;
     }
     std::array<double, 3> observation() const {
-        return {double(float(std::cos(state[0]))), double(float(std::sin(state[0]))), double(float(state[1]))};
+        return {double(float(portable::cos(state[0]))), double(float(portable::sin(state[0]))), double(float(state[1]))};
     }
     void set_state(const double* s) { std::copy(s, s + 2, state.begin()); }
 
@@ -1059,7 +1466,7 @@ struct Pendulum {
         const double th = state[0], thdot = state[1];
         const double u = std::clamp(action[0], -max_torque, max_torque);
         const double costs = angle_normalize(th) * angle_normalize(th) + 0.1 * thdot * thdot + 0.001 * (u * u);
-        double newthdot = thdot + (3 * g / (2 * l) * std::sin(th) + 3.0 / (m * l * l) * u) * dt;
+        double newthdot = thdot + (3 * g / (2 * l) * portable::sin(th) + 3.0 / (m * l * l) * u) * dt;
         newthdot = std::clamp(newthdot, -max_speed, max_speed);
         state = {th + newthdot * dt, newthdot};
         ++elapsed_steps;
@@ -1073,8 +1480,8 @@ struct Pendulum {
         rows.fill(std::string(width, ' '));
         const int cx = width / 2, cy = height / 2;
         for (int k = 1; k <= 8; ++k) {
-            const int col = cx + int(std::lround(2.0 * k * std::sin(state[0])));
-            const int row = cy - int(std::lround(k * std::cos(state[0])));
+            const int col = cx + int(std::lround(2.0 * k * portable::sin(state[0])));
+            const int row = cy - int(std::lround(k * portable::cos(state[0])));
             rows[row][col] = (k == 8) ? 'O' : '.';
         }
         rows[cy][cx] = '+';
@@ -1266,6 +1673,7 @@ public:
 
     explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
         adam.eps = Config::adam_eps;
+        agent.model.reserve_minibatch(A::minibatch_size);
         for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(seed * 1000 + std::uint64_t(e)), true);
     }
 
@@ -1486,7 +1894,7 @@ struct LoadResult {
 };
 
 constexpr char checkpoint_magic[8] = {'P', 'P', 'O', 'C', 'K', 'P', 'T', '\0'};
-constexpr std::uint32_t checkpoint_version = 1;
+constexpr std::uint32_t checkpoint_version = 2;  // 2: weights stored W[in][out]
 
 inline std::uint64_t fnv1a(const unsigned char* data, std::size_t n) {
     std::uint64_t h = 1469598103934665603ULL;
@@ -1527,12 +1935,14 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
 // renamed over PATH. Returns an empty string on success, else what went wrong.
 inline std::string write_file(const std::string& path, const void* data, std::size_t size) {
     const std::string temporary = path + ".tmp";
-    {
-        std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-        if (!file) return "cannot write " + temporary;
-        file.write(static_cast<const char*>(data), std::streamsize(size));
-        file.flush();
-        if (!file) { std::remove(temporary.c_str()); return "writing " + temporary + " failed"; }
+    std::FILE* file = std::fopen(temporary.c_str(), "wb");
+    if (!file) return "cannot write " + temporary + ": " + std::strerror(errno);
+    const bool written = std::fwrite(data, 1, size, file) == size;
+    const int saved_errno = errno;
+    if (std::fclose(file) != 0 || !written) {
+        const std::string why = std::strerror(written ? errno : saved_errno);
+        std::remove(temporary.c_str());
+        return "writing " + temporary + " failed: " + why;
     }
     if (std::rename(temporary.c_str(), path.c_str()) != 0) {
         std::remove(temporary.c_str());
@@ -1569,16 +1979,21 @@ template <class Config>
 LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     using Model = typename Agent<Config>::Model;
     auto fail = [&](LoadStatus status, const std::string& why) { return LoadResult{status, path + ": " + why}; };
-    std::error_code error;
-    if (std::filesystem::is_directory(path, error)) return fail(LoadStatus::Missing, "is a directory, not a checkpoint file");
-    std::ifstream file(path, std::ios::binary);
-    if (!file) return fail(LoadStatus::Missing, "cannot open the checkpoint (missing or unreadable)");
+    std::FILE* file = std::fopen(path.c_str(), "rb");
+    if (!file) return fail(LoadStatus::Missing, std::string("cannot open the checkpoint (missing or unreadable): ") + std::strerror(errno));
+    // Read in pieces, and stop at a size no checkpoint reaches, so that an endless file
+    // (/dev/zero) cannot fill the memory.
+    constexpr std::size_t limit = std::size_t(1) << 28;
     std::vector<unsigned char> bytes;
-    try {
-        bytes.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
-    } catch (const std::ios_base::failure&) {
-        return fail(LoadStatus::Missing, "cannot read the checkpoint");
-    }
+    std::array<unsigned char, 1 << 16> piece;
+    std::size_t got = 0;
+    while (bytes.size() <= limit && (got = std::fread(piece.data(), 1, piece.size(), file)) > 0)
+        bytes.insert(bytes.end(), piece.begin(), piece.begin() + std::ptrdiff_t(got));
+    const bool read_error = std::ferror(file) != 0;
+    const int read_errno = errno;
+    std::fclose(file);
+    if (read_error) return fail(LoadStatus::Missing, std::string("cannot read the checkpoint: ") + std::strerror(read_errno));
+    if (bytes.size() > limit) return fail(LoadStatus::Corrupted, "corrupted: larger than any checkpoint");
 
     std::size_t at = 0;
     auto read = [&](void* out, std::size_t n) {

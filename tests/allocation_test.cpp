@@ -24,6 +24,15 @@ void* operator new(std::size_t size) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+// The aligned forms (the tape's arrays and a layer's kept rows use them).
+void* operator new[](std::size_t size, std::align_val_t alignment) {
+    ++allocations;
+    const std::size_t a = static_cast<std::size_t>(alignment);
+    if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+    throw std::bad_alloc();
+}
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
 namespace {
@@ -88,6 +97,8 @@ TEST(NoAllocation, TheCounterSeesAllocations) {
     const long long before = allocations.load();
     auto p = std::make_unique<std::vector<double>>(100);
     EXPECT_GE(allocations.load() - before, 2);  // the vector object and its buffer
+    const ppo::AlignedDoubles aligned(100);
+    EXPECT_GE(allocations.load() - before, 3);  // and an aligned array
 }
 
 }  // namespace

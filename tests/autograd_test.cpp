@@ -327,32 +327,133 @@ TEST(AutogradOps, DotWithActivation) {
     }
 }
 
-// tanh and the Mlp's activations use tanh_value (built on expm1_bounded) instead of std::tanh: it
-// must agree with std::tanh to a few units in the last place, relative (also near 0, where the
-// general tanh op needs it), keep NaN, and reach +-1 for large arguments.
-TEST(AutogradOps, TanhValueMatchesStdTanh) {
-    double worst = 0, worst_at = 0;
-    auto check = [&](double x) {
-        const double rel = std::abs(ppo::tanh_value(x) - std::tanh(x)) / std::abs(std::tanh(x));
-        if (rel > worst) { worst = rel; worst_at = x; }
+// ---- the portable math functions (section 1) ----------------------------------------------------
+// Each must be within 1 ulp of the correctly rounded value, which the long double version of the
+// std:: function gives (64 bits or more of mantissa, rounded once to double), and within 1 ulp of
+// the double std:: function itself (glibc's tanh is itself off by up to 2 ulp, so tanh is held to
+// 2 there). Special values: NaN stays NaN, the limits are right.
+
+// How many doubles lie between a and b (0: the same double).
+long long ulp_distance(double a, double b) {
+    if (a == b) return 0;
+    if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b) ? 0 : std::numeric_limits<long long>::max();
+    auto ordered = [](double d) {
+        const auto bits = static_cast<long long>(ppo::portable::to_bits(d));
+        return bits < 0 ? std::numeric_limits<long long>::min() - bits : bits;  // negative doubles count down
     };
-    for (int i = -300000; i <= 300000; ++i)
-        if (i != 0) check(i * 1e-4);  // [-30, 30]
-    Rng rng(22);
-    for (int i = 0; i < 200000; ++i) check(rng.normal() * std::pow(10.0, rng.uniform(-300, 1.5)));
-    EXPECT_LE(worst, 1e-15) << "at x = " << worst_at;
-    for (double x : {20.0, 25.0, 100.0, 1e300, std::numeric_limits<double>::infinity()}) {
-        EXPECT_EQ(ppo::tanh_value(x), 1.0) << x;
-        EXPECT_EQ(ppo::tanh_value(-x), -1.0) << -x;
+    const long long x = ordered(a), y = ordered(b);
+    return x > y ? x - y : y - x;
+}
+
+struct UlpReport {
+    long long to_exact = 0, to_std = 0;
+    double exact_at = 0, std_at = 0;
+};
+
+template <class Ours, class Std, class Exact>
+UlpReport compare_function(Ours ours, Std standard, Exact exact, const std::vector<double>& points) {
+    UlpReport r;
+    for (double x : points) {
+        const double mine = ours(x);
+        const long long e = ulp_distance(mine, exact(x)), s = ulp_distance(mine, standard(x));
+        if (e > r.to_exact) { r.to_exact = e; r.exact_at = x; }
+        if (s > r.to_std) { r.to_std = s; r.std_at = x; }
     }
-    EXPECT_EQ(ppo::tanh_value(0.0), 0.0);
-    EXPECT_TRUE(std::isnan(ppo::tanh_value(std::nan(""))));
-    // A layer's activation applies the same function (vectorized, so possibly with fused
-    // multiply-adds: the same to 4e-16, not necessarily to the bit).
+    return r;
+}
+
+std::vector<double> uniform_points(std::uint64_t seed, double low, double high, int n) {
+    Rng rng(seed);
+    std::vector<double> v;
+    for (int i = 0; i < n; ++i) v.push_back(rng.uniform(low, high));
+    return v;
+}
+std::vector<double> log_spaced_points(std::uint64_t seed, double low_exponent, double high_exponent, int n, bool both_signs) {
+    Rng rng(seed);
+    std::vector<double> v;
+    for (int i = 0; i < n; ++i) {
+        const double x = std::pow(10.0, rng.uniform(low_exponent, high_exponent));
+        v.push_back(both_signs && rng.uniform() < 0.5 ? -x : x);
+    }
+    return v;
+}
+
+constexpr bool kLongDoubleIsExact = std::numeric_limits<long double>::digits >= 64;
+
+#define EXPECT_ULPS(report, exact_limit, std_limit, what)                                            \
+    do {                                                                                              \
+        if (kLongDoubleIsExact) { EXPECT_LE((report).to_exact, exact_limit) << what << ": at x = " << (report).exact_at; } \
+        EXPECT_LE((report).to_std, std_limit) << what << " against std::: at x = " << (report).std_at;  \
+    } while (0)
+
+TEST(PortableMath, ExpWithinOneUlp) {
+    auto ours = [](double x) { return ppo::portable::exp(x); };
+    auto standard = [](double x) { return std::exp(x); };
+    auto exact = [](double x) { return double(std::exp(static_cast<long double>(x))); };
+    for (const auto& points : {uniform_points(1, -745.0, 709.7, 400000), uniform_points(2, -1.0, 1.0, 200000),
+                               log_spaced_points(3, -300, 0, 100000, true)})
+        EXPECT_ULPS(compare_function(ours, standard, exact, points), 1, 1, "exp");
+    EXPECT_EQ(ppo::portable::exp(0.0), 1.0);
+    EXPECT_EQ(ppo::portable::exp(-1000.0), 0.0);
+    EXPECT_EQ(ppo::portable::exp(1000.0), HUGE_VAL);
+    EXPECT_EQ(ppo::portable::exp(-HUGE_VAL), 0.0);
+    EXPECT_TRUE(std::isnan(ppo::portable::exp(std::nan(""))));
+}
+
+TEST(PortableMath, LogWithinOneUlp) {
+    auto ours = [](double x) { return ppo::portable::log(x); };
+    auto standard = [](double x) { return std::log(x); };
+    auto exact = [](double x) { return double(std::log(static_cast<long double>(x))); };
+    for (const auto& points : {log_spaced_points(4, -320, 308, 400000, false), uniform_points(5, 0.5, 2.0, 200000),
+                               uniform_points(6, 1e-12, 1.0, 100000)})
+        EXPECT_ULPS(compare_function(ours, standard, exact, points), 1, 1, "log");
+    EXPECT_EQ(ppo::portable::log(1.0), 0.0);
+    EXPECT_EQ(ppo::portable::log(0.0), -HUGE_VAL);
+    EXPECT_EQ(ppo::portable::log(HUGE_VAL), HUGE_VAL);
+    EXPECT_TRUE(std::isnan(ppo::portable::log(-1.0)));
+    EXPECT_TRUE(std::isnan(ppo::portable::log(std::nan(""))));
+}
+
+TEST(PortableMath, SinCosWithinOneUlp) {
+    // Angles as the programs meet them (a pole within a few degrees, a pendulum that spins, the
+    // Box-Muller angle in [0, 2 pi)), large ones, tiny ones, and points next to multiples of pi/2,
+    // where the reduction must keep every bit.
+    std::vector<double> near_multiples;
+    Rng rng(7);
+    for (int i = 0; i < 20000; ++i) near_multiples.push_back(double(rng.below(2000) - 1000) * (ppo::pi / 2) + rng.uniform(-1e-6, 1e-6));
+    const std::vector<std::vector<double>> sets{uniform_points(8, -0.3, 0.3, 200000), uniform_points(9, -7.0, 7.0, 200000),
+                                                uniform_points(10, -1e5, 1e5, 200000), log_spaced_points(11, -300, 0, 50000, true),
+                                                near_multiples};
+    for (const auto& points : sets) {
+        EXPECT_ULPS(compare_function([](double x) { return ppo::portable::sin(x); }, [](double x) { return std::sin(x); },
+                                     [](double x) { return double(std::sin(static_cast<long double>(x))); }, points), 1, 1, "sin");
+        EXPECT_ULPS(compare_function([](double x) { return ppo::portable::cos(x); }, [](double x) { return std::cos(x); },
+                                     [](double x) { return double(std::cos(static_cast<long double>(x))); }, points), 1, 1, "cos");
+    }
+    EXPECT_EQ(ppo::portable::sin(0.0), 0.0);
+    EXPECT_EQ(ppo::portable::cos(0.0), 1.0);
+    EXPECT_TRUE(std::isnan(ppo::portable::sin(std::nan(""))));
+    EXPECT_TRUE(std::isnan(ppo::portable::cos(HUGE_VAL)));
+}
+
+TEST(PortableMath, TanhWithinOneUlp) {
+    auto ours = [](double x) { return ppo::portable::tanh(x); };
+    auto standard = [](double x) { return std::tanh(x); };
+    auto exact = [](double x) { return double(std::tanh(static_cast<long double>(x))); };
+    for (const auto& points : {uniform_points(12, -25.0, 25.0, 400000), uniform_points(13, -1.0, 1.0, 200000),
+                               log_spaced_points(14, -300, 1.5, 200000, true)})
+        EXPECT_ULPS(compare_function(ours, standard, exact, points), 1, 2, "tanh");
+    for (double x : {20.0, 25.0, 100.0, 1e300, HUGE_VAL}) {
+        EXPECT_EQ(ppo::portable::tanh(x), 1.0) << x;
+        EXPECT_EQ(ppo::portable::tanh(-x), -1.0) << -x;
+    }
+    EXPECT_EQ(ppo::portable::tanh(0.0), 0.0);
+    EXPECT_TRUE(std::isnan(ppo::portable::tanh(std::nan(""))));
+    // A layer's activation applies the same function, vectorized: the same bits.
     std::array<double, 9> v{-30.0, -3.0, -0.5, -1e-9, 0.0, 0.25, 0.9, 7.0, 30.0};
     const std::array<double, 9> before = v;
     ppo::activate(Activation::Tanh, v.data(), int(v.size()));
-    for (std::size_t i = 0; i < v.size(); ++i) EXPECT_NEAR(v[i], std::tanh(before[i]), 4e-16) << before[i];
+    for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(v[i], ppo::portable::tanh(before[i])) << before[i];
     std::array<double, 4> r{-2.0, -1e-3, 1e-3, 2.0};
     ppo::activate(Activation::Relu, r.data(), 4);
     EXPECT_EQ(r, (std::array<double, 4>{0.0, 0.0, 1e-3, 2.0}));
@@ -361,17 +462,14 @@ TEST(AutogradOps, TanhValueMatchesStdTanh) {
     EXPECT_EQ(id, (std::array<double, 2>{-2.0, 3.0}));
 }
 
-TEST(AutogradOps, Expm1BoundedMatchesStdExpm1) {
-    double worst = 0, worst_at = 0;
-    auto check = [&](double t) {
-        const double rel = std::abs(ppo::expm1_bounded(t) - std::expm1(t)) / std::abs(std::expm1(t));
-        if (rel > worst) { worst = rel; worst_at = t; }
-    };
-    for (int i = -400000; i <= 400000; ++i)
-        if (i != 0) check(i * 1e-4);  // [-40, 40]
-    for (double t = 1e-300; t < 1e-3; t *= 1.7) { check(t); check(-t); }  // near 0, where e^t - 1 cancels
-    EXPECT_LE(worst, 1e-15) << "at t = " << worst_at;  // a few units in the last place
-    EXPECT_EQ(ppo::expm1_bounded(0.0), 0.0);
+TEST(PortableMath, Expm1BoundedWithinTwoUlps) {
+    // Used only inside tanh, where its error is divided down; it stays within 2 ulp of exact.
+    auto ours = [](double t) { return ppo::portable::expm1_bounded(t); };
+    auto standard = [](double t) { return std::expm1(t); };
+    auto exact = [](double t) { return double(std::expm1(static_cast<long double>(t))); };
+    for (const auto& points : {uniform_points(15, -40.0, 40.0, 400000), log_spaced_points(16, -300, -3, 100000, true)})
+        EXPECT_ULPS(compare_function(ours, standard, exact, points), 2, 2, "expm1_bounded");
+    EXPECT_EQ(ppo::portable::expm1_bounded(0.0), 0.0);
 }
 
 TEST(AutogradOps, LogSumExp) {
@@ -469,12 +567,12 @@ TEST(AutogradTape, LeavesAccumulateAndRebuiltGraphsStartFromZero) {
     EXPECT_NEAR(ga, sech2 * -1.3 + 2 * 0.7, 1e-15);
     EXPECT_NEAR(gb, sech2 * 0.7, 1e-15);
 
-    // Rewind and rebuild: the new nodes start at zero, but the leaves below the mark accumulate.
+    // Rewind and rebuild: backward clears the rebuilt nodes' gradients before it starts, but the
+    // leaves below the mark accumulate.
     t.rewind();
     EXPECT_EQ(t.size(), 2);
     const Var y2 = build();
     EXPECT_EQ(y2.index, y1.index);  // the same slots are reused
-    EXPECT_EQ(y2.grad(), 0.0);
     t.backward(y2);
     EXPECT_DOUBLE_EQ(a.grad(), 2 * ga);
     EXPECT_DOUBLE_EQ(b.grad(), 2 * gb);
@@ -562,7 +660,9 @@ void check_mlp(std::uint64_t seed) {
 
         std::array<double, Out> y{}, y_ref{};
         Net::forward(params.data(), x.data(), y.data());
-        const double closest = reference_forward<Net>(params.data(), x.data(), y_ref.data());
+        std::vector<double> torch_params(static_cast<std::size_t>(P));  // the reference reads PyTorch's layout
+        Net::to_torch(params.data(), torch_params.data());
+        const double closest = reference_forward<Net>(torch_params.data(), x.data(), y_ref.data());
         for (int k = 0; k < Out; ++k) EXPECT_NEAR(y[std::size_t(k)], y_ref[std::size_t(k)], 1e-12) << "output " << k;
         if (Net::activation == Activation::Relu && closest < kMargin) continue;  // too near a kink
         ++checked;
@@ -925,10 +1025,12 @@ using GaussianModel = ppo::ActorCritic<ppo::Gaussian<2>, ppo::Mlp<4, 2, Activati
 
 TEST(AutogradPpoLoss, LayoutOfParameters) {
     EXPECT_EQ(CategoricalModel::own_offset, CategoricalModel::Actor::num_params);
-    EXPECT_EQ(CategoricalModel::critic_offset, CategoricalModel::own_offset);
-    EXPECT_EQ(CategoricalModel::num_params, CategoricalModel::Actor::num_params + CategoricalModel::Critic::num_params);
-    EXPECT_EQ(GaussianModel::critic_offset, GaussianModel::own_offset + 2);
-    EXPECT_EQ(GaussianModel::num_params, GaussianModel::Actor::num_params + 2 + GaussianModel::Critic::num_params);
+    // The critic starts at the first multiple of 8 (a cache line) after the actor and log_std.
+    auto round_up_8 = [](int n) { return (n + 7) / 8 * 8; };
+    EXPECT_EQ(CategoricalModel::critic_offset, round_up_8(CategoricalModel::own_offset));
+    EXPECT_EQ(CategoricalModel::num_params, CategoricalModel::critic_offset + CategoricalModel::Critic::num_params);
+    EXPECT_EQ(GaussianModel::critic_offset, round_up_8(GaussianModel::own_offset + 2));
+    EXPECT_EQ(GaussianModel::num_params, GaussianModel::critic_offset + GaussianModel::Critic::num_params);
 }
 
 TEST(AutogradPpoLoss, CategoricalTanhGradientsMatchFiniteDifferences) {

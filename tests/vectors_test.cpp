@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -216,14 +217,21 @@ void check_ppo_update(KeyedFile& f) {
     using Policy = typename Model::Policy;
     auto model = std::make_unique<Model>();
     const int batch = int(f.scalar("batch"));
-    auto load = [&](const std::string& key, int offset, int count) {
+    // The files give each network's parameters in PyTorch's layout (W[out][in]); ours is W[in][out].
+    auto load = [&](const std::string& key, int offset, int count, void (*from_torch)(const double*, double*)) {
         const std::vector<double> v = f.get(key);
         ASSERT_EQ(int(v.size()), count) << key;
-        std::copy(v.begin(), v.end(), model->params() + offset);
+        if (from_torch) from_torch(v.data(), model->params() + offset);
+        else std::copy(v.begin(), v.end(), model->params() + offset);
     };
-    load("params_actor", Model::actor_offset, Model::Actor::num_params);
-    if (Policy::num_own_params > 0) load("params_log_std", Model::own_offset, Policy::num_own_params);
-    load("params_critic", Model::critic_offset, Model::Critic::num_params);
+    load("params_actor", Model::actor_offset, Model::Actor::num_params, Model::Actor::from_torch);
+    if (Policy::num_own_params > 0) load("params_log_std", Model::own_offset, Policy::num_own_params, nullptr);
+    load("params_critic", Model::critic_offset, Model::Critic::num_params, Model::Critic::from_torch);
+    auto in_torch_layout = [](const double* ours, int count, void (*to_torch)(const double*, double*)) {
+        std::vector<double> torch(static_cast<std::size_t>(count));
+        to_torch(ours, torch.data());
+        return torch;
+    };
 
     const std::vector<double> obs = f.get("obs"), actions = f.get("actions"), old_log_probs = f.get("old_logprob"),
                               advantages = f.get("advantages"), returns = f.get("returns"), old_values = f.get("old_values");
@@ -256,17 +264,21 @@ void check_ppo_update(KeyedFile& f) {
         EXPECT_TRUE(close("approx_kl", stats.approx_kl, f.next("expect_approx_kl").at(0), ppo_tolerance));
         EXPECT_TRUE(close("clipfrac", stats.clipfrac, f.next("expect_clipfrac").at(0), ppo_tolerance));
         const double expect_norm = f.next("expect_grad_norm").at(0);
-        expect_all_close("grad_actor", model->grads() + Model::actor_offset, f.next("expect_grad_actor"), ppo_tolerance);
+        expect_all_close("grad_actor", in_torch_layout(model->grads() + Model::actor_offset, Model::Actor::num_params, Model::Actor::to_torch).data(),
+                         f.next("expect_grad_actor"), ppo_tolerance);
         if (Policy::num_own_params > 0)
             expect_all_close("grad_log_std", model->grads() + Model::own_offset, f.next("expect_grad_log_std"), ppo_tolerance);
-        expect_all_close("grad_critic", model->grads() + Model::critic_offset, f.next("expect_grad_critic"), ppo_tolerance);
+        expect_all_close("grad_critic", in_torch_layout(model->grads() + Model::critic_offset, Model::Critic::num_params, Model::Critic::to_torch).data(),
+                         f.next("expect_grad_critic"), ppo_tolerance);
         const double norm = ppo::clip_gradients(model->grads(), Model::num_params, max_grad_norm);
         EXPECT_TRUE(close("grad_norm", norm, expect_norm, ppo_tolerance));
         adam->step(model->params(), model->grads(), Model::critic_offset, lr, lr);
-        expect_all_close("params_actor", model->params() + Model::actor_offset, f.next("expect_params_actor"), ppo_tolerance);
+        expect_all_close("params_actor", in_torch_layout(model->params() + Model::actor_offset, Model::Actor::num_params, Model::Actor::to_torch).data(),
+                         f.next("expect_params_actor"), ppo_tolerance);
         if (Policy::num_own_params > 0)
             expect_all_close("params_log_std", model->params() + Model::own_offset, f.next("expect_params_log_std"), ppo_tolerance);
-        expect_all_close("params_critic", model->params() + Model::critic_offset, f.next("expect_params_critic"), ppo_tolerance);
+        expect_all_close("params_critic", in_torch_layout(model->params() + Model::critic_offset, Model::Critic::num_params, Model::Critic::to_torch).data(),
+                         f.next("expect_params_critic"), ppo_tolerance);
     }
 }
 
