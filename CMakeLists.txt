@@ -56,6 +56,16 @@ foreach(bad IN LISTS PPO_BAD_CONFIGS)
   set_tests_properties(StaticAssert.BadConfig${number} PROPERTIES PASS_REGULAR_EXPRESSION "${message}")
 endforeach()
 
+# The same numbers on every build: the programs built by make with several flag sets and both
+# compilers (where present), and by this CMake build, must give identical results, curves and
+# saved agents (tests/same_numbers.sh; about 40 s on 2 cores).
+if(TARGET ppo_pendulum)
+  add_test(NAME SameNumbers.EveryBuildAndCompiler
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/same_numbers.sh ${CMAKE_SOURCE_DIR}
+            $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
+  set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES TIMEOUT 600)
+endif()
+
 include(GoogleTest)
 # The test binary decides at start-up which vector files are test cases (tests/vectors/, and the
 # folder PPO_EXTRA_VECTORS names), so the list of tests must be read afresh at every ctest run.

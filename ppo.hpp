@@ -1350,6 +1350,16 @@ private:
 // The internal state is float64 as in Gymnasium; the observation Gymnasium returns is float32, so
 // ours is rounded through float the same way.
 
+// x rounded to the nearest float32, as Gymnasium's observations are. Through a volatile float:
+// g++ 12's SLP vectorizer (at -O2 and above) packs neighbouring double(float(x)) conversions into
+// one vector and drops the rounding (seen here: the Pendulum's second and third observation kept
+// every double bit at -O2, not at -O1), which made builds train differently. A volatile store
+// and load must happen as written.
+inline double to_float32(double x) {
+    volatile float rounded = static_cast<float>(x);
+    return rounded;
+}
+
 template <int ObsDim>
 struct StepResult {
     std::array<double, ObsDim> observation;
@@ -1377,7 +1387,7 @@ struct CartPole {
 
     std::array<double, 4> observation() const {
         std::array<double, 4> obs{};
-        for (int i = 0; i < 4; ++i) obs[i] = double(float(state[i]));
+        for (int i = 0; i < 4; ++i) obs[i] = to_float32(state[i]);
         return obs;
     }
     void set_state(const double* s) { std::copy(s, s + 4, state.begin()); }
@@ -1450,7 +1460,7 @@ struct Pendulum {
         return r - pi;
     }
     std::array<double, 3> observation() const {
-        return {double(float(portable::cos(state[0]))), double(float(portable::sin(state[0]))), double(float(state[1]))};
+        return {to_float32(portable::cos(state[0])), to_float32(portable::sin(state[0])), to_float32(state[1])};
     }
     void set_state(const double* s) { std::copy(s, s + 2, state.begin()); }
 

@@ -157,9 +157,13 @@ void check_trajectory(const std::vector<Line>& lines) {
         EXPECT_TRUE(close((at + " reward").c_str(), result.reward, v[std::size_t(1 + state_size)], 1e-12));
         EXPECT_EQ(result.terminated, v[std::size_t(2 + state_size)] != 0.0) << at << " terminated";
         EXPECT_EQ(result.truncated, v[std::size_t(3 + state_size)] != 0.0) << at << " truncated";
-        // The observation is the state rounded to float32, as Gymnasium returns it.
-        const auto obs = env.observation();
-        EXPECT_EQ(obs, env.observation());
+        // The observation is rounded to float32, as Gymnasium returns it: a float's 24-bit
+        // significand leaves the low 29 bits of a double's zero. (Checked on the bits, because g++
+        // 12's vectorizer once dropped exactly this rounding; a float comparison would be dropped too.)
+        for (const double o : result.observation)
+            if (o != 0.0 && std::abs(o) >= 0x1p-126) {  // normal floats
+                EXPECT_EQ(ppo::portable::to_bits(o) & ((std::uint64_t(1) << 29) - 1), 0u) << at << " observation " << o << " is not a float32";
+            }
         previous.assign(v.begin() + 1, v.begin() + 1 + state_size);
     }
     EXPECT_GT(step_index, 0) << "the file has no step";
