@@ -13,6 +13,8 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # FP exceptions are never trapped here; saying so lets g++ vectorize the loops of activate() in
 # ppo.hpp (comparisons inside a loop).
 add_compile_options(-fno-trapping-math)
+# sqrt need not set errno (its argument here is never negative): lets Adam's loop vectorize.
+add_compile_options(-fno-math-errno)
 # The same numbers on every machine: never fuse a multiply and an add into one rounding (FMA).
 add_compile_options(-ffp-contract=off)
 

@@ -6,7 +6,9 @@
 # make figures    redraw the training curves of tutorial/figures/ (and the README's)
 # make clean
 CXX      ?= g++
-CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -Wall -Wextra -Wpedantic
+# -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
+# only: the results are the same without them).
+CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
 # What the results' sameness needs, whatever CXXFLAGS a user gives: never fuse a multiply and an
 # add into one rounding (FMA), which compilers do or not depending on the CPU and the flags.
 PPO_REQUIRED_FLAGS = -ffp-contract=off

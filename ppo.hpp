@@ -385,17 +385,15 @@ public:
 
     // Make `n` consecutive nodes; returns the first. The caller writes their values and records.
     int reserve(int n) {
-        if (size_ + n > capacity_) {
-            std::fprintf(stderr, "ppo: tape capacity %d exceeded (a graph is bigger than its count)\n", capacity_);
-            std::abort();
-        }
+        if (size_ + n > capacity_) overflow(capacity_);
         const int first = size_;
         size_ += n;
         return first;
     }
     Node& record(int i) { return node_[i]; }
     // Make one node: its record and its value. Its gradient is cleared later, by backward.
-    Var push(const Node& record, double v) {
+    // (always_inline: g++ otherwise keeps this call in some ops, measured 7% of Pendulum's time.)
+    [[gnu::always_inline]] Var push(const Node& record, double v) {
         const int i = reserve(1);
         node_[i] = record;
         value(i) = v;
@@ -439,6 +437,8 @@ public:
     double* layer_dz(int slot) { LayerRows& r = rows_[std::size_t(slot)]; return r.dz.data() + sample_ * r.outputs; }
 
 private:
+    // Out of line, so that reserve() and push() stay small enough to be inlined everywhere.
+    [[noreturn]] static void overflow(int capacity);
     int capacity_;
     int size_ = 0;
     int mark_ = 0;
@@ -447,6 +447,11 @@ private:
     std::vector<LayerRows> rows_;
     int samples_ = 0, sample_ = 0, layers_made_ = 0;
 };
+
+inline void Tape::overflow(int capacity) {
+    std::fprintf(stderr, "ppo: tape capacity %d exceeded (a graph is bigger than its count)\n", capacity);
+    std::abort();
+}
 
 inline double Var::value() const { return tape->value(index); }
 inline double Var::grad() const { return tape->grad(index); }
@@ -737,25 +742,36 @@ void sum_weight_gradient(const LayerRows& rows, int samples, double* grad_w) {
     }
 }
 
-// dx[i] += sum_o W[i][o] dz[o]: a dot product per input (a row of W), four rows at a time so that
-// four independent sums are in flight; each row is the same eight-partial dot as dot() above.
+// The input gradient, plain: dx[i] += sum_o W[i][o] dz[o], one running sum per input.
+inline void add_input_gradient_plain(const double* w, const double* dz, int in, int out, double* grad_x) {
+    for (int i = 0; i < in; ++i) {
+        double s = 0.0;
+        for (int o = 0; o < out; ++o) s += w[i * out + o] * dz[o];
+        grad_x[i] += s;
+    }
+}
+
+// The input gradient, fast: each dx[i] is a dot product of row i of W with dz, summed in eight
+// partial sums as dot() does, eight rows at a time, so that eight vectors of sums are in flight.
+// (A copy of W transposed would put dx in the lanes as the forward does, with no sums across
+// lanes, but measured slower: the copies double the weights that must stay in cache.) A narrow
+// layer, or sizes that are not multiples of 8, take the plain loop.
 template <int In, int Out>
 void add_input_gradient(const double* w, const double* dz, double* grad_x) {
-    constexpr int whole = In - In % 4;
-    for (int i = 0; i < whole; i += 4) {
-        double sum[4][8] = {};
-        constexpr int blocks = Out - Out % 8;
-        for (int o = 0; o < blocks; o += 8)
-            for (int r = 0; r < 4; ++r)
-                for (int k = 0; k < 8; ++k) sum[r][k] += w[(i + r) * Out + o + k] * dz[o + k];
-        for (int o = blocks; o < Out; ++o)
-            for (int r = 0; r < 4; ++r) sum[r][0] += w[(i + r) * Out + o] * dz[o];
-        for (int r = 0; r < 4; ++r) {
-            const double* a = sum[r];
-            grad_x[i + r] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+    if constexpr (In % 8 != 0 || Out % 8 != 0) {
+        add_input_gradient_plain(w, dz, In, Out, grad_x);
+    } else {
+        for (int i = 0; i < In; i += 8) {
+            double acc[8][8] = {};
+            for (int o = 0; o < Out; o += 8)
+                for (int r = 0; r < 8; ++r)
+                    for (int k = 0; k < 8; ++k) acc[r][k] += w[(i + r) * Out + o + k] * dz[o + k];
+            for (int r = 0; r < 8; ++r) {
+                const double* a = acc[r];
+                grad_x[i + r] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+            }
         }
     }
-    for (int i = whole; i < In; ++i) grad_x[i] += dot(w + i * Out, dz, Out);
 }
 
 // The layer's backward rule. Its record: a = its weights (W, then b), b = its first input,
