@@ -1236,6 +1236,7 @@ struct LossSettings {
     double entropy_coef = 0.01;       // weight of the entropy bonus
     bool clip_value_loss = true;      // CleanRL's clipped value loss
     bool normalize_advantages = true; // per minibatch
+    bool batched_weight_gradients = true;  // false: the plain per-sample weight updates (2.3), same bits
 };
 
 // The statistics CleanRL logs, for one minibatch.
@@ -1276,10 +1277,11 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     const double clip = settings.clip_range;
     const double weight = 1.0 / batch.size;
     LossStats stats;
-    tape.begin_minibatch(batch.size);
+    if (settings.batched_weight_gradients) tape.begin_minibatch(batch.size);
     for (int k = 0; k < batch.size; ++k) {
         const int row = batch.indices[k];
-        tape.begin_sample(k);
+        if (settings.batched_weight_gradients) tape.begin_sample(k);
+        else tape.rewind();
         const int obs = tape.size();
         for (int i = 0; i < Model::obs_dim; ++i) tape.constant(batch.observations[row * Model::obs_dim + i]);
 
@@ -1314,7 +1316,8 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
         stats.approx_kl += weight * ((r - 1.0) - log_ratio.value());  // the k3 estimator of KL
         stats.clipfrac += weight * (std::abs(r - 1.0) > clip ? 1.0 : 0.0);
     }
-    tape.end_minibatch();  // the weight gradients: one matrix product per layer (2.3)
+    if (settings.batched_weight_gradients) tape.end_minibatch();  // the weight gradients: one matrix product per layer (2.3)
+    else tape.rewind();
     return stats;
 }
 

@@ -1042,3 +1042,108 @@ TEST(AutogradPpoLoss, GaussianReluGradientsMatchFiniteDifferences) {
 }
 
 }  // namespace
+
+// =================================================================================================
+// The fast layer kernels (ppo.hpp 2.3) against the plain versions they replace
+// =================================================================================================
+// The forward and the input gradient add their sums in another order than the plain loops (partial
+// sums, for the vector lanes), so they agree to rounding: within a few units of 1e-16 times the
+// sum of the magnitudes of the terms. The minibatch's weight gradient adds every entry in the same
+// order as the plain per-sample updates, so it must agree to the last bit.
+namespace {
+
+template <int In, int Out>
+void check_layer_kernels(std::uint64_t seed) {
+    Rng rng(seed);
+    ppo::AlignedDoubles w(In * Out + Out), x(In), dz(Out);
+    for (std::size_t i = 0; i < w.size(); ++i) w.data()[i] = rng.normal();
+    for (int i = 0; i < In; ++i) x.data()[i] = rng.normal();
+    for (int o = 0; o < Out; ++o) dz.data()[o] = rng.normal();
+    const double* W = w.data();
+    const double* b = W + In * Out;
+    std::array<double, Out> fast{}, plain{};
+    ppo::layer_forward<In, Out>(W, b, x.data(), fast.data());
+    ppo::layer_forward_plain(W, b, x.data(), In, Out, plain.data());
+    for (int o = 0; o < Out; ++o) {
+        double magnitude = std::abs(b[o]);
+        for (int i = 0; i < In; ++i) magnitude += std::abs(W[i * Out + o] * x.data()[i]);
+        EXPECT_NEAR(fast[std::size_t(o)], plain[std::size_t(o)], 4.0 * In * 1.2e-16 * magnitude) << In << "x" << Out << " forward, output " << o;
+    }
+    std::array<double, In> gx_fast{}, gx_plain{};
+    ppo::add_input_gradient<In, Out>(W, dz.data(), gx_fast.data());
+    ppo::add_input_gradient_plain(W, dz.data(), In, Out, gx_plain.data());
+    for (int i = 0; i < In; ++i) {
+        double magnitude = 0.0;
+        for (int o = 0; o < Out; ++o) magnitude += std::abs(W[i * Out + o] * dz.data()[o]);
+        EXPECT_NEAR(gx_fast[std::size_t(i)], gx_plain[std::size_t(i)], 4.0 * Out * 1.2e-16 * magnitude) << In << "x" << Out << " input gradient " << i;
+    }
+    // The minibatch weight gradient: 37 samples (not a multiple of anything), fast against plain.
+    constexpr int samples = 37;
+    ppo::LayerRows rows;
+    rows.weights = 0; rows.inputs = In; rows.outputs = Out;
+    rows.x.grow(std::size_t(samples * In));
+    rows.dz.grow(std::size_t(samples * Out));
+    for (int k = 0; k < samples * In; ++k) rows.x.data()[k] = rng.normal();
+    for (int k = 0; k < samples * Out; ++k) rows.dz.data()[k] = rng.normal();
+    std::vector<double> gw_fast(std::size_t(In * Out)), gw_plain(std::size_t(In * Out));
+    ppo::sum_weight_gradient<In, Out>(rows, samples, gw_fast.data());
+    for (int s = 0; s < samples; ++s) ppo::add_outer_product(gw_plain.data(), rows.x.data() + s * In, rows.dz.data() + s * Out, In, Out);
+    for (int k = 0; k < In * Out; ++k) EXPECT_EQ(gw_fast[std::size_t(k)], gw_plain[std::size_t(k)]) << In << "x" << Out << " weight gradient " << k;
+}
+
+}  // namespace
+
+TEST(FastLayer, KernelsMatchThePlainVersions) {
+    check_layer_kernels<4, 128>(51);    // CartPole's hidden layer
+    check_layer_kernels<128, 2>(52);    // its logits
+    check_layer_kernels<128, 1>(53);    // its value
+    check_layer_kernels<3, 64>(54);     // Pendulum's first layer
+    check_layer_kernels<64, 64>(55);    // its second
+    check_layer_kernels<64, 1>(56);
+    check_layer_kernels<5, 3>(57);      // narrow, odd sizes
+    check_layer_kernels<9, 13>(58);     // wide, not a multiple of any vector width
+    check_layer_kernels<16, 40>(59);    // a block of 32 outputs and a rest of 8
+    check_layer_kernels<1, 1>(60);
+}
+
+// Through the whole PPO loss: the minibatch path (kept rows, one product per layer at the end)
+// gives every gradient bit for bit as the plain path (each sample's rank-1 updates).
+template <class Model>
+void check_batched_equals_plain(std::uint64_t seed, int batch) {
+    auto fast = std::make_unique<Model>();
+    Rng rng(seed);
+    fast->initialize(rng, 1.0, 1.0, -0.3);
+    auto plain = std::make_unique<Model>(*fast);
+    const std::size_t n = static_cast<std::size_t>(batch);
+    std::vector<double> obs(n * Model::obs_dim), actions(n * Model::action_size), old_log_probs(n), advantages(n), returns(n), old_values(n);
+    std::vector<int> indices(n);
+    for (int k = 0; k < batch; ++k) {
+        indices[std::size_t(k)] = (k * 7) % batch;
+        for (int i = 0; i < Model::obs_dim; ++i) obs[std::size_t(k * Model::obs_dim + i)] = rng.normal();
+        for (int j = 0; j < Model::action_size; ++j)
+            actions[std::size_t(k * Model::action_size + j)] = Model::Policy::discrete ? double(rng.below(Model::Policy::actor_outputs)) : rng.normal();
+        old_log_probs[std::size_t(k)] = -1.0 + 0.2 * rng.normal();
+        advantages[std::size_t(k)] = rng.normal();
+        returns[std::size_t(k)] = rng.normal();
+        old_values[std::size_t(k)] = rng.normal();
+    }
+    const ppo::Minibatch mb{batch, indices.data(), obs.data(), actions.data(), old_log_probs.data(), advantages.data(), returns.data(), old_values.data()};
+    ppo::LossSettings batched, unbatched;
+    unbatched.batched_weight_gradients = false;
+    fast->reserve_minibatch(batch);
+    const ppo::LossStats a = ppo::loss_and_gradients(*fast, mb, batched);
+    const ppo::LossStats b = ppo::loss_and_gradients(*plain, mb, unbatched);
+    EXPECT_EQ(a.loss, b.loss);
+    int nonzero = 0;
+    for (int i = 0; i < Model::num_params; ++i) {
+        EXPECT_EQ(fast->grads()[i], plain->grads()[i]) << "parameter " << i;
+        nonzero += fast->grads()[i] != 0.0;
+    }
+    EXPECT_GT(nonzero, Model::num_params / 2);  // not vacuous
+}
+
+TEST(FastLayer, MinibatchGradientsEqualThePlainOnesBitForBit) {
+    check_batched_equals_plain<ppo::ActorCritic<ppo::Categorical<2>, ppo::Mlp<4, 2, Activation::Relu, 128>, ppo::Mlp<4, 1, Activation::Relu, 128>>>(61, 128);
+    check_batched_equals_plain<ppo::ActorCritic<ppo::Gaussian<1>, ppo::Mlp<3, 1, Activation::Tanh, 64, 64>, ppo::Mlp<3, 1, Activation::Tanh, 64, 64>>>(62, 64);
+    check_batched_equals_plain<ppo::ActorCritic<ppo::Categorical<3>, ppo::Mlp<5, 3, Activation::Tanh, 9, 13>, ppo::Mlp<5, 1, Activation::Relu, 7>>>(63, 37);
+}
