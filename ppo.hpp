@@ -700,15 +700,20 @@ inline void add_outer_product(double* grad_w, const double* x, const double* dz,
         for (int o = 0; o < out; ++o) grad_w[i * out + o] += x[i] * dz[o];
 }
 
-// The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o], in tiles of
-// entries whose running sums stay in registers over all the samples (eight vectors of them).
-// A wide layer's tile is one row of W, NO outputs long, the outputs in the vector lanes: per
-// sample, one x[s][i] times NO consecutive dz[s][o]. A narrow layer (Out < 8) has too few outputs
-// for that, so its tile is NI inputs by all Out outputs. Each entry is summed over the samples in
-// order from zero, as the plain updates are, so the two give the same bits.
+// The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o]. Two things make
+// it fast. Tiles: a block of entries whose running sums stay in registers (eight vectors of them)
+// while the samples stream past. A wide layer's tile is part of a row of W, the outputs in the
+// vector lanes: per sample, one x[s][i] times consecutive dz[s][o]. A narrow layer (Out < 8) has
+// too few outputs for that, so its tile is several inputs by all Out outputs. Chunks: the samples
+// are taken 32 at a time, and all of W is swept for each chunk, so that the chunk's rows of x and
+// dz stay in the fastest cache instead of being read again from the slower one for every tile.
+// Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
+// added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
 template <int NI, int NO>
 void weight_gradient_tile(const double* x, const double* dz, int samples, int in, int out, double* grad_w) {
-    double sum[NI][NO] = {};
+    double sum[NI][NO];
+    for (int i = 0; i < NI; ++i)
+        for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * out + o];
     for (int s = 0; s < samples; ++s) {
         const double* xs = x + s * in;
         const double* dzs = dz + s * out;
@@ -718,7 +723,7 @@ void weight_gradient_tile(const double* x, const double* dz, int samples, int in
         }
     }
     for (int i = 0; i < NI; ++i)
-        for (int o = 0; o < NO; ++o) grad_w[i * out + o] += sum[i][o];
+        for (int o = 0; o < NO; ++o) grad_w[i * out + o] = sum[i][o];
 }
 template <int In, int Out, int NI>
 void weight_gradient_rows(const double* x, const double* dz, int samples, double* grad_w) {
@@ -728,17 +733,15 @@ void weight_gradient_rows(const double* x, const double* dz, int samples, double
 }
 template <int In, int Out>
 void sum_weight_gradient(const LayerRows& rows, int samples, double* grad_w) {
-    const double* x = rows.x.data();
-    const double* dz = rows.dz.data();
-    if constexpr (Out >= 8) {
-        constexpr int NI = std::min(In, 2), whole_i = In - In % NI;
-        for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, samples, grad_w + i * Out);
-        if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, samples, grad_w + whole_i * Out);
-    } else {
-        constexpr int NI = std::min(In, std::max(1, 8 * vector_lanes / Out)), whole = In - In % NI;
-        for (int i = 0; i < whole; i += NI) weight_gradient_tile<NI, Out>(x + i, dz, samples, In, Out, grad_w + i * Out);
-        if constexpr (In % NI != 0)
-            weight_gradient_tile<In % NI, Out>(x + whole, dz, samples, In, Out, grad_w + whole * Out);
+    constexpr int chunk = 32;
+    constexpr int NI = Out >= 8 ? std::min(In, 2) : std::min(In, std::max(1, 8 * vector_lanes / Out));
+    constexpr int whole_i = In - In % NI;
+    for (int s = 0; s < samples; s += chunk) {
+        const int n = std::min(chunk, samples - s);
+        const double* x = rows.x.data() + s * In;
+        const double* dz = rows.dz.data() + s * Out;
+        for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, n, grad_w + i * Out);
+        if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, n, grad_w + whole_i * Out);
     }
 }
 
@@ -755,11 +758,17 @@ inline void add_input_gradient_plain(const double* w, const double* dz, int in, 
 // partial sums as dot() does, eight rows at a time, so that eight vectors of sums are in flight.
 // (A copy of W transposed would put dx in the lanes as the forward does, with no sums across
 // lanes, but measured slower: the copies double the weights that must stay in cache.) A narrow
-// layer, or sizes that are not multiples of 8, take the plain loop.
+// layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known
+// at compile time (a narrow layer's few products per input are then unrolled, and the inputs go
+// side by side in the lanes).
 template <int In, int Out>
 void add_input_gradient(const double* w, const double* dz, double* grad_x) {
     if constexpr (In % 8 != 0 || Out % 8 != 0) {
-        add_input_gradient_plain(w, dz, In, Out, grad_x);
+        for (int i = 0; i < In; ++i) {
+            double s = 0.0;
+            for (int o = 0; o < Out; ++o) s += w[i * Out + o] * dz[o];
+            grad_x[i] += s;
+        }
     } else {
         for (int i = 0; i < In; i += 8) {
             double acc[8][8] = {};
@@ -861,6 +870,15 @@ struct Mlp {
         return n;
     }();
     static constexpr Activation layer_activation(int l) { return l + 1 == num_layers ? Activation::Identity : Act; }
+    // Floating-point operations counted from the sizes (a multiply and an add per weight), for
+    // `make bench`'s GFLOP/s: a forward; a backward (the weight gradient, and the input gradient of
+    // every layer but the first, whose input is the observation).
+    static constexpr long long forward_flop = [] {
+        long long n = 0;
+        for (int l = 0; l < num_layers; ++l) n += 2LL * widths[l] * widths[l + 1];
+        return n;
+    }();
+    static constexpr long long backward_flop = 2 * forward_flop - 2LL * widths[0] * widths[1];
 
     // PyTorch's default nn.Linear initialization: W and b uniform in +-1/sqrt(fan_in).
     // `last_layer_scale` multiplies the final layer's weights (CleanRL uses 0.01 for the actor,
@@ -1071,6 +1089,8 @@ struct ActorCritic {
     // The critic starts on a cache line (a multiple of 8 doubles): its weights' rows then do too.
     static constexpr int critic_offset = (own_offset + Policy::num_own_params + 7) / 8 * 8;
     static constexpr int num_params = critic_offset + CriticNet::num_params;
+    static constexpr long long forward_flop = ActorNet::forward_flop + CriticNet::forward_flop;      // per step acted
+    static constexpr long long update_flop = forward_flop + ActorNet::backward_flop + CriticNet::backward_flop;  // per sample
     // One sample's graph: the observation leaves, both networks, the policy's log-prob and
     // entropy, and the loss itself (about 40 nodes, counted generously).
     static constexpr int loss_nodes = 64;
@@ -2288,9 +2308,10 @@ int run(const Options& options) {
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
     std::printf("result env=%s seed=%llu env_steps=%lld updates=%lld train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
-                " rollout_us_per_step=%.3f update_us_per_sample=%.3f\n",
+                " rollout_us_per_step=%.3f update_us_per_sample=%.3f flop_per_step=%lld flop_per_sample=%lld\n",
                 Env::name, (unsigned long long)options.seed, result.env_steps, result.updates, result.train_seconds,
-                eval.mean >= Env::solved_return ? 1 : 0, options.eval_episodes, eval.mean, eval.std, per_step_us, per_sample_us);
+                eval.mean >= Env::solved_return ? 1 : 0, options.eval_episodes, eval.mean, eval.std, per_step_us, per_sample_us,
+                A::Model::forward_flop, A::Model::update_flop);
     if (result.diverged) return 1;
     return ok ? 0 : 1;
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # make bench / make bench-pendulum: train once per seed with the program's defaults and print the
-# time per rollout step, the time per update sample, and the median time and steps to solve.
+# time per rollout step, the time per update sample (each with the GFLOP/s it achieves, counted from
+# the layer sizes: a multiply and an add per weight), and the median time and steps to solve.
 # usage: tests/bench.sh PROGRAM SEED... [-- EXTRA FLAGS]
 # Wall times on a shared machine are noisy: read the medians, and run it more than once.
 set -eu
@@ -24,11 +25,13 @@ printf '%s\n' "${lines[@]}" | awk '
   }
   { n++; secs[n] = val("train_seconds"); steps[n] = val("env_steps"); step_us[n] = val("rollout_us_per_step");
     sample_us[n] = val("update_us_per_sample"); solved += val("solved"); env = val("env");
+    step_flop = val("flop_per_step"); sample_flop = val("flop_per_sample");
     ret[n] = val("eval_mean"); ret_sum += val("eval_mean") }
   END {
     printf "\n%s over %d seeds (medians; wall times vary on a shared machine):\n", env, n
-    printf "  rollout:  %.3f us per environment step (acting, stepping, storing)\n", median(step_us, n)
-    printf "  update:   %.3f us per sample through the loss, its gradient and Adam\n", median(sample_us, n)
+    su = median(step_us, n); uu = median(sample_us, n)
+    printf "  rollout:  %.3f us per environment step (acting, stepping, storing): %.1f GFLOP/s of %d flop in the networks\n", su, step_flop / su / 1000, step_flop
+    printf "  update:   %.3f us per sample through the loss, its gradient and Adam: %.1f GFLOP/s of %d flop in the layers\n", uu, sample_flop / uu / 1000, sample_flop
     m = median(steps, n)  # an even number of seeds can give a half
     printf "  training: %.2f s and " (m == int(m) ? "%d" : "%.1f") " environment steps (median), until solved or the budget ran out\n", median(secs, n), m
     printf "  final evaluation: %d of %d seeds solved; mean return median %.1f, mean %.1f\n", solved, n, median(ret, n), ret_sum / n
