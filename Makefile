@@ -18,13 +18,20 @@ SEEDS    ?= 1 2 3 4 5
 
 all: ppo_cartpole ppo_pendulum
 
-ppo_cartpole: ppo_cartpole.cpp ppo.hpp
+# The header, precompiled once: g++ then reads ppo.hpp.gch instead of parsing ppo.hpp and the
+# standard headers again for every program (it checks that the flags match, and parses the header
+# as usual if they do not; other compilers ignore the file). Changing a constant in a program and
+# running `make run` then recompiles only that program.
+ppo.hpp.gch: ppo.hpp
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -x c++-header -o $@ ppo.hpp
+
+ppo_cartpole: ppo_cartpole.cpp ppo.hpp ppo.hpp.gch
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_cartpole.cpp
 
 run: ppo_cartpole
 	./ppo_cartpole
 
-ppo_pendulum: ppo_pendulum.cpp ppo.hpp
+ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_pendulum.cpp
 
 run-pendulum: ppo_pendulum
@@ -47,4 +54,4 @@ figures: ppo_cartpole ppo_pendulum
 	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv
 
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum
+	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo.hpp.gch

@@ -31,7 +31,8 @@
 // (FMA), which compilers do or not depending on flags, so build with -ffp-contract=off (the
 // Makefile and CMakeLists.txt always add it); and no C library function whose last bit varies
 // between machines feeds training or the physics: section 1 has our own exp, log, sin, cos, tanh.
-#pragma once
+#ifndef PPO_HPP
+#define PPO_HPP
 
 #include <algorithm>
 #include <array>
@@ -285,7 +286,7 @@ struct Rng {
 //    then rewind the tape to just after the parameters. The tape only ever holds one sample, so
 //    it is small and stays in cache.
 //
-// 2.1 is the tape itself, 2.2 the ops (each forward with its backward rule right under it), and
+// 2.1 is the tape itself, 2.2 the ops (each one's backward rule and its forward side by side), and
 // 2.3 the one op that does nearly all the arithmetic, a whole layer of neurons, made fast.
 
 // ---- 2.1 Nodes, the tape and backward ------------------------------------------------------------
@@ -471,7 +472,9 @@ inline void Tape::backward(Var root, double seed) {
     }
 }
 
-// ---- 2.2 The ops: each forward (which makes the node) and, under it, its backward rule ------------
+// ---- 2.2 The ops: each one's backward rule, then the forward that makes its node ---------------
+// The rule comes first only because the forward names it in the record it writes; read them as a
+// pair: y = f(inputs), and how d loss / dy flows back to each input.
 
 // y = a + b;  dy/da = 1, dy/db = 1
 inline void backward_add(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) += g; }
@@ -2317,3 +2320,5 @@ int run(const Options& options) {
 }
 
 }  // namespace ppo
+
+#endif  // PPO_HPP

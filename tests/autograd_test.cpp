@@ -710,7 +710,7 @@ TEST(AutogradMlp, Sizes) {
     EXPECT_EQ(Net::num_layers, 3);
     EXPECT_EQ(Net::num_params, (5 * 3 + 5) + (4 * 5 + 4) + (2 * 4 + 2));
     EXPECT_EQ(Net::max_width, 5);
-    EXPECT_EQ(Net::tape_nodes, 5 + 4 + 2);  // one neuron node (dot and activation) per unit
+    EXPECT_EQ(Net::tape_nodes, 5 + 4 + 2);  // one node per unit (a layer's record covers its units)
     EXPECT_EQ(Net::layer_activation(0), Activation::Tanh);
     EXPECT_EQ(Net::layer_activation(1), Activation::Tanh);
     EXPECT_EQ(Net::layer_activation(2), Activation::Identity);  // the output layer is linear
