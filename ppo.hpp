@@ -618,24 +618,6 @@ inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
 // Every sum is added in an order fixed by the source and the layer's sizes, never by the vector
 // width, so the results are the same bits on every machine (see the top of the file).
 
-// dot(w, x, n): the sum of n products, in eight separate partial sums. One running sum cannot be
-// vectorized (a compiler may not reorder a floating-point sum), and one vector of partial sums
-// still waits on its own previous add; eight are two independent 4-wide chains, or one 8-wide.
-// Measured here on a 64-long dot: 34 ns with one sum, 11 ns with four, 9 ns with eight. The
-// order of the adds is written out, so the result does not depend on how it is vectorized.
-inline double dot(const double* w, const double* x, int n) {
-    double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
-    const int whole = n - n % 8;
-    for (int i = 0; i < whole; i += 8) {
-        a0 += w[i] * x[i];         a1 += w[i + 1] * x[i + 1];
-        a2 += w[i + 2] * x[i + 2]; a3 += w[i + 3] * x[i + 3];
-        b0 += w[i + 4] * x[i + 4]; b1 += w[i + 5] * x[i + 5];
-        b2 += w[i + 6] * x[i + 6]; b3 += w[i + 7] * x[i + 7];
-    }
-    for (int i = whole; i < n; ++i) a0 += w[i] * x[i];
-    return ((a0 + b0) + (a2 + b2)) + ((a1 + b1) + (a3 + b3));
-}
-
 // The plain layer forward, for reference (the tests compare the fast one with it):
 // z[o] = b[o] + sum_i W[i][o] x[i], one running sum per output.
 inline void layer_forward_plain(const double* w, const double* b, const double* x, int in, int out, double* z) {
@@ -757,8 +739,10 @@ inline void add_input_gradient_plain(const double* w, const double* dz, int in, 
     }
 }
 
-// The input gradient, fast: each dx[i] is a dot product of row i of W with dz, summed in eight
-// partial sums as dot() does, eight rows at a time, so that eight vectors of sums are in flight.
+// The input gradient, fast: each dx[i] is a dot product of row i of W with dz. One running sum
+// cannot be vectorized (a compiler may not reorder a floating-point sum), so each row's is split
+// into eight partial sums (product k goes to sum k mod 8), one vector, added in a fixed tree at the
+// end; and eight rows are done at a time, so that eight vectors of sums are in flight.
 // (A copy of W transposed would put dx in the lanes as the forward does, with no sums across
 // lanes, but measured slower: the copies double the weights that must stay in cache.) A narrow
 // layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known

@@ -67,6 +67,21 @@ for build in "${builds[@]}"; do
   runs "$dir/ppo_cartpole" "$dir/ppo_pendulum" "$dir/out" | without_timings > "$dir/out/results"
   check "$name" "$dir/out"
 done
+# Another CPU: an ARM64 build, run under qemu, where a cross compiler and qemu are installed
+# (Debian: g++-aarch64-linux-gnu qemu-user; not needed otherwise, and about 45 s more).
+if command -v aarch64-linux-gnu-g++ >/dev/null 2>&1 && command -v qemu-aarch64 >/dev/null 2>&1; then
+  n=$((n + 1)); dir="$work/build$n"
+  mkdir -p "$dir/out"
+  cp "$src/ppo.hpp" "$src/ppo_cartpole.cpp" "$src/ppo_pendulum.cpp" "$src/Makefile" "$dir/"
+  make -s -C "$dir" -j 2 CXX=aarch64-linux-gnu-g++ CXXFLAGS="-std=c++17 -O3 -static" ppo_cartpole ppo_pendulum
+  for program in ppo_cartpole ppo_pendulum; do
+    mv "$dir/$program" "$dir/$program.arm64"
+    printf '#!/bin/sh\nexec qemu-aarch64 "%s" "$@"\n' "$dir/$program.arm64" > "$dir/$program"
+    chmod +x "$dir/$program"
+  done
+  runs "$dir/ppo_cartpole" "$dir/ppo_pendulum" "$dir/out" | without_timings > "$dir/out/results"
+  check "ARM64: make CXX=aarch64-linux-gnu-g++ CXXFLAGS='-std=c++17 -O3 -static', under qemu" "$dir/out"
+fi
 if [ -n "$cmake_cartpole" ] && [ -n "$cmake_pendulum" ]; then
   mkdir "$work/cmake"
   runs "$cmake_cartpole" "$cmake_pendulum" "$work/cmake" | without_timings > "$work/cmake/results"
