@@ -47,7 +47,13 @@ add_dependencies(ppo_tests ppo_cartpole)
 set(PPO_BAD_CONFIGS
   "1|the minibatches must divide the batch"
   "2|the clip range must lie in \\(0, 1\\)"
-  "3|the networks' input size must be the environment's observation size")
+  "3|the networks' input size must be the environment's observation size"
+  "4|num_minibatches must be at least 1"
+  "5|eval_every_updates must be at least 1"
+  "6|periodic_eval_episodes must be at least 1"
+  "7|obs_clip and reward_clip must be positive"
+  "8|total_steps must lie in"
+  "9|does not fit in memory")
 foreach(bad IN LISTS PPO_BAD_CONFIGS)
   string(REPLACE "|" ";" parts "${bad}")
   list(GET parts 0 number)

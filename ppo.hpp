@@ -1328,6 +1328,12 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     return stats;
 }
 
+inline bool all_finite(const double* v, int n) {
+    for (int i = 0; i < n; ++i)
+        if (!std::isfinite(v[i])) return false;
+    return true;
+}
+
 // Global gradient-norm clipping, as torch.nn.utils.clip_grad_norm_: if the L2 norm of all the
 // gradients together exceeds max_norm, scale them all down by max_norm / (norm + 1e-6).
 // Returns the norm before clipping. max_norm <= 0 means do not clip.
@@ -1641,10 +1647,17 @@ struct Agent {
     using Policy = typename Model::Policy;
     static constexpr int obs_dim = Model::obs_dim;
     static constexpr int batch_size = Config::num_envs * Config::num_steps;
-    static constexpr int minibatch_size = batch_size / Config::num_minibatches;
+    static constexpr int minibatch_size = Config::num_minibatches >= 1 ? batch_size / Config::num_minibatches : 0;
 
     static_assert(Env::obs_dim == Model::obs_dim, "the networks' input size must be the environment's observation size");
     static_assert(Config::num_envs >= 1 && Config::num_steps >= 1, "a rollout needs at least one environment and one step");
+    static_assert(batch_size <= (1 << 20), "a rollout (num_envs * num_steps) of more than 2^20 samples does not fit in memory here");
+    static_assert(Config::num_minibatches >= 1, "num_minibatches must be at least 1");
+    static_assert(Config::total_steps >= 1 && Config::total_steps <= (1LL << 40), "total_steps must lie in [1, 2^40]");
+    static_assert(Config::eval_every_updates >= 1, "eval_every_updates must be at least 1 (an evaluation every that many updates)");
+    static_assert(Config::periodic_eval_episodes >= 1, "periodic_eval_episodes must be at least 1");
+    static_assert(Config::log_every_episodes >= 1, "log_every_episodes must be at least 1");
+    static_assert(Config::obs_clip > 0.0 && Config::reward_clip > 0.0, "obs_clip and reward_clip must be positive");
     static_assert(batch_size % Config::num_minibatches == 0, "the minibatches must divide the batch (num_envs * num_steps)");
     static_assert(minibatch_size >= 2, "a minibatch needs two samples to normalize advantages (std uses n - 1)");
     static_assert(Config::clip_range > 0.0 && Config::clip_range < 1.0, "the clip range must lie in (0, 1)");
@@ -1725,6 +1738,7 @@ public:
     explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
         adam.eps = Config::adam_eps;
         agent.model.reserve_minibatch(A::minibatch_size);
+        std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
         for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(seed * 1000 + std::uint64_t(e)), true);
     }
 
@@ -1791,14 +1805,13 @@ public:
                                    &memory.advantages[s], &memory.returns[s]);
             }
             const double frac = Config::anneal_lr ? 1.0 - double(update - 1) / num_updates : 1.0;
-            std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
             const UpdateOutcome outcome = update_epochs(frac);
             result.update_seconds += seconds_since(update_start);
             result.update_samples += outcome.samples;
             result.updates = update;
             if (outcome.diverged) {
                 std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
-                std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the agent from before this update\n",
+                std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the last agent whose loss was finite\n",
                              update, outcome.what);
                 result.diverged = true;
                 break;
@@ -1825,6 +1838,13 @@ public:
                 const double standard_error = check.std / std::sqrt(double(Config::periodic_eval_episodes));
                 if (check.mean - 2.0 * standard_error >= Env::solved_return) { result.stopped_early = true; break; }
             }
+        }
+        // The last optimizer step's result has not been through a loss yet: check it on one minibatch.
+        if (!result.diverged && result.updates > 0 && !std::isfinite(loss_and_gradients(agent.model, minibatch(0), loss_settings()).loss)) {
+            std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
+            std::fprintf(stderr, "after update %lld: the loss is not finite; training stops and keeps the last agent whose loss was finite\n",
+                         result.updates);
+            result.diverged = true;
         }
         result.train_seconds = seconds_since(start);
         return result;
@@ -1858,25 +1878,35 @@ private:
         return var_r == 0 ? 0.0 : 1.0 - var_d / var_r;
     }
 
-    // Epochs of shuffled minibatches: CleanRL's inner loop.
+    static LossSettings loss_settings() {
+        return LossSettings{Config::clip_range, Config::value_coef, Config::entropy_coef, Config::clip_value_loss,
+                            Config::normalize_advantages};
+    }
+    Minibatch minibatch(int start) const {
+        return Minibatch{A::minibatch_size, &indices[start], memory.observations.data(), memory.actions.data(),
+                         memory.log_probs.data(), memory.advantages.data(), memory.returns.data(), memory.values.data()};
+    }
+
+    // Epochs of shuffled minibatches: CleanRL's inner loop. Before each optimizer step, the
+    // parameters whose loss and gradient were just found finite are kept (last_good_params): a
+    // blow-up stops training with that agent, wherever in an update it comes.
     UpdateOutcome update_epochs(double lr_fraction) {
         UpdateOutcome outcome;
-        const LossSettings settings{Config::clip_range, Config::value_coef, Config::entropy_coef,
-                                    Config::clip_value_loss, Config::normalize_advantages};
+        const LossSettings settings = loss_settings();
         for (int i = 0; i < A::batch_size; ++i) indices[i] = i;
         for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
             for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
             for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
-                const Minibatch batch{A::minibatch_size, &indices[start], memory.observations.data(),
-                                      memory.actions.data(), memory.log_probs.data(), memory.advantages.data(),
-                                      memory.returns.data(), memory.values.data()};
-                outcome.stats = loss_and_gradients(agent.model, batch, settings);
+                outcome.stats = loss_and_gradients(agent.model, minibatch(start), settings);
                 outcome.samples += A::minibatch_size;
                 const double norm = clip_gradients(agent.model.grads(), Model::num_params, Config::max_grad_norm);
                 if (!std::isfinite(outcome.stats.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
                 if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
+                std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
                 adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
                           lr_fraction * Config::learning_rate_actor, lr_fraction * Config::learning_rate_critic);
+                // Checked after every step, so that a blow-up on an update's last step is caught too.
+                if (!all_finite(agent.model.params(), Model::num_params)) { outcome.diverged = true; outcome.what = "parameters"; return outcome; }
             }
             if (Config::target_kl > 0.0 && outcome.stats.approx_kl > Config::target_kl) break;
         }
@@ -2049,7 +2079,7 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     std::size_t at = 0;
     auto read = [&](void* out, std::size_t n) {
         if (at + n > bytes.size()) return false;
-        std::memcpy(out, bytes.data() + at, n);
+        if (n > 0) std::memcpy(out, bytes.data() + at, n);
         at += n;
         return true;
     };
@@ -2076,10 +2106,23 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     if (shape != mine)
         return fail(LoadStatus::OtherSizes, "made for other sizes (kind, obs, action, params, actor layers/widths/activation, critic ...): file has [" +
                                                 shape_text(shape) + "], this program has [" + shape_text(mine) + "]");
-    read(agent.model.params(), 8 * std::size_t(Model::num_params));
-    read(agent.obs_stats.mean.data(), 8 * std::size_t(Model::obs_dim));
-    read(agent.obs_stats.var.data(), 8 * std::size_t(Model::obs_dim));
-    read(&agent.obs_stats.count, 8);
+    // Read into copies, check that every number can be used, and only then take them.
+    std::vector<double> params(static_cast<std::size_t>(Model::num_params));
+    RunningMeanStd<Model::obs_dim> stats;
+    read(params.data(), 8 * params.size());
+    read(stats.mean.data(), 8 * std::size_t(Model::obs_dim));
+    read(stats.var.data(), 8 * std::size_t(Model::obs_dim));
+    read(&stats.count, 8);
+    for (std::size_t i = 0; i < params.size(); ++i)
+        if (!std::isfinite(params[i])) return fail(LoadStatus::Corrupted, "corrupted: parameter " + std::to_string(i) + " is not finite");
+    for (int i = 0; i < Model::obs_dim; ++i) {
+        if (!std::isfinite(stats.mean[i])) return fail(LoadStatus::Corrupted, "corrupted: observation mean " + std::to_string(i) + " is not finite");
+        if (!(stats.var[i] >= 0.0) || !std::isfinite(stats.var[i]))
+            return fail(LoadStatus::Corrupted, "corrupted: observation variance " + std::to_string(i) + " is negative or not finite");
+    }
+    if (!(stats.count > 0.0) || !std::isfinite(stats.count)) return fail(LoadStatus::Corrupted, "corrupted: the observation count is not a positive number");
+    std::copy(params.begin(), params.end(), agent.model.params());
+    agent.obs_stats = stats;
     return {};
 }
 
@@ -2227,6 +2270,11 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
         if (i + 1 >= argc) bad(std::string(argv[i]) + " needs a value");
         return argv[++i];
     };
+    auto file_name = [&](int& i) -> std::string {  // an empty name would silently mean "not given"
+        const std::string flag = argv[i], name = value(i);
+        if (name.empty()) bad(flag + " needs a file name, not an empty one");
+        return name;
+    };
     auto number = [&](int& i, long long low, long long high) -> long long {
         const std::string flag = argv[i], text = value(i);
         char* end = nullptr;
@@ -2243,10 +2291,10 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
         else if (flag == "--steps") o.steps = number(i, 1, 1LL << 40);
         else if (flag == "--eval-episodes") o.eval_episodes = int(number(i, 1, 1000000));
         else if (flag == "--render") o.render = true;
-        else if (flag == "--save") o.save_path = value(i);
-        else if (flag == "--load") o.load_path = value(i);
-        else if (flag == "--csv") o.csv_path = value(i);
-        else if (flag == "--plot") o.plot_path = value(i);
+        else if (flag == "--save") o.save_path = file_name(i);
+        else if (flag == "--load") o.load_path = file_name(i);
+        else if (flag == "--csv") o.csv_path = file_name(i);
+        else if (flag == "--plot") o.plot_path = file_name(i);
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
         else if (flag == "--preset" && !presets.empty()) {
@@ -2254,7 +2302,17 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
         } else bad("unknown flag '" + flag + "'");
     }
-    if (!o.load_path.empty() && !o.save_path.empty() && o.load_path == o.save_path) bad("--load and --save name the same file");
+    // Two files named alike would overwrite each other (or the checkpoint being read); a file and
+    // another's temporary (PATH.tmp) likewise. (The names are compared as written.)
+    const std::vector<std::pair<const char*, const std::string*>> files{
+        {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path}};
+    for (std::size_t i = 0; i < files.size(); ++i)
+        for (std::size_t j = 0; j < files.size(); ++j) {
+            const std::string &a = *files[i].second, &b = *files[j].second;
+            if (i == j || a.empty() || b.empty()) continue;
+            if (i < j && a == b) bad(std::string(files[i].first) + " and " + files[j].first + " name the same file");
+            if (a == b + ".tmp") bad(std::string(files[i].first) + " names the temporary file of " + files[j].first + " (" + a + ")");
+        }
     return o;
 }
 
@@ -2299,6 +2357,11 @@ int run(const Options& options) {
                 Env::name, (unsigned long long)options.seed, result.env_steps, result.updates, result.train_seconds,
                 eval.mean >= Env::solved_return ? 1 : 0, options.eval_episodes, eval.mean, eval.std, per_step_us, per_sample_us,
                 A::Model::forward_flop, A::Model::update_flop);
+    // A result that could not be written (standard output full or closed) is a failure too.
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+        std::fprintf(stderr, "error: writing the output failed: %s\n", std::strerror(errno));
+        return 1;
+    }
     if (result.diverged) return 1;
     return ok ? 0 : 1;
 }

@@ -1,5 +1,5 @@
 // Configurations that cannot work must not compile, and the compiler must say why. CTest compiles
-// this file once per case (BAD_CASE = 1, 2, 3) and requires the static_assert's message.
+// this file once per case (BAD_CASE = 1, 2, ...) and requires the static_assert's message.
 #include "ppo.hpp"
 
 struct Base {
@@ -33,6 +33,18 @@ struct Bad : Base {  // the actor reads 3 numbers, CartPole gives 4
     using Critic = ppo::Mlp<3, 1, ppo::Activation::Relu, 8>;
     using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
 };
+#elif BAD_CASE == 4
+struct Bad : Base { static constexpr int num_minibatches = 0; };
+#elif BAD_CASE == 5
+struct Bad : Base { static constexpr int eval_every_updates = 0; };  // was a division by zero at run time
+#elif BAD_CASE == 6
+struct Bad : Base { static constexpr int periodic_eval_episodes = 0; };  // was "mean return nan"
+#elif BAD_CASE == 7
+struct Bad : Base { static constexpr double obs_clip = -1.0; };  // was silent garbage
+#elif BAD_CASE == 8
+struct Bad : Base { static constexpr long long total_steps = 1LL << 62; };  // was an overflow
+#elif BAD_CASE == 9
+struct Bad : Base { static constexpr int num_steps = 1 << 22; };  // was bad_alloc
 #endif
 
 int main() { ppo::Agent<Bad> agent(1); (void)agent; }

@@ -253,6 +253,41 @@ TEST(Training, NonFiniteLossStopsTrainingAndKeepsTheLastGoodAgent) {
     for (double p : kept) ASSERT_TRUE(std::isfinite(p));
 }
 
+// The same blow-up when it comes on an update's last optimizer step (one epoch of one minibatch):
+// the parameters are checked after every step, so the agent kept is still the one from before.
+struct DivergingOnTheLastStep : Diverging {
+    static constexpr int update_epochs = 1;
+    static constexpr int num_minibatches = 1;
+};
+
+TEST(Training, BlowUpOnTheLastStepOfAnUpdateKeepsTheLastGoodAgent) {
+    const std::uint64_t seed = 4;
+    const ppo::Agent<DivergingOnTheLastStep> untrained(seed);
+    testing::internal::CaptureStderr();
+    TrainedRun<DivergingOnTheLastStep> run = train<DivergingOnTheLastStep>(seed, 40960);
+    const std::string message = testing::internal::GetCapturedStderr();
+    // Update 1's only step makes weights near 1e300: finite, so only update 2's loss shows it.
+    EXPECT_TRUE(run.result.diverged);
+    EXPECT_EQ(run.result.updates, 2);
+    EXPECT_NE(message.find("update 2:"), std::string::npos) << message;
+    const std::vector<double> kept = parameters(*run.agent);
+    EXPECT_TRUE(bit_identical(kept, parameters(untrained))) << "the agent kept must be the last one whose loss was finite";
+    for (double p : kept) ASSERT_TRUE(std::isfinite(p));
+}
+
+// And when that step is the very last of training: the final agent is checked on one minibatch.
+TEST(Training, BlowUpOnTheVeryLastStepKeepsTheLastGoodAgent) {
+    const std::uint64_t seed = 4;
+    const ppo::Agent<DivergingOnTheLastStep> untrained(seed);
+    testing::internal::CaptureStderr();
+    TrainedRun<DivergingOnTheLastStep> run = train<DivergingOnTheLastStep>(seed, 1);  // one update
+    const std::string message = testing::internal::GetCapturedStderr();
+    EXPECT_TRUE(run.result.diverged);
+    EXPECT_EQ(run.result.updates, 1);
+    EXPECT_NE(message.find("after update 1:"), std::string::npos) << message;
+    EXPECT_TRUE(bit_identical(parameters(*run.agent), parameters(untrained)));
+}
+
 TEST(Training, DifferentSeedsDiffer) {
     const TrainedRun<TinyCartPole> a = train<TinyCartPole>(7, 3000);
     const TrainedRun<TinyCartPole> b = train<TinyCartPole>(8, 3000);
@@ -350,6 +385,31 @@ protected:
         return header + 4 * std::size_t(count);
     }
 };
+
+// A checkpoint whose checksum is right but whose numbers cannot be used: refused, by name.
+TEST_F(Checkpoint, NonFiniteOrImpossibleNumbersAreRefused) {
+    const std::size_t params_at = payload_start();
+    constexpr int P = NormAgent::Model::num_params, D = NormAgent::Model::obs_dim;
+    auto with = [&](std::size_t double_index, double value) {
+        std::vector<char> bytes = good_bytes;
+        std::memcpy(bytes.data() + params_at + 8 * double_index, &value, 8);
+        const std::uint64_t sum = ppo::fnv1a(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size() - 8);
+        std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);  // a valid checksum over the bad number
+        return bytes;
+    };
+    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    EXPECT_NE(expect_refused(damaged("nan.ckpt", with(3, nan)), ppo::LoadStatus::Corrupted).find("parameter 3 is not finite"), std::string::npos);
+    EXPECT_NE(expect_refused(damaged("inf.ckpt", with(P - 1, -inf)), ppo::LoadStatus::Corrupted).find("not finite"), std::string::npos);
+    EXPECT_NE(expect_refused(damaged("mean.ckpt", with(P, nan)), ppo::LoadStatus::Corrupted).find("observation mean 0"), std::string::npos);
+    EXPECT_NE(expect_refused(damaged("var.ckpt", with(P + D + 1, -0.5)), ppo::LoadStatus::Corrupted).find("observation variance 1"), std::string::npos);
+    EXPECT_NE(expect_refused(damaged("count.ckpt", with(P + 2 * D, 0.0)), ppo::LoadStatus::Corrupted).find("count"), std::string::npos);
+    // A header that claims an empty shape record: refused as too short, with nothing read (the
+    // fuzzer once found a memcpy from a null pointer here).
+    std::vector<char> empty_shape(good_bytes.begin(), good_bytes.begin() + 16);
+    const std::uint32_t zero = 0;
+    std::memcpy(empty_shape.data() + 12, &zero, 4);
+    expect_refused(damaged("empty_shape.ckpt", empty_shape), ppo::LoadStatus::Truncated);
+}
 
 TEST_F(Checkpoint, RoundTripIsExact) {
     ASSERT_GT(trained->obs_stats.count, 1.0);  // the statistics are not the defaults
@@ -559,6 +619,18 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--eval-episodes 0", "--eval-episodes"},
         {"--steps 12x", "--steps"},
         {"--quiet --load", "--load"},
+        // An empty name is refused, not taken for "not given" (--load "$UNSET" must not train).
+        {"--load ''", "--load needs a file name"},
+        {"--save ''", "--save needs a file name"},
+        {"--csv ''", "--csv needs a file name"},
+        {"--plot ''", "--plot needs a file name"},
+        // Two outputs naming one file would destroy it; so would a file and another's temporary.
+        {"--save x.out --csv x.out", "--save and --csv name the same file"},
+        {"--save x.out --plot x.out", "--save and --plot name the same file"},
+        {"--csv x.out --plot x.out", "--csv and --plot name the same file"},
+        {"--load x.out --csv x.out", "--load and --csv name the same file"},
+        {"--save run.csv.tmp --csv run.csv", "--save names the temporary file of --csv"},
+        {"--load a.ckpt.tmp --save a.ckpt", "--load names the temporary file of --save"},
     };
     for (const auto& [args, flag] : cases) {
         SCOPED_TRACE(args);
@@ -597,6 +669,16 @@ TEST_F(Cli, LoadingAMissingFileExits1) {
         EXPECT_NE(root.err.find("/nonexistent"), std::string::npos) << root.err;
         EXPECT_NE(root.err.find("cannot open"), std::string::npos) << root.err;
     }
+}
+
+// Standard output that cannot be written (a full disk) is a failure, not a silent success.
+TEST_F(Cli, AFailedWriteOfTheResultExits1) {
+    if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full here";
+    const std::string err = path("stderr_full");
+    const int raw = std::system((quoted(PPO_CARTPOLE_BIN) + " --steps 512 --eval-episodes 1 --quiet > /dev/full 2> " + quoted(err)).c_str());
+    ASSERT_TRUE(WIFEXITED(raw));
+    EXPECT_EQ(WEXITSTATUS(raw), 1);
+    EXPECT_NE(read_text(err).find("writing the output failed"), std::string::npos) << read_text(err);
 }
 
 TEST_F(Cli, LoadAndSaveTheSameFileIsRefused) {
