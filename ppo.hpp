@@ -43,6 +43,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <thread>
@@ -2014,9 +2015,47 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
 
 // Every file the programs write (checkpoint, CSV, SVG) goes through here: written to PATH.tmp, then
 // renamed over PATH. Returns an empty string on success, else what went wrong.
+// The temporary is PATH.tmp-<16 hex digits>, a name of this write's own, created exclusively ("x":
+// it fails rather than open anything already there, a link included), so two runs saving to one
+// path, or a link planted at the name, cannot make it write anywhere else.
+inline std::FILE* create_temporary(const std::string& path, std::string& temporary) {
+    static std::uint64_t counter = 0;
+    const auto now = std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
+    Rng rng(now ^ (std::uint64_t(reinterpret_cast<std::uintptr_t>(&counter)) << 16) ^ (++counter * 0x9e3779b97f4a7c15ULL));
+    for (int attempt = 0; attempt < 16; ++attempt) {
+        char suffix[24];
+        std::snprintf(suffix, sizeof suffix, ".tmp-%016llx", (unsigned long long)rng.next());
+        temporary = path + suffix;
+        if (std::FILE* file = std::fopen(temporary.c_str(), "wbx")) return file;
+        if (errno != EEXIST) return nullptr;
+    }
+    return nullptr;
+}
+
+// An output must be a regular file or not exist yet: renaming over a device (/dev/null), a pipe
+// or a folder would replace it. Returns an empty string if PATH can be written, else why not.
+inline std::string check_output(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code error;
+    const fs::file_status status = fs::symlink_status(path, error);
+    if (fs::exists(status) && !fs::is_regular_file(status))
+        return path + " exists and is not a regular file (a device, a folder, a link or a pipe): it is not replaced";
+    fs::path folder = fs::path(path).parent_path();
+    if (folder.empty()) folder = ".";
+    if (!fs::is_directory(folder, error)) return "the folder " + folder.string() + " does not exist";
+    std::string probe;
+    std::FILE* file = create_temporary(path, probe);
+    if (!file) return "cannot write in " + folder.string() + ": " + std::strerror(errno);
+    std::fclose(file);
+    std::remove(probe.c_str());
+    return "";
+}
+
 inline std::string write_file(const std::string& path, const void* data, std::size_t size) {
-    const std::string temporary = path + ".tmp";
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
+    const std::string unusable = check_output(path);
+    if (!unusable.empty()) return unusable;
+    std::string temporary;
+    std::FILE* file = create_temporary(path, temporary);
     if (!file) return "cannot write " + temporary + ": " + std::strerror(errno);
     const bool written = std::fwrite(data, 1, size, file) == size;
     const int saved_errno = errno;
@@ -2060,21 +2099,27 @@ template <class Config>
 LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     using Model = typename Agent<Config>::Model;
     auto fail = [&](LoadStatus status, const std::string& why) { return LoadResult{status, path + ": " + why}; };
+    // Only a regular file of a plausible size is read: a device (/dev/zero) could be endless, a pipe
+    // would block, and a huge file would fill the memory.
+    namespace fs = std::filesystem;
+    std::error_code error;
+    const fs::file_status status = fs::status(path, error);
+    if (!fs::exists(status)) return fail(LoadStatus::Missing, "cannot open the checkpoint: no such file");
+    if (fs::is_directory(status)) return fail(LoadStatus::Missing, "is a directory, not a checkpoint file");
+    if (!fs::is_regular_file(status)) return fail(LoadStatus::NotACheckpoint, "is not a regular file (a device or a pipe), not a checkpoint");
+    constexpr std::uintmax_t limit = std::uintmax_t(1) << 28;  // far beyond any network's checkpoint here
+    const std::uintmax_t file_size = fs::file_size(path, error);
+    if (error) return fail(LoadStatus::Missing, "cannot read the checkpoint's size: " + error.message());
+    if (file_size > limit) return fail(LoadStatus::Corrupted, "corrupted: " + std::to_string(file_size) + " bytes, larger than any checkpoint");
     std::FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(LoadStatus::Missing, std::string("cannot open the checkpoint (missing or unreadable): ") + std::strerror(errno));
-    // Read in pieces, and stop at a size no checkpoint reaches, so that an endless file
-    // (/dev/zero) cannot fill the memory.
-    constexpr std::size_t limit = std::size_t(1) << 28;
-    std::vector<unsigned char> bytes;
-    std::array<unsigned char, 1 << 16> piece;
-    std::size_t got = 0;
-    while (bytes.size() <= limit && (got = std::fread(piece.data(), 1, piece.size(), file)) > 0)
-        bytes.insert(bytes.end(), piece.begin(), piece.begin() + std::ptrdiff_t(got));
+    std::vector<unsigned char> bytes(std::size_t(file_size) + 1);  // one more, to see a file that grew
+    const std::size_t got = std::fread(bytes.data(), 1, bytes.size(), file);
     const bool read_error = std::ferror(file) != 0;
     const int read_errno = errno;
     std::fclose(file);
     if (read_error) return fail(LoadStatus::Missing, std::string("cannot read the checkpoint: ") + std::strerror(read_errno));
-    if (bytes.size() > limit) return fail(LoadStatus::Corrupted, "corrupted: larger than any checkpoint");
+    bytes.resize(got);
 
     std::size_t at = 0;
     auto read = [&](void* out, std::size_t n) {
@@ -2302,8 +2347,8 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
         } else bad("unknown flag '" + flag + "'");
     }
-    // Two files named alike would overwrite each other (or the checkpoint being read); a file and
-    // another's temporary (PATH.tmp) likewise. (The names are compared as written.)
+    // Two names for one file would overwrite each other (or the checkpoint being read): the same
+    // name, or two names of one existing file.
     const std::vector<std::pair<const char*, const std::string*>> files{
         {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
@@ -2311,7 +2356,15 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             const std::string &a = *files[i].second, &b = *files[j].second;
             if (i == j || a.empty() || b.empty()) continue;
             if (i < j && a == b) bad(std::string(files[i].first) + " and " + files[j].first + " name the same file");
-            if (a == b + ".tmp") bad(std::string(files[i].first) + " names the temporary file of " + files[j].first + " (" + a + ")");
+            std::error_code error;
+            if (i < j && a != b && std::filesystem::equivalent(a, b, error))
+                bad(std::string(files[i].first) + " and " + files[j].first + " name the same file (" + a + ", " + b + ")");
+        }
+    // Every output must be writable before training starts, not only after it.
+    for (std::size_t i = 1; i < files.size(); ++i)
+        if (!files[i].second->empty()) {
+            const std::string unusable = check_output(*files[i].second);
+            if (!unusable.empty()) bad(std::string(files[i].first) + ": " + unusable);
         }
     return o;
 }

@@ -10,6 +10,7 @@
 
 #include "ppo.hpp"
 
+#include <sys/stat.h>  // mkfifo (POSIX), for the pipe case
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -411,6 +412,35 @@ TEST_F(Checkpoint, NonFiniteOrImpossibleNumbersAreRefused) {
     expect_refused(damaged("empty_shape.ckpt", empty_shape), ppo::LoadStatus::Truncated);
 }
 
+// The temporary a save writes is created exclusively under a name of its own: a link planted at
+// the old fixed name PATH.tmp is not followed, and nothing but the checkpoint is left behind.
+TEST_F(Checkpoint, SaveFollowsNoLinkAndLeavesNothingBehind) {
+    const std::string precious = path("precious.txt");
+    write_bytes(precious, {'k', 'e', 'e', 'p'});
+    const std::string target = path("x.ckpt");
+    fs::create_symlink(precious, target + ".tmp");
+    ASSERT_EQ(ppo::save_agent(*trained, target), "");
+    EXPECT_EQ(read_bytes(precious), (std::vector<char>{'k', 'e', 'e', 'p'}));
+    EXPECT_EQ(read_bytes(target), good_bytes);
+    int stray = 0;
+    for (const auto& entry : fs::directory_iterator(dir))
+        stray += entry.path().filename().string().find(".tmp-") != std::string::npos;
+    EXPECT_EQ(stray, 0);
+    // A device, a folder or a link as the output itself is refused, and left as it was.
+    EXPECT_NE(ppo::save_agent(*trained, "/dev/null").find("not a regular file"), std::string::npos);
+    EXPECT_NE(ppo::save_agent(*trained, dir.string()).find("not a regular file"), std::string::npos);
+    EXPECT_NE(ppo::save_agent(*trained, target + ".tmp").find("not a regular file"), std::string::npos);
+    EXPECT_EQ(read_bytes(precious), (std::vector<char>{'k', 'e', 'e', 'p'}));
+}
+
+// Only a regular file is read: a device could be endless, a pipe would block.
+TEST_F(Checkpoint, DevicesAndPipesAreNotRead) {
+    if (fs::exists("/dev/zero")) expect_refused("/dev/zero", ppo::LoadStatus::NotACheckpoint);
+    const std::string fifo = path("fifo");
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    expect_refused(fifo, ppo::LoadStatus::NotACheckpoint);  // returns at once instead of blocking
+}
+
 TEST_F(Checkpoint, RoundTripIsExact) {
     ASSERT_GT(trained->obs_stats.count, 1.0);  // the statistics are not the defaults
     NormAgent loaded(123);  // another initialization
@@ -436,11 +466,9 @@ TEST_F(Checkpoint, RoundTripIsExact) {
 }
 
 TEST_F(Checkpoint, SaveLeavesNoTemporaryAndReplacesAnOldFile) {
-    EXPECT_FALSE(fs::exists(good + ".tmp"));
     // Saving another agent over the file replaces it.
     const NormAgent other(31);
     ASSERT_EQ(ppo::save_agent(other, good), "");
-    EXPECT_FALSE(fs::exists(good + ".tmp"));
     NormAgent loaded(32);
     ASSERT_EQ(int(ppo::load_agent(loaded, good).status), int(ppo::LoadStatus::Ok));
     EXPECT_TRUE(same_agent(loaded, other));
@@ -629,8 +657,9 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--save x.out --plot x.out", "--save and --plot name the same file"},
         {"--csv x.out --plot x.out", "--csv and --plot name the same file"},
         {"--load x.out --csv x.out", "--load and --csv name the same file"},
-        {"--save run.csv.tmp --csv run.csv", "--save names the temporary file of --csv"},
-        {"--load a.ckpt.tmp --save a.ckpt", "--load names the temporary file of --save"},
+        // An output that is not a regular file, or in no folder, is refused before training.
+        {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
+        {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
     };
     for (const auto& [args, flag] : cases) {
         SCOPED_TRACE(args);
@@ -750,7 +779,7 @@ TEST_F(Cli, SaveThenLoadGivesTheSameEvaluation) {
     const Outcome saved = run(std::string(kShortRun) + " --save " + quoted(ckpt));
     ASSERT_EQ(saved.status, 0) << saved.err;
     ASSERT_TRUE(fs::exists(ckpt));
-    EXPECT_FALSE(fs::exists(ckpt + ".tmp"));
+    for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
     const Outcome loaded = run("--quiet --eval-episodes 3 --seed 3 --load " + quoted(ckpt));
     ASSERT_EQ(loaded.status, 0) << loaded.err;
     std::map<std::string, std::string> a, b;
@@ -798,10 +827,11 @@ TEST_F(Cli, CsvAndPlot) {
     EXPECT_NE(plot.find("</svg>"), std::string::npos);
     EXPECT_NE(plot.find("<polyline"), std::string::npos);
     EXPECT_NE(plot.find("CartPole-v1"), std::string::npos);
-    // Writing into a missing directory is an error, reported with exit code 1.
+    // An output in a missing folder is refused before training (exit 2), not found out after it.
     const Outcome bad = run(std::string(kShortRun) + " --csv " + quoted(path("missing/curve.csv")));
-    EXPECT_EQ(bad.status, 1);
-    EXPECT_NE(bad.err.find("missing/curve.csv"), std::string::npos) << bad.err;
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("missing does not exist"), std::string::npos) << bad.err;
+    EXPECT_EQ(bad.out.find("result env="), std::string::npos) << "it must not have trained: " << bad.out;
 }
 
 }  // namespace
