@@ -2347,6 +2347,15 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
         } else bad("unknown flag '" + flag + "'");
     }
+    // --load evaluates a saved agent and trains nothing: the flags that shape training would do
+    // nothing, so they are refused rather than silently ignored.
+    if (!o.load_path.empty()) {
+        if (o.steps > 0) bad("--steps does nothing with --load (which trains nothing)");
+        if (!o.early_stop) bad("--no-early-stop does nothing with --load (which trains nothing)");
+        if (!o.csv_path.empty()) bad("--csv does nothing with --load (there is no training curve)");
+        if (!o.plot_path.empty()) bad("--plot does nothing with --load (there is no training curve)");
+        if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
+    }
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
     // name, or two names of one existing file.
     const std::vector<std::pair<const char*, const std::string*>> files{

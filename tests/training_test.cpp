@@ -656,7 +656,11 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--save x.out --csv x.out", "--save and --csv name the same file"},
         {"--save x.out --plot x.out", "--save and --plot name the same file"},
         {"--csv x.out --plot x.out", "--csv and --plot name the same file"},
-        {"--load x.out --csv x.out", "--load and --csv name the same file"},
+        {"--load x.out --save y.out --plot x.out", "--plot does nothing with --load"},
+        // Flags that would do nothing with --load are refused, not ignored.
+        {"--load a.ckpt --steps 100", "--steps does nothing with --load"},
+        {"--load a.ckpt --no-early-stop", "--no-early-stop does nothing with --load"},
+        {"--load a.ckpt --csv c.csv", "--csv does nothing with --load"},
         // An output that is not a regular file, or in no folder, is refused before training.
         {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
         {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
