@@ -433,6 +433,18 @@ TEST_F(Checkpoint, SaveFollowsNoLinkAndLeavesNothingBehind) {
     EXPECT_EQ(read_bytes(precious), (std::vector<char>{'k', 'e', 'e', 'p'}));
 }
 
+// A save replaces the file by a rename of a new one, never by writing into the old one: a second
+// name (a hard link) of the old checkpoint keeps the old bytes. Writing straight to the path would
+// change them, and a crash halfway would leave half a file.
+TEST_F(Checkpoint, SaveReplacesTheFileRatherThanWritingIntoIt) {
+    const std::string second_name = path("second_name.ckpt");
+    fs::create_hard_link(good, second_name);
+    const NormAgent other(41);
+    ASSERT_EQ(ppo::save_agent(other, good), "");
+    EXPECT_EQ(read_bytes(second_name), good_bytes) << "the old file was written into";
+    EXPECT_NE(read_bytes(good), good_bytes);
+}
+
 // Only a regular file is read: a device could be endless, a pipe would block.
 TEST_F(Checkpoint, DevicesAndPipesAreNotRead) {
     if (fs::exists("/dev/zero")) expect_refused("/dev/zero", ppo::LoadStatus::NotACheckpoint);
