@@ -201,3 +201,56 @@ TEST(PendulumTraining, SavedAndLoadedAgentEvaluatesIdentically) {
 }
 
 }  // namespace
+
+// ---- time limits are not failures -------------------------------------------------------------------
+// Pendulum never terminates; its 200-step limit truncates. After one rollout of 256 steps per
+// environment, replayed here from the same seeds and the stored actions: no step is marked
+// terminated; step 199 of each environment is truncated and bootstrapped from the value of the
+// observation the episode was cut at (not the next episode's first); and the reward scaler's
+// running return goes on through the truncation (only a termination resets it, as Gymnasium's).
+struct TruncatingPendulum : SmallPendulum {
+    static constexpr long long total_steps = 1024;
+    static constexpr int num_envs = 4, num_steps = 256, update_epochs = 1, num_minibatches = 4;
+    static constexpr bool normalize_observations = false;  // the networks see the raw observation
+    static constexpr bool normalize_rewards = true;
+};
+
+TEST(PendulumTraining, ATimeLimitIsATruncationNotATermination) {
+    using C = TruncatingPendulum;
+    constexpr std::uint64_t seed = 5;
+    const auto before = std::make_unique<ppo::Agent<C>>(seed);  // the parameters the rollout used
+    auto agent = std::make_unique<ppo::Agent<C>>(seed);
+    auto trainer = std::make_unique<ppo::Trainer<C>>(*agent, seed);
+    ppo::TrainOptions options;
+    options.seed = seed;
+    options.total_steps = C::num_envs * C::num_steps;  // one rollout, one update
+    options.early_stop = false;
+    options.quiet = true;
+    trainer->train(options);
+    const auto& memory = trainer->memory;
+
+    ppo::RewardScaler<C::num_envs> scaler;
+    std::array<ppo::Pendulum, C::num_envs> envs;
+    std::array<double, C::num_envs * C::num_steps> raw_reward{};
+    for (int e = 0; e < C::num_envs; ++e) envs[std::size_t(e)].reset(seed * 1000 + std::uint64_t(e));
+    for (int t = 0; t < C::num_steps; ++t)
+        for (int e = 0; e < C::num_envs; ++e) {
+            const int slot = memory.slot(e, t);
+            auto& env = envs[std::size_t(e)];
+            const auto action = ppo::env_action<C>(&memory.actions[std::size_t(slot)]);
+            const ppo::StepResult<3> step = env.step(action.data());
+            raw_reward[std::size_t(slot)] = step.reward;
+            EXPECT_EQ(memory.terminated[std::size_t(slot)], 0) << "env " << e << " step " << t << ": a time limit is not a termination";
+            EXPECT_EQ(memory.truncated[std::size_t(slot)], t == 199 ? 1 : 0) << "env " << e << " step " << t;
+            // The scaler sees each reward in the trainer's order and is told only of terminations.
+            const double scaled = scaler.scale(e, step.reward, false, C::gamma, C::reward_clip);
+            EXPECT_EQ(memory.rewards[std::size_t(slot)], scaled) << "env " << e << " step " << t << ": reward scaling";
+            if (t == 199) {
+                const double cut_at = before->model.value(step.observation.data());
+                const double next_first = before->model.value(&memory.observations[std::size_t(memory.slot(e, 200) * 3)]);
+                EXPECT_EQ(memory.bootstrap_values[std::size_t(slot)], cut_at) << "env " << e << ": bootstrapped from the wrong observation";
+                EXPECT_NE(cut_at, next_first);  // the check can tell the two apart
+                env.reset();  // the trainer's next episode, from the environment's own generator
+            }
+        }
+}
