@@ -67,7 +67,9 @@ endforeach()
 # The same numbers on every build: the programs built by make with several flag sets and both
 # compilers (where present), and by this CMake build, must give identical results, curves and
 # saved agents (tests/same_numbers.sh; about 40 s on 2 cores).
-if(TARGET ppo_pendulum)
+# (.ci/run turns it off for the sanitizer build, which would only repeat it, two minutes more.)
+option(PPO_SAME_NUMBERS_TEST "build the programs several ways and compare their results" ON)
+if(TARGET ppo_pendulum AND PPO_SAME_NUMBERS_TEST)
   add_test(NAME SameNumbers.EveryBuildAndCompiler
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/same_numbers.sh ${CMAKE_SOURCE_DIR}
             $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
