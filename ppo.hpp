@@ -2013,8 +2013,6 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
     out.insert(out.end(), p, p + sizeof(T) * count);
 }
 
-// Every file the programs write (checkpoint, CSV, SVG) goes through here: written to PATH.tmp, then
-// renamed over PATH. Returns an empty string on success, else what went wrong.
 // The temporary is PATH.tmp-<16 hex digits>, a name of this write's own, created exclusively ("x":
 // it fails rather than open anything already there, a link included), so two runs saving to one
 // path, or a link planted at the name, cannot make it write anywhere else.
@@ -2051,6 +2049,8 @@ inline std::string check_output(const std::string& path) {
     return "";
 }
 
+// Every file the programs write (checkpoint, CSV, SVG) goes through here: written to a temporary,
+// then renamed over PATH. Returns an empty string on success, else what went wrong.
 inline std::string write_file(const std::string& path, const void* data, std::size_t size) {
     const std::string unusable = check_output(path);
     if (!unusable.empty()) return unusable;
