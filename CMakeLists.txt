@@ -43,6 +43,12 @@ if(TARGET ppo_pendulum)
 endif()
 add_dependencies(ppo_tests ppo_cartpole)
 
+# The checkpoint loader's fuzz target, built as a plain program that replays the corpus (make fuzz
+# builds the same file with libFuzzer).
+add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
+target_include_directories(fuzz_checkpoint PRIVATE ${CMAKE_SOURCE_DIR})
+add_test(NAME Fuzz.CheckpointCorpusReplays COMMAND fuzz_checkpoint ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/checkpoint)
+
 # A configuration that cannot work must fail to compile, with a message that says why.
 set(PPO_BAD_CONFIGS
   "1|the minibatches must divide the batch"

@@ -4,6 +4,7 @@
 # make test       configure CMake in build/, build the tests, run them with CTest
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make figures    redraw the training curves of tutorial/figures/ (and the README's)
+# make fuzz       fuzz the checkpoint loader with libFuzzer for FUZZ_SECONDS (needs clang++)
 # make clean
 CXX      ?= g++
 # -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
@@ -14,7 +15,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum test bench bench-pendulum figures clean
+.PHONY: all run run-pendulum test bench bench-pendulum figures fuzz clean
 
 all: ppo_cartpole ppo_pendulum
 
@@ -52,6 +53,16 @@ bench-pendulum: ppo_pendulum
 figures: ppo_cartpole ppo_pendulum
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv
 	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv
+
+# libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
+# a crash is written to build/fuzz/ as crash-*: add it to tests/fuzz/corpus/checkpoint/ to keep it).
+FUZZ_SECONDS ?= 60
+fuzz:
+	mkdir -p build/fuzz/corpus
+	cp -n tests/fuzz/corpus/checkpoint/* build/fuzz/corpus/
+	clang++ -std=c++17 -O1 -g -ffp-contract=off -fsanitize=fuzzer,address,undefined -DPPO_LIBFUZZER -I. \
+	  -o build/fuzz/fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp
+	cd build/fuzz && ./fuzz_checkpoint -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 corpus
 
 clean:
 	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo.hpp.gch
