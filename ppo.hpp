@@ -1288,8 +1288,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     if (settings.batched_weight_gradients) tape.begin_minibatch(batch.size);
     for (int k = 0; k < batch.size; ++k) {
         const int row = batch.indices[k];
-        if (settings.batched_weight_gradients) tape.begin_sample(k);
-        else tape.rewind();
+        tape.begin_sample(k);
         const int obs = tape.size();
         for (int i = 0; i < Model::obs_dim; ++i) tape.constant(batch.observations[row * Model::obs_dim + i]);
 
@@ -2031,13 +2030,23 @@ inline std::FILE* create_temporary(const std::string& path, std::string& tempora
 }
 
 // An output must be a regular file or not exist yet: renaming over a device (/dev/null), a pipe
-// or a folder would replace it. Returns an empty string if PATH can be written, else why not.
-inline std::string check_output(const std::string& path) {
+// or a folder would replace it. Returns an empty string if it is, else why not.
+inline std::string not_replaceable(const std::string& path) {
     namespace fs = std::filesystem;
     std::error_code error;
     const fs::file_status status = fs::symlink_status(path, error);
     if (fs::exists(status) && !fs::is_regular_file(status))
         return path + " exists and is not a regular file (a device, a folder, a link or a pipe): it is not replaced";
+    return "";
+}
+
+// Before training: can PATH be written at all? (A temporary is made in its folder and removed.)
+// Returns an empty string if so, else why not.
+inline std::string check_output(const std::string& path) {
+    namespace fs = std::filesystem;
+    const std::string unusable = not_replaceable(path);
+    if (!unusable.empty()) return unusable;
+    std::error_code error;
     fs::path folder = fs::path(path).parent_path();
     if (folder.empty()) folder = ".";
     if (!fs::is_directory(folder, error)) return "the folder " + folder.string() + " does not exist";
@@ -2052,7 +2061,7 @@ inline std::string check_output(const std::string& path) {
 // Every file the programs write (checkpoint, CSV, SVG) goes through here: written to a temporary,
 // then renamed over PATH. Returns an empty string on success, else what went wrong.
 inline std::string write_file(const std::string& path, const void* data, std::size_t size) {
-    const std::string unusable = check_output(path);
+    const std::string unusable = not_replaceable(path);  // the rest fails below if it must
     if (!unusable.empty()) return unusable;
     std::string temporary;
     std::FILE* file = create_temporary(path, temporary);
