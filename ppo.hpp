@@ -1418,6 +1418,7 @@ struct StepResult {
 struct CartPole {
     static constexpr const char* name = "CartPole-v1";
     static constexpr int obs_dim = 4;
+    static constexpr int num_actions = 2;  // discrete: 0 pushes left, 1 pushes right
     static constexpr int max_episode_steps = 500;
     static constexpr double solved_return = 475.0;  // Gymnasium's reward_threshold
     static constexpr double gravity = 9.8, masscart = 1.0, masspole = 0.1;
@@ -1490,6 +1491,7 @@ struct CartPole {
 struct Pendulum {
     static constexpr const char* name = "Pendulum-v1";
     static constexpr int obs_dim = 3;
+    static constexpr int action_dim = 1;  // continuous: one torque, in [action_low, action_high]
     static constexpr int max_episode_steps = 200;
     static constexpr double solved_return = -200.0;
     static constexpr double max_speed = 8.0, max_torque = 2.0, dt = 0.05;
