@@ -59,7 +59,17 @@ set(PPO_BAD_CONFIGS
   "6|periodic_eval_episodes must be at least 1"
   "7|obs_clip and reward_clip must be positive"
   "8|total_steps must lie in"
-  "9|does not fit in memory")
+  "9|does not fit in memory"
+  "10|the environment needs `static constexpr const char\\* name`"
+  "11|the environment needs `static constexpr int obs_dim`"
+  "12|the policy's actions \\(Categorical<K>, Gaussian<D>\\) must be the environment's num_actions"
+  "13|the environment needs `static constexpr int max_episode_steps`"
+  "14|the environment needs `static constexpr double solved_return`"
+  "15|std::uint64_t seed\\)` and `reset\\(\\)`"
+  "16|the environment needs `ppo::StepResult<obs_dim> step"
+  "17|the environment needs `std::string render\\(\\) const`"
+  "18|a Gaussian policy needs an environment with `static constexpr double action_low, action_high`"
+  "19|the environment's action_low must be below its action_high")
 foreach(bad IN LISTS PPO_BAD_CONFIGS)
   string(REPLACE "|" ";" parts "${bad}")
   list(GET parts 0 number)

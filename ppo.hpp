@@ -1,5 +1,39 @@
 // ppo.hpp: Proximal Policy Optimization in one header, C++17, standard library only.
 //
+// ---- Use ----------------------------------------------------------------------------------------
+// The smallest complete program (ppo_cartpole.cpp is this, with every constant explained):
+//
+//     #include "ppo.hpp"
+//     struct Config {
+//         using Env = ppo::CartPole;                                  // or your own, see below
+//         using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 128>;   // obs -> logits
+//         using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 128>;  // obs -> V(s)
+//         using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+//         ...  // the constants of ppo_cartpole.cpp: budget, rollout, update, optimizer, ...
+//     };
+//     int main(int argc, char** argv) { return ppo::run<Config>(ppo::parse_options(argc, argv)); }
+//
+// Build with  g++ -std=c++17 -O2 -ffp-contract=off main.cpp  (the flag keeps the numbers the same
+// on every machine, see below). A missing or impossible constant is a compile error saying which.
+//
+// An environment is a struct with these members (ppo::CartPole in section 11 is one):
+//     static constexpr const char* name;     shown in the result line
+//     static constexpr int obs_dim;          the observation's size
+//     static constexpr int num_actions;      discrete (ppo::Categorical<num_actions>): actions 0..n-1
+//     static constexpr int action_dim;       continuous (ppo::Gaussian<action_dim>), with
+//     static constexpr double action_low, action_high;   the bounds actions are clipped or scaled to
+//     static constexpr int max_episode_steps;             its time limit
+//     static constexpr double solved_return;              the mean return that counts as solved
+//     std::array<double, obs_dim> reset(std::uint64_t seed), reset();   the first observation
+//     ppo::StepResult<obs_dim> step(const double* action);  observation, reward, terminated, truncated
+//     std::string render() const;                           a text drawing, for --render
+// `terminated` means the task ended (no future reward); `truncated` that the time limit cut it
+// (the future is unknown, and training bootstraps from the critic). A member that is missing or
+// has the wrong type is one compile error that names it (contract::Check, section 13).
+//
+// A policy is ppo::Categorical<K> or ppo::Gaussian<D> (section 4): the actor's outputs are the
+// K logits, or the D means (with a learned log standard deviation per dimension).
+//
 // This file rebuilds, step by step and in the same order, the PyTorch PPO tutorial that the
 // project follows (tutorial/README.md walks through both side by side):
 //
@@ -1621,6 +1655,19 @@ struct CurvePoint {
     double episode_return;
 };
 
+struct EvaluationPoint {  // one periodic evaluation of the deterministic policy
+    long long env_steps;
+    long long update;
+    double mean_return, std_return;
+};
+
+struct UpdateRecord {  // one update: what it was given and what it measured
+    long long update, env_steps;
+    double learning_rate_actor, learning_rate_critic;
+    LossStats stats;  // the last minibatch's
+    double explained_variance;
+};
+
 struct TrainResult {
     long long env_steps = 0;
     long long updates = 0;
@@ -1630,17 +1677,102 @@ struct TrainResult {
     bool stopped_early = false;     // a periodic evaluation reached the threshold
     bool diverged = false;          // a loss or gradient was NaN or infinite
     std::vector<CurvePoint> curve;        // one point per finished episode
-    std::vector<CurvePoint> evaluations;  // one per periodic evaluation: its mean return
+    std::vector<UpdateRecord> update_log;         // one per update
+    std::vector<EvaluationPoint> evaluations;     // one per periodic evaluation
 };
 
 struct EvalResult {
     double mean = 0, std = 0;
 };
 
+// The learning rates' factor at update `update` of `num_updates` (counted from 1). Annealed, it
+// falls linearly from 1 at the first update to 1/num_updates at the last, as CleanRL's
+// `frac = 1.0 - (iteration - 1.0) / num_iterations`; never 0, so the last update still learns.
+inline double learning_rate_fraction(bool anneal, long long update, long long num_updates) {
+    return anneal ? 1.0 - double(update - 1) / double(num_updates) : 1.0;
+}
+
+// Early stopping: an evaluation must be past the threshold by two standard errors. The first
+// evaluation to cross it is often a lucky one, and fresh episodes score lower.
+inline bool passes_threshold(const EvalResult& evaluation, int episodes, double solved_return) {
+    const double standard_error = evaluation.std / std::sqrt(double(episodes));
+    return evaluation.mean - 2.0 * standard_error >= solved_return;
+}
+
 using Clock = std::chrono::steady_clock;
 inline double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
+
+// ---- the environment contract ---------------------------------------------------------------------
+// What the trainer asks of an environment (the "Use" block at the top of this file lists it). Each
+// trait below is true when Env has one member with the right type; Agent's static_asserts then
+// name the member that is missing or mistyped, instead of a template error deep in the trainer.
+// (std::void_t<...> makes a specialization exist only when the expression inside compiles.)
+namespace contract {
+template <class E, class = void> struct has_name : std::false_type {};
+template <class E> struct has_name<E, std::void_t<decltype(E::name)>> : std::is_convertible<decltype(E::name), const char*> {};
+template <class E, class = void> struct has_obs_dim : std::false_type {};
+template <class E> struct has_obs_dim<E, std::void_t<std::integral_constant<int, E::obs_dim>>> : std::true_type {};
+template <class E, class = void> struct has_max_episode_steps : std::false_type {};
+template <class E> struct has_max_episode_steps<E, std::void_t<std::integral_constant<int, E::max_episode_steps>>> : std::true_type {};
+template <class E, class = void> struct has_solved_return : std::false_type {};
+template <class E> struct has_solved_return<E, std::void_t<decltype(E::solved_return)>>
+    : std::is_same<std::remove_cv_t<decltype(E::solved_return)>, double> {};
+template <class E, class = void> struct has_num_actions : std::false_type {};
+template <class E> struct has_num_actions<E, std::void_t<std::integral_constant<int, E::num_actions>>> : std::true_type {};
+template <class E, class = void> struct has_action_dim : std::false_type {};
+template <class E> struct has_action_dim<E, std::void_t<std::integral_constant<int, E::action_dim>>> : std::true_type {};
+template <class E, class = void> struct has_action_bounds : std::false_type {};
+template <class E> struct has_action_bounds<E, std::void_t<decltype(E::action_low), decltype(E::action_high)>>
+    : std::bool_constant<std::is_same_v<std::remove_cv_t<decltype(E::action_low)>, double> &&
+                         std::is_same_v<std::remove_cv_t<decltype(E::action_high)>, double>> {};
+// reset(seed) and reset() return the first observation; step(action) returns a StepResult.
+template <class E, int D, class = void> struct has_reset : std::false_type {};
+template <class E, int D>
+struct has_reset<E, D, std::void_t<decltype(std::declval<E&>().reset(std::uint64_t(1))), decltype(std::declval<E&>().reset())>>
+    : std::bool_constant<std::is_same_v<decltype(std::declval<E&>().reset(std::uint64_t(1))), std::array<double, D>> &&
+                         std::is_same_v<decltype(std::declval<E&>().reset()), std::array<double, D>>> {};
+template <class E, int D, class = void> struct has_step : std::false_type {};
+template <class E, int D>
+struct has_step<E, D, std::void_t<decltype(std::declval<E&>().step(std::declval<const double*>()))>>
+    : std::is_same<decltype(std::declval<E&>().step(std::declval<const double*>())), StepResult<D>> {};
+template <class E, class = void> struct has_render : std::false_type {};
+template <class E> struct has_render<E, std::void_t<decltype(std::declval<const E&>().render())>>
+    : std::is_convertible<decltype(std::declval<const E&>().render()), std::string> {};
+
+// The checks themselves, in the order a reader would write the members. Agent reads obs_dim
+// through here, where a missing one has a stand-in, so one missing member gives one message.
+template <class Env, class Policy>
+struct Check {
+    static_assert(has_name<Env>::value, "the environment needs `static constexpr const char* name` (shown in the result line)");
+    static_assert(has_obs_dim<Env>::value, "the environment needs `static constexpr int obs_dim` (the observation's size)");
+    static_assert(has_max_episode_steps<Env>::value, "the environment needs `static constexpr int max_episode_steps` (its time limit)");
+    static_assert(has_solved_return<Env>::value, "the environment needs `static constexpr double solved_return` (the threshold for solved)");
+    static constexpr int obs_dim = [] { if constexpr (has_obs_dim<Env>::value) return int(Env::obs_dim); else return 1; }();
+    static_assert(!has_obs_dim<Env>::value || has_reset<Env, obs_dim>::value,
+                  "the environment needs `std::array<double, obs_dim> reset(std::uint64_t seed)` and `reset()` (the first observation)");
+    static_assert(!has_obs_dim<Env>::value || has_step<Env, obs_dim>::value, "the environment needs `ppo::StepResult<obs_dim> step(const double* action)`");
+    static_assert(has_render<Env>::value, "the environment needs `std::string render() const` (a drawing for --render)");
+    static constexpr bool discrete = Policy::discrete;
+    static_assert(!discrete || has_num_actions<Env>::value,
+                  "a categorical policy needs an environment with `static constexpr int num_actions`");
+    static_assert(discrete || has_action_dim<Env>::value, "a Gaussian policy needs an environment with `static constexpr int action_dim`");
+    static_assert(discrete || has_action_bounds<Env>::value,
+                  "a Gaussian policy needs an environment with `static constexpr double action_low, action_high`");
+    static constexpr bool actions_match = [] {
+        if constexpr (discrete && has_num_actions<Env>::value) return Env::num_actions == Policy::actor_outputs;
+        else if constexpr (!discrete && has_action_dim<Env>::value) return Env::action_dim == Policy::action_size;
+        else return true;
+    }();
+    static_assert(actions_match, "the policy's actions (Categorical<K>, Gaussian<D>) must be the environment's num_actions or action_dim");
+    static constexpr bool bounds_ordered = [] {
+        if constexpr (!discrete && has_action_bounds<Env>::value) return Env::action_low < Env::action_high;
+        else return true;
+    }();
+    static_assert(bounds_ordered, "the environment's action_low must be below its action_high");
+};
+}  // namespace contract
 
 template <class Config>
 struct Agent {
@@ -1651,7 +1783,7 @@ struct Agent {
     static constexpr int batch_size = Config::num_envs * Config::num_steps;
     static constexpr int minibatch_size = Config::num_minibatches >= 1 ? batch_size / Config::num_minibatches : 0;
 
-    static_assert(Env::obs_dim == Model::obs_dim, "the networks' input size must be the environment's observation size");
+    static_assert(contract::Check<Env, Policy>::obs_dim == Model::obs_dim, "the networks' input size must be the environment's observation size");
     static_assert(Config::num_envs >= 1 && Config::num_steps >= 1, "a rollout needs at least one environment and one step");
     static_assert(batch_size <= (1 << 20), "a rollout (num_envs * num_steps) of more than 2^20 samples does not fit in memory here");
     static_assert(Config::num_minibatches >= 1, "num_minibatches must be at least 1");
@@ -1744,121 +1876,179 @@ public:
         for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(seed * 1000 + std::uint64_t(e)), true);
     }
 
+    // CleanRL's loop: a rollout, its advantages, an update; then logging and, every few updates,
+    // an evaluation that may end training. Each step is one function below, in this order.
     TrainResult train(const TrainOptions& options) {
         TrainResult result;
-        // The budget, rounded up to whole rollouts.
         const long long num_updates = std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size);
-        // One point per finished episode. Reserved up front for a million episodes (24 MB at most,
-        // and only what is used is touched), so training does not reallocate it; a run with more
-        // episodes than that grows it now and then.
-        result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, 1 << 20)));
-        result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / Config::eval_every_updates + 1, 1 << 20)));
+        reserve_logs(result, num_updates);
         const Clock::time_point start = Clock::now();
-        int episodes_logged = 0;
-        double recent_sum = 0;  // for "mean of recent returns"
-        std::array<double, 100> recent{};
-
         for (long long update = 1; update <= num_updates; ++update) {
-            // ---- rollout: play NumSteps steps in each environment ---------------------------
-            const Clock::time_point rollout_start = Clock::now();
-            for (int t = 0; t < T; ++t) {
-                for (int e = 0; e < N; ++e) {
-                    const int slot = memory.slot(e, t);
-                    double* action = &memory.actions[slot * action_size];
-                    std::copy(obs[e].begin(), obs[e].end(), &memory.observations[slot * obs_dim]);
-                    const ActionChoice choice = select_action(agent.model, obs[e].data(), rng, action);
-                    memory.log_probs[slot] = choice.log_prob;
-                    memory.values[slot] = choice.value;
-
-                    const auto to_env = env_action<Config>(action);
-                    const StepResult<obs_dim> step = envs[e].step(to_env.data());
-                    episode_return[e] += step.reward;
-                    memory.rewards[slot] = Config::normalize_rewards
-                        ? reward_scaler.scale(e, step.reward, step.terminated, Config::gamma, Config::reward_clip)
-                        : step.reward;
-                    memory.terminated[slot] = step.terminated;
-                    memory.truncated[slot] = step.truncated && !step.terminated;
-                    memory.bootstrap_values[slot] = 0.0;
-                    obs[e] = agent.prepare(step.observation, true);
-                    if (!(step.terminated || step.truncated)) continue;
-
-                    // The episode ended. A time limit bootstraps from the value of where it was cut.
-                    if (memory.truncated[slot]) memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
-                    ++result.episodes;
-                    result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[e]});
-                    const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
-                    recent_sum += episode_return[e] - recent[r];
-                    recent[r] = episode_return[e];
-                    episode_return[e] = 0.0;
-                    obs[e] = agent.prepare(envs[e].reset(), true);
-                }
-            }
-            result.env_steps += A::batch_size;
-            for (int e = 0; e < N; ++e) memory.last_values[e] = agent.model.value(obs[e].data());
-            result.rollout_seconds += seconds_since(rollout_start);
-
-            // ---- advantages, then the update --------------------------------------------------
+            collect_rollout(result);
             const Clock::time_point update_start = Clock::now();
-            for (int e = 0; e < N; ++e) {
-                const int s = memory.slot(e, 0);
-                compute_advantages(T, &memory.rewards[s], &memory.values[s], &memory.terminated[s],
-                                   &memory.truncated[s], &memory.bootstrap_values[s],
-                                   memory.last_values[e], Config::gamma, Config::gae_lambda,
-                                   &memory.advantages[s], &memory.returns[s]);
-            }
-            const double frac = Config::anneal_lr ? 1.0 - double(update - 1) / num_updates : 1.0;
-            const UpdateOutcome outcome = update_epochs(frac);
-            result.update_seconds += seconds_since(update_start);
-            result.update_samples += outcome.samples;
-            result.updates = update;
-            if (outcome.diverged) {
-                std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
-                std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the last agent whose loss was finite\n",
-                             update, outcome.what);
-                result.diverged = true;
+            compute_rollout_advantages();
+            const UpdateOutcome outcome = update_epochs(learning_rate_fraction(Config::anneal_lr, update, num_updates));
+            record_update(result, update, outcome, update_start);
+            if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
+            if (!options.quiet) log_progress(result, outcome, start);
+            if (options.early_stop && update % Config::eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
+                result.stopped_early = true;
                 break;
             }
-
-            // ---- progress, as the tutorial prints it -------------------------------------------
-            const double elapsed = seconds_since(start);
-            if (!options.quiet && result.episodes >= episodes_logged + Config::log_every_episodes) {
-                episodes_logged = result.episodes;
-                const int window = std::min<int>(result.episodes, int(recent.size()));
-                std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
-                            result.episodes, result.curve.back().episode_return, window, recent_sum / window,
-                            result.env_steps, result.env_steps / elapsed);
-                std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
-                            update, outcome.stats.pg_loss, outcome.stats.v_loss, outcome.stats.entropy,
-                            outcome.stats.approx_kl, outcome.stats.clipfrac, explained_variance());
-            }
-            if (options.early_stop && update % Config::eval_every_updates == 0) {
-                const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
-                result.evaluations.push_back({result.env_steps, result.episodes, check.mean});
-                if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
-                // Stop only when the evaluation is past the threshold by two standard errors: the
-                // first evaluation to cross it is often a lucky one, and fresh episodes score lower.
-                const double standard_error = check.std / std::sqrt(double(Config::periodic_eval_episodes));
-                if (check.mean - 2.0 * standard_error >= Env::solved_return) { result.stopped_early = true; break; }
-            }
         }
-        // The last optimizer step's result has not been through a loss yet: check it on one minibatch.
-        if (!result.diverged && result.updates > 0 && !std::isfinite(loss_and_gradients(agent.model, minibatch(0), loss_settings()).loss)) {
-            std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
-            std::fprintf(stderr, "after update %lld: the loss is not finite; training stops and keeps the last agent whose loss was finite\n",
-                         result.updates);
-            result.diverged = true;
-        }
+        check_final_agent(result);
         result.train_seconds = seconds_since(start);
         return result;
     }
 
 private:
     struct UpdateOutcome {
-        LossStats stats;
+        LossStats stats;  // the last minibatch's, as CleanRL prints them
+        double learning_rate_actor = 0, learning_rate_critic = 0;
         long long samples = 0;
         bool diverged = false;
         const char* what = "";
     };
+    int episodes_logged = 0;
+    double recent_sum = 0;  // the sum of `recent`: the last 100 episodes' returns
+    std::array<double, 100> recent{};
+
+    // One point per finished episode, reserved up front for a million episodes (24 MB at most, and
+    // only what is used is touched), so training does not reallocate; a longer run grows it now
+    // and then. The same for the updates and the evaluations.
+    static void reserve_logs(TrainResult& result, long long num_updates) {
+        const long long most = 1 << 20;
+        result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, most)));
+        result.update_log.reserve(std::size_t(std::min<long long>(num_updates, most)));
+        result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / Config::eval_every_updates + 1, most)));
+    }
+
+    // ---- the rollout: play NumSteps steps in each environment ----------------------------------
+    void collect_rollout(TrainResult& result) {
+        const Clock::time_point rollout_start = Clock::now();
+        for (int t = 0; t < T; ++t) {
+            for (int e = 0; e < N; ++e) {
+                const int slot = memory.slot(e, t);
+                double* action = &memory.actions[slot * action_size];
+                std::copy(obs[e].begin(), obs[e].end(), &memory.observations[slot * obs_dim]);
+                const ActionChoice choice = select_action(agent.model, obs[e].data(), rng, action);
+                memory.log_probs[slot] = choice.log_prob;
+                memory.values[slot] = choice.value;
+
+                const auto to_env = env_action<Config>(action);
+                const StepResult<obs_dim> step = envs[e].step(to_env.data());
+                episode_return[e] += step.reward;
+                memory.rewards[slot] = Config::normalize_rewards
+                    ? reward_scaler.scale(e, step.reward, step.terminated, Config::gamma, Config::reward_clip)
+                    : step.reward;
+                memory.terminated[slot] = step.terminated;
+                memory.truncated[slot] = step.truncated && !step.terminated;
+                memory.bootstrap_values[slot] = 0.0;
+                obs[e] = agent.prepare(step.observation, true);
+                if (!(step.terminated || step.truncated)) continue;
+
+                // The episode ended. A time limit bootstraps from the value of where it was cut.
+                if (memory.truncated[slot]) memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
+                ++result.episodes;
+                result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[e]});
+                const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
+                recent_sum += episode_return[e] - recent[r];
+                recent[r] = episode_return[e];
+                episode_return[e] = 0.0;
+                obs[e] = agent.prepare(envs[e].reset(), true);
+            }
+        }
+        result.env_steps += A::batch_size;
+        for (int e = 0; e < N; ++e) memory.last_values[e] = agent.model.value(obs[e].data());
+        result.rollout_seconds += seconds_since(rollout_start);
+    }
+
+    // ---- advantages: GAE over each environment's steps (section 8) -----------------------------
+    void compute_rollout_advantages() {
+        for (int e = 0; e < N; ++e) {
+            const int s = memory.slot(e, 0);
+            compute_advantages(T, &memory.rewards[s], &memory.values[s], &memory.terminated[s],
+                               &memory.truncated[s], &memory.bootstrap_values[s],
+                               memory.last_values[e], Config::gamma, Config::gae_lambda,
+                               &memory.advantages[s], &memory.returns[s]);
+        }
+    }
+
+    // ---- the update: epochs of shuffled minibatches, CleanRL's inner loop ----------------------
+    // Before each optimizer step, the parameters whose loss and gradient were just found finite are
+    // kept (last_good_params): a blow-up stops training with that agent, wherever it comes.
+    UpdateOutcome update_epochs(double lr_fraction) {
+        UpdateOutcome outcome;
+        outcome.learning_rate_actor = lr_fraction * Config::learning_rate_actor;
+        outcome.learning_rate_critic = lr_fraction * Config::learning_rate_critic;
+        const LossSettings settings = loss_settings();
+        for (int i = 0; i < A::batch_size; ++i) indices[i] = i;
+        for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
+            for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
+            for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
+                outcome.stats = loss_and_gradients(agent.model, minibatch(start), settings);
+                outcome.samples += A::minibatch_size;
+                const double norm = clip_gradients(agent.model.grads(), Model::num_params, Config::max_grad_norm);
+                if (!std::isfinite(outcome.stats.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
+                if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
+                std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
+                adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
+                          outcome.learning_rate_actor, outcome.learning_rate_critic);
+                // Checked after every step, so that a blow-up on an update's last step is caught too.
+                if (!all_finite(agent.model.params(), Model::num_params)) { outcome.diverged = true; outcome.what = "parameters"; return outcome; }
+            }
+            if (Config::target_kl > 0.0 && outcome.stats.approx_kl > Config::target_kl) break;
+        }
+        return outcome;
+    }
+
+    void record_update(TrainResult& result, long long update, const UpdateOutcome& outcome, Clock::time_point update_start) {
+        result.update_seconds += seconds_since(update_start);
+        result.update_samples += outcome.samples;
+        result.updates = update;
+        result.update_log.push_back({update, result.env_steps, outcome.learning_rate_actor, outcome.learning_rate_critic,
+                                     outcome.stats, explained_variance()});
+    }
+
+    // A loss, a gradient or the parameters came out NaN or infinite: back to the last good agent.
+    void keep_last_good_agent(TrainResult& result, const char* what) {
+        std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
+        std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the last agent whose loss was finite\n",
+                     result.updates, what);
+        result.diverged = true;
+    }
+
+    // The last optimizer step's result has not been through a loss yet: check it on one minibatch.
+    void check_final_agent(TrainResult& result) {
+        if (result.diverged || result.updates == 0) return;
+        if (std::isfinite(loss_and_gradients(agent.model, minibatch(0), loss_settings()).loss)) return;
+        std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
+        std::fprintf(stderr, "after update %lld: the loss is not finite; training stops and keeps the last agent whose loss was finite\n",
+                     result.updates);
+        result.diverged = true;
+    }
+
+    // ---- progress, as the tutorial prints it: every log_every_episodes episodes ----------------
+    void log_progress(const TrainResult& result, const UpdateOutcome& outcome, Clock::time_point start) {
+        if (result.episodes < episodes_logged + Config::log_every_episodes) return;
+        episodes_logged = result.episodes;
+        const int window = std::min<int>(result.episodes, int(recent.size()));
+        std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
+                    result.episodes, result.curve.back().episode_return, window, recent_sum / window,
+                    result.env_steps, result.env_steps / seconds_since(start));
+        std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
+                    result.updates, outcome.stats.pg_loss, outcome.stats.v_loss, outcome.stats.entropy,
+                    outcome.stats.approx_kl, outcome.stats.clipfrac, result.update_log.back().explained_variance);
+    }
+
+    // ---- the periodic evaluation: the deterministic policy on fresh episodes -------------------
+    bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
+        const long long update = result.updates;
+        const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
+        result.evaluations.push_back({result.env_steps, update, check.mean, check.std});
+        if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
+        return passes_threshold(check, Config::periodic_eval_episodes, Env::solved_return);
+    }
 
     // How much of the returns' variance the critic explains: 1 is perfect, 0 no better than a
     // constant, negative worse (CleanRL logs it).
@@ -1887,32 +2077,6 @@ private:
     Minibatch minibatch(int start) const {
         return Minibatch{A::minibatch_size, &indices[start], memory.observations.data(), memory.actions.data(),
                          memory.log_probs.data(), memory.advantages.data(), memory.returns.data(), memory.values.data()};
-    }
-
-    // Epochs of shuffled minibatches: CleanRL's inner loop. Before each optimizer step, the
-    // parameters whose loss and gradient were just found finite are kept (last_good_params): a
-    // blow-up stops training with that agent, wherever in an update it comes.
-    UpdateOutcome update_epochs(double lr_fraction) {
-        UpdateOutcome outcome;
-        const LossSettings settings = loss_settings();
-        for (int i = 0; i < A::batch_size; ++i) indices[i] = i;
-        for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
-            for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
-            for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
-                outcome.stats = loss_and_gradients(agent.model, minibatch(start), settings);
-                outcome.samples += A::minibatch_size;
-                const double norm = clip_gradients(agent.model.grads(), Model::num_params, Config::max_grad_norm);
-                if (!std::isfinite(outcome.stats.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
-                if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
-                std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
-                adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
-                          lr_fraction * Config::learning_rate_actor, lr_fraction * Config::learning_rate_critic);
-                // Checked after every step, so that a blow-up on an update's last step is caught too.
-                if (!all_finite(agent.model.params(), Model::num_params)) { outcome.diverged = true; outcome.what = "parameters"; return outcome; }
-            }
-            if (Config::target_kl > 0.0 && outcome.stats.approx_kl > Config::target_kl) break;
-        }
-        return outcome;
     }
 };
 
@@ -2213,12 +2377,13 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
     const std::vector<CurvePoint>& curve = result.curve;
     const double width = 720, height = 440, left = 70, right = 20, top = 60, bottom = 50;
     double x_max = 1, y_min = threshold, y_max = threshold;
-    for (const std::vector<CurvePoint>* points : {&curve, &result.evaluations})
-        for (const CurvePoint& p : *points) {
-            x_max = std::max(x_max, double(p.env_steps));
-            y_min = std::min(y_min, p.episode_return);
-            y_max = std::max(y_max, p.episode_return);
-        }
+    auto include = [&](long long env_steps, double episode_return) {
+        x_max = std::max(x_max, double(env_steps));
+        y_min = std::min(y_min, episode_return);
+        y_max = std::max(y_max, episode_return);
+    };
+    for (const CurvePoint& p : curve) include(p.env_steps, p.episode_return);
+    for (const EvaluationPoint& p : result.evaluations) include(p.env_steps, p.mean_return);
     if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
     auto sx = [&](double x) { return left + x / x_max * (width - left - right); };
     auto sy = [&](double y) { return top + (y_max - y) / (y_max - y_min) * (height - top - bottom); };
@@ -2261,13 +2426,13 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
     s += raw + "\"/>\n" + mean + "\"/>\n";
     // The periodic deterministic evaluations (the most likely action), which decide early stopping.
     std::string evals = "<polyline fill=\"none\" stroke=\"#e6550d\" stroke-width=\"2\" points=\"";
-    for (const CurvePoint& p : result.evaluations) {
-        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(p.env_steps)), sy(p.episode_return));
+    for (const EvaluationPoint& p : result.evaluations) {
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(p.env_steps)), sy(p.mean_return));
         evals += buf;
     }
     s += evals + "\"/>\n";
-    for (const CurvePoint& p : result.evaluations) {
-        std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"#e6550d\"/>\n", sx(double(p.env_steps)), sy(p.episode_return));
+    for (const EvaluationPoint& p : result.evaluations) {
+        std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"#e6550d\"/>\n", sx(double(p.env_steps)), sy(p.mean_return));
         s += buf;
     }
     std::snprintf(buf, sizeof buf,

@@ -23,6 +23,58 @@ struct Base {
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 10;
 };
 
+// A small environment that keeps the contract, but for the one member that cases 10 to 17 each
+// leave out or get wrong.
+struct Toy {
+#if BAD_CASE != 10
+    static constexpr const char* name = "Toy";
+#endif
+#if BAD_CASE != 11
+    static constexpr int obs_dim = 4;
+#endif
+#if BAD_CASE != 12
+    static constexpr int num_actions = 2;
+#else
+    static constexpr int num_actions = 3;  // the policy below is Categorical<2>
+#endif
+#if BAD_CASE != 13
+    static constexpr int max_episode_steps = 10;
+#endif
+#if BAD_CASE != 14
+    static constexpr double solved_return = 5.0;
+#else
+    static constexpr int solved_return = 5;  // mistyped: an int
+#endif
+#if BAD_CASE != 15
+    std::array<double, 4> reset(std::uint64_t) { return {}; }
+#endif
+    std::array<double, 4> reset() { return {}; }
+#if BAD_CASE != 16
+    ppo::StepResult<4> step(const double*) { return {{}, 1.0, false, false}; }
+#else
+    ppo::StepResult<3> step(const double*) { return {{}, 1.0, false, false}; }  // the wrong observation size
+#endif
+#if BAD_CASE != 17
+    std::string render() const { return ""; }
+#endif
+};
+
+// A continuous toy without its action bounds (case 18) or with them reversed (case 19).
+struct ToyContinuous {
+    static constexpr const char* name = "ToyContinuous";
+    static constexpr int obs_dim = 4, action_dim = 1, max_episode_steps = 10;
+    static constexpr double solved_return = 5.0;
+#if BAD_CASE == 19
+    static constexpr double action_low = 1.0, action_high = -1.0;
+#elif BAD_CASE != 18
+    static constexpr double action_low = -1.0, action_high = 1.0;
+#endif
+    std::array<double, 4> reset(std::uint64_t) { return {}; }
+    std::array<double, 4> reset() { return {}; }
+    ppo::StepResult<4> step(const double*) { return {{}, 1.0, false, false}; }
+    std::string render() const { return ""; }
+};
+
 #if BAD_CASE == 1
 struct Bad : Base { static constexpr int num_minibatches = 3; };  // 32 samples in 3 minibatches
 #elif BAD_CASE == 2
@@ -45,6 +97,14 @@ struct Bad : Base { static constexpr double obs_clip = -1.0; };  // was silent g
 struct Bad : Base { static constexpr long long total_steps = 1LL << 62; };  // was an overflow
 #elif BAD_CASE == 9
 struct Bad : Base { static constexpr int num_steps = 1 << 22; };  // was bad_alloc
+#elif BAD_CASE >= 10 && BAD_CASE <= 17
+struct Bad : Base { using Env = Toy; };
+#elif BAD_CASE >= 18
+struct Bad : Base {
+    using Env = ToyContinuous;
+    using Actor = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
+    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+};
 #endif
 
 int main() { ppo::Agent<Bad> agent(1); (void)agent; }

@@ -131,6 +131,8 @@ double random_policy_mean(int episodes, std::uint64_t seed) {
     return sum / episodes;
 }
 
+constexpr std::uint64_t kEarlyStopSeed = 28;  // see EarlyStopWaitsForTheMargin
+
 // ---- (a) training ----------------------------------------------------------------------------
 
 TEST(TrainingBaseline, RandomPolicyOnCartPole) {
@@ -287,6 +289,70 @@ TEST(Training, BlowUpOnTheVeryLastStepKeepsTheLastGoodAgent) {
     EXPECT_EQ(run.result.updates, 1);
     EXPECT_NE(message.find("after update 1:"), std::string::npos) << message;
     EXPECT_TRUE(bit_identical(parameters(*run.agent), parameters(untrained)));
+}
+
+// CleanRL's annealing: the rate given to Adam falls linearly from the full rate at the first update
+// to 1/num_updates of it at the last (never 0). An off-by-one (update instead of update - 1, or
+// num_updates - 1) moves every rate and fails here.
+TEST(Training, LearningRateAnnealsFromFullToOneOverTheNumberOfUpdates) {
+    static_assert(TinyCartPole::anneal_lr, "the test needs an annealed configuration");
+    const int num_updates = 4;
+    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(3, num_updates * ppo::Agent<TinyCartPole>::batch_size);
+    ASSERT_EQ(run.result.update_log.size(), std::size_t(num_updates));
+    for (int k = 0; k < num_updates; ++k) {
+        const double expected = TinyCartPole::learning_rate_actor * double(num_updates - k) / num_updates;
+        EXPECT_EQ(run.result.update_log[k].update, k + 1);
+        EXPECT_DOUBLE_EQ(run.result.update_log[k].learning_rate_actor, expected) << "update " << k + 1;
+        EXPECT_DOUBLE_EQ(run.result.update_log[k].learning_rate_critic, expected) << "update " << k + 1;
+    }
+}
+
+struct ConstantRate : TinyCartPole {
+    static constexpr bool anneal_lr = false;
+};
+
+TEST(Training, LearningRateWithoutAnnealingStaysConstant) {
+    const TrainedRun<ConstantRate> run = train<ConstantRate>(3, 3 * ppo::Agent<ConstantRate>::batch_size);
+    ASSERT_EQ(run.result.update_log.size(), 3u);
+    for (const ppo::UpdateRecord& record : run.result.update_log) EXPECT_EQ(record.learning_rate_actor, ConstantRate::learning_rate_actor);
+}
+
+// Early stopping asks for two standard errors of margin (std / sqrt(episodes)) above the threshold.
+TEST(Training, PassingTheThresholdNeedsTwoStandardErrors) {
+    const double threshold = 475.0;
+    const int episodes = 25;                    // standard error = std / 5
+    EXPECT_TRUE(ppo::passes_threshold({485.0, 24.0}, episodes, threshold));   // 485 - 2 * 4.8 = 475.4
+    EXPECT_FALSE(ppo::passes_threshold({485.0, 26.0}, episodes, threshold));  // 485 - 2 * 5.2 = 474.6
+    EXPECT_FALSE(ppo::passes_threshold({476.0, 5.0}, episodes, threshold));   // past it, by less than 2 SE
+    EXPECT_TRUE(ppo::passes_threshold({475.0, 0.0}, episodes, threshold));    // exactly there, no spread
+}
+
+// In a real run, training stops at the first evaluation that passes with the margin, and not at
+// an earlier one that was past the threshold without it (the seed is one where such a lucky
+// evaluation comes first, so a rule without the margin would stop there and fail this).
+TEST(Training, EarlyStopWaitsForTheMargin) {
+    using A = ppo::Agent<TinyCartPole>;
+    auto agent = std::make_unique<A>(kEarlyStopSeed);
+    auto trainer = std::make_unique<ppo::Trainer<TinyCartPole>>(*agent, kEarlyStopSeed);
+    ppo::TrainOptions options;
+    options.seed = kEarlyStopSeed;
+    options.total_steps = TinyCartPole::total_steps;
+    options.early_stop = true;
+    options.quiet = true;
+    const ppo::TrainResult result = trainer->train(options);
+    ASSERT_TRUE(result.stopped_early);
+    ASSERT_FALSE(result.evaluations.empty());
+    const int n = TinyCartPole::periodic_eval_episodes;
+    const double threshold = ppo::CartPole::solved_return;
+    int lucky = 0;  // evaluations past the threshold but not by the margin
+    for (std::size_t k = 0; k < result.evaluations.size(); ++k) {
+        const ppo::EvaluationPoint& e = result.evaluations[k];
+        const bool passes = ppo::passes_threshold({e.mean_return, e.std_return}, n, threshold);
+        EXPECT_EQ(passes, k + 1 == result.evaluations.size()) << "evaluation " << k << " mean " << e.mean_return;
+        if (!passes && e.mean_return >= threshold) ++lucky;
+    }
+    EXPECT_GE(lucky, 1) << "pick a seed whose run has an evaluation past the threshold without the margin";
+    EXPECT_EQ(result.evaluations.back().update, result.updates);
 }
 
 TEST(Training, DifferentSeedsDiffer) {
