@@ -48,6 +48,9 @@ add_dependencies(ppo_tests ppo_cartpole)
 add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
 target_include_directories(fuzz_checkpoint PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME Fuzz.CheckpointCorpusReplays COMMAND fuzz_checkpoint ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/checkpoint)
+add_executable(fuzz_command_line tests/fuzz/fuzz_command_line.cpp)
+target_include_directories(fuzz_command_line PRIVATE ${CMAKE_SOURCE_DIR})
+add_test(NAME Fuzz.CommandLineCorpusReplays COMMAND fuzz_command_line ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/command_line)
 
 # A configuration that cannot work must fail to compile, with a message that says why.
 set(PPO_BAD_CONFIGS

@@ -4,7 +4,7 @@
 # make test       configure CMake in build/, build the tests, run them with CTest
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make figures    redraw the training curves of tutorial/figures/ (and the README's)
-# make fuzz       fuzz the checkpoint loader with libFuzzer for FUZZ_SECONDS (needs clang++)
+# make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
 # make clean
 CXX      ?= g++
 # -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
@@ -55,14 +55,17 @@ figures: ppo_cartpole ppo_pendulum
 	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
-# a crash is written to build/fuzz/ as crash-*: add it to tests/fuzz/corpus/checkpoint/ to keep it).
+# a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
+# CTest replays it from then on). Each target runs FUZZ_SECONDS.
 FUZZ_SECONDS ?= 60
+FUZZ_TARGETS = checkpoint command_line
 fuzz:
-	mkdir -p build/fuzz/corpus
-	cp -n tests/fuzz/corpus/checkpoint/* build/fuzz/corpus/
-	clang++ -std=c++17 -O1 -g -ffp-contract=off -fsanitize=fuzzer,address,undefined -DPPO_LIBFUZZER -I. \
-	  -o build/fuzz/fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp
-	cd build/fuzz && ./fuzz_checkpoint -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 corpus
+	for t in $(FUZZ_TARGETS); do \
+	  mkdir -p build/fuzz/$$t/corpus && cp -n tests/fuzz/corpus/$$t/* build/fuzz/$$t/corpus/ && \
+	  clang++ -std=c++17 -O1 -g -ffp-contract=off -fsanitize=fuzzer,address,undefined -DPPO_LIBFUZZER -I. \
+	    -o build/fuzz/fuzz_$$t tests/fuzz/fuzz_$$t.cpp && \
+	  (cd build/fuzz/$$t && ../fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 -print_final_stats=1 corpus) || exit 1; \
+	done
 
 clean:
 	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo.hpp.gch

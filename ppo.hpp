@@ -85,6 +85,10 @@
 #include <type_traits>
 #include <utility>
 #include <vector>
+#if __has_include(<unistd.h>)
+#include <unistd.h>  // fsync (POSIX), the one function here that is not standard C++: see write_file
+#define PPO_HAVE_FSYNC 1
+#endif
 
 namespace ppo {
 
@@ -2232,7 +2236,13 @@ inline std::string write_file(const std::string& path, const void* data, std::si
     std::string temporary;
     std::FILE* file = create_temporary(path, temporary);
     if (!file) return "cannot write " + temporary + ": " + std::strerror(errno);
-    const bool written = std::fwrite(data, 1, size, file) == size;
+    // Written, then flushed to the disk before the rename: otherwise a power cut soon after could
+    // leave the new name on a file whose bytes never reached the disk. Standard C++ has no way to
+    // ask for that, POSIX has fsync; elsewhere the data reaches the operating system only.
+    bool written = std::fwrite(data, 1, size, file) == size && std::fflush(file) == 0;
+#ifdef PPO_HAVE_FSYNC
+    written = written && fsync(fileno(file)) == 0;
+#endif
     const int saved_errno = errno;
     if (std::fclose(file) != 0 || !written) {
         const std::string why = std::strerror(written ? errno : saved_errno);
@@ -2282,13 +2292,16 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     if (!fs::exists(status)) return fail(LoadStatus::Missing, "cannot open the checkpoint: no such file");
     if (fs::is_directory(status)) return fail(LoadStatus::Missing, "is a directory, not a checkpoint file");
     if (!fs::is_regular_file(status)) return fail(LoadStatus::NotACheckpoint, "is not a regular file (a device or a pipe), not a checkpoint");
-    constexpr std::uintmax_t limit = std::uintmax_t(1) << 28;  // far beyond any network's checkpoint here
     const std::uintmax_t file_size = fs::file_size(path, error);
     if (error) return fail(LoadStatus::Missing, "cannot read the checkpoint's size: " + error.message());
-    if (file_size > limit) return fail(LoadStatus::Corrupted, "corrupted: " + std::to_string(file_size) + " bytes, larger than any checkpoint");
+    // Never more than this build's own checkpoint is read: a larger file is refused from its first
+    // bytes (other sizes, or bytes too many), without holding all of it.
+    const std::vector<std::uint32_t> mine = checkpoint_shape<Config>();
+    const std::size_t own_size = 8 + 4 + 4 + 4 * mine.size() + 8 * std::size_t(Model::num_params + 2 * Model::obs_dim + 1) + 8;
     std::FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(LoadStatus::Missing, std::string("cannot open the checkpoint (missing or unreadable): ") + std::strerror(errno));
-    std::vector<unsigned char> bytes(std::size_t(file_size) + 1);  // one more, to see a file that grew
+    // One byte more than we would accept, to see a file that is too long (or grew since its size).
+    std::vector<unsigned char> bytes(std::size_t(std::min<std::uintmax_t>(file_size, own_size)) + 1);
     const std::size_t got = std::fread(bytes.data(), 1, bytes.size(), file);
     const bool read_error = std::ferror(file) != 0;
     const int read_errno = errno;
@@ -2314,6 +2327,12 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     if (count > 64) return fail(LoadStatus::Corrupted, "corrupted: the shape record is implausible");
     std::vector<std::uint32_t> shape(count);
     if (!read(shape.data(), 4 * std::size_t(count))) return fail(LoadStatus::Truncated, "truncated: the shape record is cut off");
+    const bool longer_than_mine = got > own_size;  // only the first own_size + 1 bytes were read
+    if (longer_than_mine && shape != mine)
+        return fail(LoadStatus::OtherSizes, "made for other sizes: file has [" + shape_text(shape) + "], this program has [" + shape_text(mine) + "]");
+    if (longer_than_mine)
+        return fail(LoadStatus::Corrupted, "corrupted: bytes too many (the file has " + std::to_string(file_size) + ", a checkpoint of these sizes " +
+                                               std::to_string(own_size) + ")");
     const std::size_t num_params = count > 3 ? shape[3] : 0;
     const std::size_t obs_dim = count > 1 ? shape[1] : 0;
     const std::size_t expected = at + 8 * (num_params + 2 * obs_dim + 1) + 8;
@@ -2322,7 +2341,6 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     std::uint64_t stored = 0;
     std::memcpy(&stored, bytes.data() + expected - 8, 8);
     if (stored != fnv1a(bytes.data(), expected - 8)) return fail(LoadStatus::Corrupted, "corrupted: the checksum does not match");
-    const std::vector<std::uint32_t> mine = checkpoint_shape<Config>();
     if (shape != mine)
         return fail(LoadStatus::OtherSizes, "made for other sizes (kind, obs, action, params, actor layers/widths/activation, critic ...): file has [" +
                                                 shape_text(shape) + "], this program has [" + shape_text(mine) + "]");
@@ -2479,14 +2497,21 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
     std::fprintf(out, "  --help              show this help\n");
 }
 
-// Parses argv; on a bad flag prints what was wrong and the usage, and exits with code 2.
-inline Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {}) {
-    Options o;
-    auto bad = [&](const std::string& why) {
-        std::fprintf(stderr, "%s: %s\n", argv[0], why.c_str());
-        print_usage(stderr, argv[0], presets);
-        std::exit(2);
-    };
+// What the command line asked for, or why it cannot be done. read_command_line only reads and
+// checks (it never exits, so a fuzzer can call it); parse_options acts on the answer.
+struct CommandLine {
+    Options options;
+    bool help = false;  // --help: print the usage and exit 0
+    std::string error;  // not empty: what was wrong (exit 2)
+};
+
+struct RefusedFlag {
+    std::string why;
+};
+
+// Reads every flag into `o`; returns true for --help; throws RefusedFlag on the first bad one.
+inline bool read_flags(int argc, char** argv, const std::vector<std::string>& presets, Options& o) {
+    auto bad = [](const std::string& why) { throw RefusedFlag{why}; };
     auto value = [&](int& i) -> std::string {
         if (i + 1 >= argc) bad(std::string(argv[i]) + " needs a value");
         return argv[++i];
@@ -2505,9 +2530,12 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             bad(flag + " needs a whole number from " + std::to_string(low) + " to " + std::to_string(high) + ", not '" + text + "'");
         return n;
     };
+    std::vector<std::string> seen;  // a flag given twice is refused: which one was meant?
     for (int i = 1; i < argc; ++i) {
         const std::string flag = argv[i];
-        if (flag == "--help" || flag == "-h") { print_usage(stdout, argv[0], presets); std::exit(0); }
+        if (std::find(seen.begin(), seen.end(), flag) != seen.end()) bad(flag + " is given twice");
+        seen.push_back(flag);
+        if (flag == "--help" || flag == "-h") return true;
         else if (flag == "--seed") o.seed = std::uint64_t(number(i, 0, 1LL << 62));
         else if (flag == "--steps") o.steps = number(i, 1, 1LL << 40);
         else if (flag == "--eval-episodes") o.eval_episodes = int(number(i, 1, 1000000));
@@ -2523,6 +2551,7 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
         } else bad("unknown flag '" + flag + "'");
     }
+    if (o.render && o.quiet) bad("--render draws the episode, --quiet prints only the result line: choose one");
     // --load evaluates a saved agent and trains nothing: the flags that shape training would do
     // nothing, so they are refused rather than silently ignored.
     if (!o.load_path.empty()) {
@@ -2551,7 +2580,29 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
             const std::string unusable = check_output(*files[i].second);
             if (!unusable.empty()) bad(std::string(files[i].first) + ": " + unusable);
         }
-    return o;
+    return false;
+}
+
+inline CommandLine read_command_line(int argc, char** argv, const std::vector<std::string>& presets = {}) {
+    CommandLine result;
+    try {
+        result.help = read_flags(argc, argv, presets, result.options);
+    } catch (const RefusedFlag& refused) {
+        result.error = refused.why;
+    }
+    return result;
+}
+
+// Parses argv; on a bad flag prints what was wrong and the usage, and exits with code 2.
+inline Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {}) {
+    const CommandLine command_line = read_command_line(argc, argv, presets);
+    if (command_line.help) { print_usage(stdout, argv[0], presets); std::exit(0); }
+    if (!command_line.error.empty()) {
+        std::fprintf(stderr, "%s: %s\n", argv[0], command_line.error.c_str());
+        print_usage(stderr, argv[0], presets);
+        std::exit(2);
+    }
+    return command_line.options;
 }
 
 // Train (or load), evaluate, save, write the curve, and print the result line. Returns the exit code.

@@ -4,13 +4,22 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <filesystem>
+#include <string>
 #include <cstdlib>
 #include <new>
+
+#include <unistd.h>  // getpid (POSIX): a file name of this process's own
 
 #include "ppo.hpp"
 
 namespace {
 std::atomic<long long> allocations{0};
+std::atomic<std::size_t> largest_allocation{0};  // the largest single request since the last reset
+void note(std::size_t size) {
+    ++allocations;
+    if (size > largest_allocation.load()) largest_allocation = size;
+}
 }
 
 // g++ cannot see that this operator new takes its memory from malloc, and warns that the free()
@@ -18,7 +27,7 @@ std::atomic<long long> allocations{0};
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t size) {
-    ++allocations;
+    note(size);
     if (void* p = std::malloc(size ? size : 1)) return p;
     throw std::bad_alloc();
 }
@@ -26,7 +35,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 // The aligned forms (the tape's arrays and a layer's kept rows use them).
 void* operator new[](std::size_t size, std::align_val_t alignment) {
-    ++allocations;
+    note(size);
     const std::size_t a = static_cast<std::size_t>(alignment);
     if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
     throw std::bad_alloc();
@@ -91,6 +100,25 @@ TEST(NoAllocation, TrainingAllocatesTheSameForTwoOrTwentyRollouts) {
 
 TEST(NoAllocation, AlsoWithNormalization) {
     EXPECT_EQ(allocations_while_training<Config<true>>(20), allocations_while_training<Config<true>>(2));
+}
+
+// The loader never holds more than a checkpoint of this build: a 256 MiB file (sparse: it takes
+// no disk) that begins with a real checkpoint is refused from its first bytes.
+TEST(NoAllocation, LoadingAHugeFileAllocatesNoMoreThanOneCheckpoint) {
+    using C = Config<false>;
+    using Model = ppo::Agent<C>::Model;
+    const std::string path = (std::filesystem::path(testing::TempDir()) / ("ppo_huge_" + std::to_string(::getpid()) + ".ckpt")).string();
+    auto agent = std::make_unique<ppo::Agent<C>>(3);
+    ASSERT_EQ(ppo::save_agent(*agent, path), "");
+    const std::size_t checkpoint_bytes = std::size_t(std::filesystem::file_size(path));
+    ASSERT_LT(checkpoint_bytes, std::size_t(8 * (Model::num_params + 64)));
+    std::filesystem::resize_file(path, std::uintmax_t(1) << 28);
+    largest_allocation = 0;
+    const ppo::LoadResult result = ppo::load_agent(*agent, path);
+    EXPECT_EQ(int(result.status), int(ppo::LoadStatus::Corrupted)) << result.message;
+    EXPECT_NE(result.message.find("bytes too many"), std::string::npos) << result.message;
+    EXPECT_LE(largest_allocation.load(), checkpoint_bytes + 1) << "the loader read more than one checkpoint's bytes";
+    std::filesystem::remove(path);
 }
 
 TEST(NoAllocation, TheCounterSeesAllocations) {

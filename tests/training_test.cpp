@@ -565,13 +565,34 @@ TEST_F(Checkpoint, SaveToAnUnwritablePlaceFails) {
     const std::string under_file = good + "/agent.ckpt";
     EXPECT_NE(ppo::save_agent(*trained, under_file), "");
     EXPECT_EQ(read_bytes(good), good_bytes);  // the file in the way is untouched
-    if (geteuid() != 0) {  // a read-only directory stops everyone but root
-        const fs::path ro = dir / "read_only";
-        fs::create_directory(ro);
-        fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
-        EXPECT_NE(ppo::save_agent(*trained, (ro / "agent.ckpt").string()), "");
-        fs::permissions(ro, fs::perms::owner_all);
+}
+
+// A read-only folder stops everyone but root. As root (as in CI), the save runs in a child process
+// that has given up root for the user "nobody" (uid and gid 65534), so the case is tested there too.
+TEST_F(Checkpoint, SaveIntoAReadOnlyFolderFails) {
+    const fs::path ro = dir / "read_only";
+    fs::create_directory(ro);
+    fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
+                            fs::perms::others_read | fs::perms::others_exec);
+    const std::string target = (ro / "agent.ckpt").string();
+    if (geteuid() != 0) {
+        const std::string error = ppo::save_agent(*trained, target);
+        EXPECT_NE(error.find("Permission denied"), std::string::npos) << error;
+    } else {
+        const pid_t child = fork();
+        ASSERT_GE(child, 0);
+        if (child == 0) {  // exit codes: 0 refused with the system's reason, 1 saved, 2 could not drop root
+            if (setgid(65534) != 0 || setuid(65534) != 0 || geteuid() == 0) _exit(2);
+            const std::string error = ppo::save_agent(*trained, target);
+            _exit(error.find("Permission denied") != std::string::npos ? 0 : 1);
+        }
+        int status = 0;
+        ASSERT_EQ(waitpid(child, &status, 0), child);
+        ASSERT_TRUE(WIFEXITED(status));
+        EXPECT_EQ(WEXITSTATUS(status), 0) << "1: the save did not fail with 'Permission denied'; 2: could not become nobody";
     }
+    EXPECT_TRUE(fs::is_empty(ro)) << "nothing may be left in the folder";
+    fs::permissions(ro, fs::perms::owner_all);
 }
 
 TEST_F(Checkpoint, MissingFile) {
@@ -742,6 +763,10 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         // An output that is not a regular file, or in no folder, is refused before training.
         {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
         {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
+        // A repeated flag is refused (which value was meant?), and so are flags that contradict.
+        {"--seed 1 --seed 2", "--seed is given twice"},
+        {"--quiet --quiet", "--quiet is given twice"},
+        {"--render --quiet", "--render draws the episode, --quiet prints only the result line"},
     };
     for (const auto& [args, flag] : cases) {
         SCOPED_TRACE(args);
@@ -790,6 +815,21 @@ TEST_F(Cli, AFailedWriteOfTheResultExits1) {
     ASSERT_TRUE(WIFEXITED(raw));
     EXPECT_EQ(WEXITSTATUS(raw), 1);
     EXPECT_NE(read_text(err).find("writing the output failed"), std::string::npos) << read_text(err);
+}
+
+// Two different names of one existing file (a hard link, a symbolic link) are one file too.
+TEST_F(Cli, TwoNamesOfOneFileAreRefused) {
+    const std::string original = path("curve.csv"), hard = path("hard.csv"), soft = path("soft.csv");
+    write_bytes(original, {'x'});
+    fs::create_hard_link(original, hard);
+    fs::create_symlink(original, soft);
+    const Outcome by_hard_link = run("--csv " + quoted(original) + " --plot " + quoted(hard), true);
+    EXPECT_EQ(by_hard_link.status, 2);
+    EXPECT_NE(by_hard_link.out.find("--csv and --plot name the same file"), std::string::npos) << by_hard_link.out;
+    const Outcome by_symlink = run("--save " + quoted(soft) + " --csv " + quoted(original), true);
+    EXPECT_EQ(by_symlink.status, 2);
+    EXPECT_NE(by_symlink.out.find("--save and --csv name the same file"), std::string::npos) << by_symlink.out;
+    EXPECT_EQ(read_bytes(original), std::vector<char>{'x'});  // untouched
 }
 
 TEST_F(Cli, LoadAndSaveTheSameFileIsRefused) {

@@ -1,0 +1,58 @@
+// A fuzz target for the command line: any argument list at all must be read or refused cleanly,
+// with no crash, no hang and no undefined behaviour, and whatever is accepted must be usable.
+//
+//   make fuzz                        libFuzzer (clang++), FUZZ_SECONDS per target, from the corpus
+//   build/fuzz_command_line DIR      replays every file in DIR (CTest does this with the corpus)
+//
+// An input is the arguments after the program's name, separated by NUL bytes (at most 32 of
+// them). tests/fuzz/corpus/command_line/ holds real command lines, good and bad, written so.
+// Reading checks that an output's folder is writable by creating a temporary there and removing it
+// at once (make fuzz runs in build/fuzz/command_line/), so nothing is left behind.
+#include "ppo.hpp"
+
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+const std::vector<std::string> presets{"rltools", "cleanrl"};
+
+// What an accepted command line must satisfy; anything else is a bug in the reader.
+void check_accepted(const ppo::Options& o) {
+    if (o.eval_episodes < 1 || o.eval_episodes > 1000000) std::abort();
+    if (o.steps != -1 && (o.steps < 1 || o.steps > (1LL << 40))) std::abort();
+    if (o.seed > (std::uint64_t(1) << 62)) std::abort();
+    if (o.render && o.quiet) std::abort();
+    if (!o.preset.empty() && std::find(presets.begin(), presets.end(), o.preset) == presets.end()) std::abort();
+    const std::string* files[] = {&o.load_path, &o.save_path, &o.csv_path, &o.plot_path};
+    for (const std::string* a : files)
+        for (const std::string* b : files)
+            if (a != b && !a->empty() && *a == *b) std::abort();  // two flags naming one file
+    if (!o.load_path.empty() && (o.steps != -1 || !o.csv_path.empty() || !o.plot_path.empty() || !o.preset.empty() || !o.early_stop))
+        std::abort();  // flags that do nothing with --load
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    std::vector<std::string> words{"ppo_fuzz"};
+    std::string word;
+    for (std::size_t i = 0; i < size && words.size() <= 32; ++i) {
+        if (data[i] == 0) { words.push_back(word); word.clear(); }
+        else word += char(data[i]);
+    }
+    if (size > 0 && words.size() <= 32) words.push_back(word);  // the last word (empty input: no arguments)
+    std::vector<char*> argv;
+    for (std::string& w : words) argv.push_back(w.data());
+    argv.push_back(nullptr);
+    const ppo::CommandLine command_line = ppo::read_command_line(int(words.size()), argv.data(), presets);
+    if (command_line.help) return 0;
+    if (!command_line.error.empty()) return 0;  // refused, with a reason
+    check_accepted(command_line.options);
+    return 0;
+}
+
+#include "replay_main.hpp"  // without libFuzzer: a main() that replays files
