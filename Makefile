@@ -51,8 +51,10 @@ bench-pendulum: ppo_pendulum
 	./tests/bench.sh ./ppo_pendulum $(SEEDS) -- --preset rltools --eval-episodes 1000
 
 figures: ppo_cartpole ppo_pendulum
-	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv
-	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv
+	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv \
+	  --stats tutorial/figures/cartpole_stats.csv --dashboard tutorial/figures/cartpole_dashboard.svg
+	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv \
+	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where

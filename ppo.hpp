@@ -1287,7 +1287,7 @@ struct LossSettings {
 
 // The statistics CleanRL logs, for one minibatch.
 struct LossStats {
-    double pg_loss = 0, v_loss = 0, entropy = 0, loss = 0, approx_kl = 0, clipfrac = 0;
+    double pg_loss = 0, v_loss = 0, entropy = 0, loss = 0, approx_kl = 0, old_approx_kl = 0, clipfrac = 0;
 };
 
 // A minibatch: `size` rows of the memory buffer, picked by `indices`.
@@ -1359,6 +1359,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
         stats.entropy += weight * entropy.value();
         stats.loss += weight * loss.value();
         stats.approx_kl += weight * ((r - 1.0) - log_ratio.value());  // the k3 estimator of KL
+        stats.old_approx_kl -= weight * log_ratio.value();              // the plain one, -log r
         stats.clipfrac += weight * (std::abs(r - 1.0) > clip ? 1.0 : 0.0);
     }
     if (settings.batched_weight_gradients) tape.end_minibatch();  // the weight gradients: one matrix product per layer (2.3)
@@ -1665,11 +1666,14 @@ struct EvaluationPoint {  // one periodic evaluation of the deterministic policy
     double mean_return, std_return;
 };
 
-struct UpdateRecord {  // one update: what it was given and what it measured
+struct UpdateRecord {  // one update: what it was given and what it measured (--stats writes these)
     long long update, env_steps;
     double learning_rate_actor, learning_rate_critic;
-    LossStats stats;  // the last minibatch's
-    double explained_variance;
+    LossStats stats;           // the mean over every minibatch of the update
+    double explained_variance; // of the critic on the rollout, before the update
+    double grad_norm;          // the gradient's norm before clipping, mean over the minibatches
+    double policy_std;         // the Gaussian's std after the update, mean over dimensions (0: categorical)
+    double mean_value, mean_return;  // V(s) as stored in the rollout, and the GAE targets
 };
 
 struct TrainResult {
@@ -1894,7 +1898,7 @@ public:
             const UpdateOutcome outcome = update_epochs(learning_rate_fraction(Config::anneal_lr, update, num_updates));
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
-            if (!options.quiet) log_progress(result, outcome, start);
+            if (!options.quiet) log_progress(result, start);
             if (options.early_stop && update % Config::eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
                 result.stopped_early = true;
                 break;
@@ -1907,7 +1911,9 @@ public:
 
 private:
     struct UpdateOutcome {
-        LossStats stats;  // the last minibatch's, as CleanRL prints them
+        LossStats last;   // the last minibatch's (target_kl looks at it, as CleanRL does)
+        LossStats mean;   // the mean over every minibatch: what is logged
+        double grad_norm = 0;  // mean over the minibatches, before clipping
         double learning_rate_actor = 0, learning_rate_critic = 0;
         long long samples = 0;
         bool diverged = false;
@@ -1983,6 +1989,7 @@ private:
     // kept (last_good_params): a blow-up stops training with that agent, wherever it comes.
     UpdateOutcome update_epochs(double lr_fraction) {
         UpdateOutcome outcome;
+        int minibatches = 0;
         outcome.learning_rate_actor = lr_fraction * Config::learning_rate_actor;
         outcome.learning_rate_critic = lr_fraction * Config::learning_rate_critic;
         const LossSettings settings = loss_settings();
@@ -1990,10 +1997,11 @@ private:
         for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
             for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
             for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
-                outcome.stats = loss_and_gradients(agent.model, minibatch(start), settings);
+                outcome.last = loss_and_gradients(agent.model, minibatch(start), settings);
                 outcome.samples += A::minibatch_size;
                 const double norm = clip_gradients(agent.model.grads(), Model::num_params, Config::max_grad_norm);
-                if (!std::isfinite(outcome.stats.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
+                add_to_mean(outcome, norm, ++minibatches);
+                if (!std::isfinite(outcome.last.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
                 if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
                 std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
                 adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
@@ -2001,17 +2009,39 @@ private:
                 // Checked after every step, so that a blow-up on an update's last step is caught too.
                 if (!all_finite(agent.model.params(), Model::num_params)) { outcome.diverged = true; outcome.what = "parameters"; return outcome; }
             }
-            if (Config::target_kl > 0.0 && outcome.stats.approx_kl > Config::target_kl) break;
+            if (Config::target_kl > 0.0 && outcome.last.approx_kl > Config::target_kl) break;
         }
         return outcome;
+    }
+
+    // A running mean, so that the mean of n minibatches needs no storage: m += (x - m) / n.
+    static void add_to_mean(UpdateOutcome& o, double grad_norm, int n) {
+        auto add = [n](double& mean, double x) { mean += (x - mean) / n; };
+        add(o.mean.pg_loss, o.last.pg_loss);
+        add(o.mean.v_loss, o.last.v_loss);
+        add(o.mean.entropy, o.last.entropy);
+        add(o.mean.loss, o.last.loss);
+        add(o.mean.approx_kl, o.last.approx_kl);
+        add(o.mean.old_approx_kl, o.last.old_approx_kl);
+        add(o.mean.clipfrac, o.last.clipfrac);
+        add(o.grad_norm, grad_norm);
     }
 
     void record_update(TrainResult& result, long long update, const UpdateOutcome& outcome, Clock::time_point update_start) {
         result.update_seconds += seconds_since(update_start);
         result.update_samples += outcome.samples;
         result.updates = update;
-        result.update_log.push_back({update, result.env_steps, outcome.learning_rate_actor, outcome.learning_rate_critic,
-                                     outcome.stats, explained_variance()});
+        double mean_value = 0, mean_return = 0;
+        for (int i = 0; i < A::batch_size; ++i) {
+            mean_value += memory.values[i];
+            mean_return += memory.returns[i];
+        }
+        double policy_std = 0;
+        for (int j = 0; j < Policy::num_own_params; ++j)
+            policy_std += portable::exp(agent.model.params()[Model::own_offset + j]) / Policy::num_own_params;
+        result.update_log.push_back({update, result.env_steps, outcome.learning_rate_actor, outcome.learning_rate_critic, outcome.mean,
+                                     explained_variance(), outcome.grad_norm, policy_std, mean_value / A::batch_size,
+                                     mean_return / A::batch_size});
     }
 
     // A loss, a gradient or the parameters came out NaN or infinite: back to the last good agent.
@@ -2033,16 +2063,17 @@ private:
     }
 
     // ---- progress, as the tutorial prints it: every log_every_episodes episodes ----------------
-    void log_progress(const TrainResult& result, const UpdateOutcome& outcome, Clock::time_point start) {
+    void log_progress(const TrainResult& result, Clock::time_point start) {
         if (result.episodes < episodes_logged + Config::log_every_episodes) return;
         episodes_logged = result.episodes;
         const int window = std::min<int>(result.episodes, int(recent.size()));
         std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
                     result.episodes, result.curve.back().episode_return, window, recent_sum / window,
                     result.env_steps, result.env_steps / seconds_since(start));
+        const UpdateRecord& u = result.update_log.back();  // means over the update's minibatches
         std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
-                    result.updates, outcome.stats.pg_loss, outcome.stats.v_loss, outcome.stats.entropy,
-                    outcome.stats.approx_kl, outcome.stats.clipfrac, result.update_log.back().explained_variance);
+                    result.updates, u.stats.pg_loss, u.stats.v_loss, u.stats.entropy, u.stats.approx_kl, u.stats.clipfrac,
+                    u.explained_variance);
     }
 
     // ---- the periodic evaluation: the deterministic policy on fresh episodes -------------------
@@ -2383,6 +2414,22 @@ inline std::string csv_text(const std::vector<CurvePoint>& curve) {
     return s;
 }
 
+// One row per update, CleanRL's statistics (each the mean over the update's minibatches) with what
+// the update was given: read it with any spreadsheet, or see it drawn with --dashboard.
+inline std::string stats_csv_text(const std::vector<UpdateRecord>& log) {
+    std::string s = "update,env_steps,learning_rate_actor,learning_rate_critic,pg_loss,v_loss,entropy,approx_kl,old_approx_kl,"
+                    "clipfrac,explained_variance,grad_norm,policy_std,mean_value,mean_return\n";
+    char line[512];
+    for (const UpdateRecord& u : log) {
+        std::snprintf(line, sizeof line, "%lld,%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                      u.update, u.env_steps, u.learning_rate_actor, u.learning_rate_critic, u.stats.pg_loss, u.stats.v_loss,
+                      u.stats.entropy, u.stats.approx_kl, u.stats.old_approx_kl, u.stats.clipfrac, u.explained_variance,
+                      u.grad_norm, u.policy_std, u.mean_value, u.mean_return);
+        s += line;
+    }
+    return s;
+}
+
 // A round step for about `target` ticks across `span`: 1, 2 or 5 times a power of ten.
 inline double nice_step(double span, int target) {
     const double raw = span / target;
@@ -2461,6 +2508,100 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
     return s + buf + "</svg>\n";
 }
 
+// The dashboard (--dashboard): every statistic of --stats as a small panel against environment
+// steps, beside the return curve, so that one picture shows how an update went wrong (chapter 6
+// reads it). Each panel scales to its own range; a dashed line marks 0 where 0 is in range.
+struct Series {
+    std::vector<std::pair<double, double>> points;  // (env steps, value)
+    const char* color;
+};
+
+inline void svg_panel(std::string& s, double x0, double y0, double w, double h, const std::string& title,
+                      const std::vector<Series>& series, double x_max) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Series& one : series)
+        for (const auto& p : one.points)
+            if (std::isfinite(p.second)) { lo = std::min(lo, p.second); hi = std::max(hi, p.second); }
+    if (!(lo <= hi)) { lo = 0; hi = 1; }
+    if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) { lo -= 0.5; hi += 0.5; }
+    const double left = x0 + 48, right = x0 + w - 8, top = y0 + 22, bottom = y0 + h - 20;
+    auto sx = [&](double x) { return left + x / x_max * (right - left); };
+    auto sy = [&](double y) { return bottom - (y - lo) / (hi - lo) * (bottom - top); };
+    char buf[768];
+    std::snprintf(buf, sizeof buf,
+                  "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"#ccc\"/>\n"
+                  "<text x=\"%g\" y=\"%g\" font-weight=\"bold\">%s</text>\n"
+                  "<text x=\"%g\" y=\"%.1f\" text-anchor=\"end\" fill=\"#777\">%.3g</text>\n"
+                  "<text x=\"%g\" y=\"%.1f\" text-anchor=\"end\" fill=\"#777\">%.3g</text>\n",
+                  left, top, right - left, bottom - top, x0 + 8, y0 + 15, title.c_str(), left - 4, top + 9, hi, left - 4,
+                  bottom, lo);
+    s += buf;
+    if (lo < 0 && hi > 0) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>\n",
+                      left, sy(0), right, sy(0));
+        s += buf;
+    }
+    for (const Series& one : series) {
+        s += std::string("<polyline fill=\"none\" stroke=\"") + one.color + "\" stroke-width=\"1.5\" points=\"";
+        for (const auto& p : one.points) {
+            if (!std::isfinite(p.second)) continue;
+            std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(p.first), sy(p.second));
+            s += buf;
+        }
+        s += "\"/>\n";
+    }
+}
+
+inline std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title) {
+    const double panel_w = 320, panel_h = 170;
+    const int columns = 3;
+    double x_max = 1;
+    for (const CurvePoint& p : result.curve) x_max = std::max(x_max, double(p.env_steps));
+    for (const UpdateRecord& u : result.update_log) x_max = std::max(x_max, double(u.env_steps));
+    auto of = [&](auto field) {
+        std::vector<std::pair<double, double>> points;
+        for (const UpdateRecord& u : result.update_log) points.emplace_back(double(u.env_steps), field(u));
+        return points;
+    };
+    // The return curve: training episodes (mean of the last 20) and the periodic evaluations.
+    Series training{{}, "#08519c"}, evaluations{{}, "#e6550d"}, solved{{{0.0, threshold}, {x_max, threshold}}, "#999"};
+    double window_sum = 0;
+    for (std::size_t i = 0; i < result.curve.size(); ++i) {
+        window_sum += result.curve[i].episode_return - (i >= 20 ? result.curve[i - 20].episode_return : 0.0);
+        training.points.emplace_back(double(result.curve[i].env_steps), window_sum / double(std::min<std::size_t>(i + 1, 20)));
+    }
+    for (const EvaluationPoint& p : result.evaluations) evaluations.points.emplace_back(double(p.env_steps), p.mean_return);
+    std::vector<std::pair<std::string, std::vector<Series>>> panels{
+        {"return (blue: training, orange: evaluations)", {solved, training, evaluations}},
+        {"pg_loss", {{of([](const UpdateRecord& u) { return u.stats.pg_loss; }), "#08519c"}}},
+        {"v_loss", {{of([](const UpdateRecord& u) { return u.stats.v_loss; }), "#08519c"}}},
+        {"entropy", {{of([](const UpdateRecord& u) { return u.stats.entropy; }), "#08519c"}}},
+        {"approx_kl (blue), old_approx_kl (grey)", {{of([](const UpdateRecord& u) { return u.stats.old_approx_kl; }), "#bbb"},
+                                                   {of([](const UpdateRecord& u) { return u.stats.approx_kl; }), "#08519c"}}},
+        {"clipfrac", {{of([](const UpdateRecord& u) { return u.stats.clipfrac; }), "#08519c"}}},
+        {"explained_variance", {{of([](const UpdateRecord& u) { return u.explained_variance; }), "#08519c"}}},
+        {"grad_norm (before clipping)", {{of([](const UpdateRecord& u) { return u.grad_norm; }), "#08519c"}}},
+        {"learning rate: actor (blue), critic (grey)", {{of([](const UpdateRecord& u) { return u.learning_rate_critic; }), "#bbb"},
+                                                       {of([](const UpdateRecord& u) { return u.learning_rate_actor; }), "#08519c"}}},
+        {"mean value (blue), mean return (grey)", {{of([](const UpdateRecord& u) { return u.mean_return; }), "#bbb"},
+                                                  {of([](const UpdateRecord& u) { return u.mean_value; }), "#08519c"}}},
+    };
+    if (gaussian) panels.push_back({"policy std", {{of([](const UpdateRecord& u) { return u.policy_std; }), "#08519c"}}});
+    const int rows = (int(panels.size()) + columns - 1) / columns;
+    const double width = columns * panel_w, height = 40 + rows * panel_h;
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"11\">\n"
+                  "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
+                  width, height, width / 2);
+    std::string s = buf + title;
+    std::snprintf(buf, sizeof buf, " (x: environment steps, 0 to %g)</text>\n", x_max);
+    s += buf;
+    for (std::size_t k = 0; k < panels.size(); ++k)
+        svg_panel(s, double(k % columns) * panel_w, 40 + double(k / columns) * panel_h, panel_w, panel_h, panels[k].first,
+                  panels[k].second, x_max);
+    return s + "</svg>\n";
+}
+
 // =================================================================================================
 // 17. The command line
 // =================================================================================================
@@ -2472,7 +2613,7 @@ struct Options {
     long long steps = -1;  // -1: the configuration's default budget
     int eval_episodes = 100;
     bool render = false, quiet = false, early_stop = true;
-    std::string save_path, load_path, csv_path, plot_path, preset;
+    std::string save_path, load_path, csv_path, plot_path, stats_path, dashboard_path, preset;
 };
 
 inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets) {
@@ -2486,6 +2627,8 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --load PATH         evaluate a saved agent instead of training\n"
                  "  --csv PATH          write the training curve as CSV\n"
                  "  --plot PATH         draw the training curve as SVG\n"
+                 "  --stats PATH        write CleanRL's statistics of every update as CSV\n"
+                 "  --dashboard PATH    draw those statistics and the return curve as one SVG\n"
                  "  --no-early-stop     train for the whole budget\n"
                  "  --quiet             print only the final result line\n",
                  program);
@@ -2544,6 +2687,8 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--load") o.load_path = file_name(i);
         else if (flag == "--csv") o.csv_path = file_name(i);
         else if (flag == "--plot") o.plot_path = file_name(i);
+        else if (flag == "--stats") o.stats_path = file_name(i);
+        else if (flag == "--dashboard") o.dashboard_path = file_name(i);
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
         else if (flag == "--preset" && !presets.empty()) {
@@ -2559,12 +2704,15 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.early_stop) bad("--no-early-stop does nothing with --load (which trains nothing)");
         if (!o.csv_path.empty()) bad("--csv does nothing with --load (there is no training curve)");
         if (!o.plot_path.empty()) bad("--plot does nothing with --load (there is no training curve)");
+        if (!o.stats_path.empty()) bad("--stats does nothing with --load (there are no updates)");
+        if (!o.dashboard_path.empty()) bad("--dashboard does nothing with --load (there are no updates)");
         if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
     }
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
     // name, or two names of one existing file.
     const std::vector<std::pair<const char*, const std::string*>> files{
-        {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path}};
+        {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
+        {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
         for (std::size_t j = 0; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
@@ -2633,6 +2781,10 @@ int run(const Options& options) {
     bool ok = true;
     if (!options.save_path.empty()) ok = report(save_agent(*agent, options.save_path)) && ok;
     if (!options.csv_path.empty()) ok = report(write_file(options.csv_path, csv_text(result.curve))) && ok;
+    if (!options.stats_path.empty()) ok = report(write_file(options.stats_path, stats_csv_text(result.update_log))) && ok;
+    if (!options.dashboard_path.empty())
+        ok = report(write_file(options.dashboard_path, svg_dashboard(result, Env::solved_return, !A::Policy::discrete,
+                                                                     std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;
     if (!options.plot_path.empty())
         ok = report(write_file(options.plot_path, svg_plot(result, Env::solved_return,
                                                            std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;

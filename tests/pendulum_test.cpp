@@ -173,6 +173,16 @@ TEST(PendulumTraining, ShortRunBeatsARandomPolicy) {
     EXPECT_GT(eval.mean, random_mean + 500.0) << "random " << random_mean << ", trained " << eval.mean;
 }
 
+// --stats' policy_std is the Gaussian's std after each update: the last row is the trained agent's.
+TEST(PendulumTraining, StatisticsGiveThePolicysStd) {
+    TrainedPendulum run = train_small(2);
+    using Model = ppo::Agent<SmallPendulum>::Model;
+    ASSERT_EQ(run.result.update_log.size(), std::size_t(run.result.updates));
+    const double log_std = run.agent->model.params()[Model::own_offset];
+    EXPECT_DOUBLE_EQ(run.result.update_log.back().policy_std, std::exp(log_std));
+    EXPECT_NE(run.result.update_log.front().policy_std, run.result.update_log.back().policy_std) << "the std should move";
+}
+
 TEST(PendulumTraining, SameSeedSameRun) {
     TrainedPendulum a = train_small(2), b = train_small(2);
     using Model = SmallPendulum::Model;

@@ -29,6 +29,8 @@
 namespace {
 
 namespace fs = std::filesystem;
+
+std::vector<std::string> lines_of(const std::string& text);  // (with the command-line tests, below)
 using ppo::Activation;
 
 // The shape of CartPoleConfig in ppo_cartpole.cpp, small enough to learn in a fraction of a second.
@@ -304,6 +306,41 @@ TEST(Training, LearningRateAnnealsFromFullToOneOverTheNumberOfUpdates) {
         EXPECT_EQ(run.result.update_log[k].update, k + 1);
         EXPECT_DOUBLE_EQ(run.result.update_log[k].learning_rate_actor, expected) << "update " << k + 1;
         EXPECT_DOUBLE_EQ(run.result.update_log[k].learning_rate_critic, expected) << "update " << k + 1;
+    }
+}
+
+// The per-update statistics (--stats): one record per update, each a mean over the update's
+// minibatches, within the ranges each statistic has; the CSV gives them back to the last bit.
+TEST(Training, StatisticsOfEveryUpdate) {
+    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(5, 6 * ppo::Agent<TinyCartPole>::batch_size);
+    const std::vector<ppo::UpdateRecord>& log = run.result.update_log;
+    ASSERT_EQ(log.size(), 6u);
+    for (const ppo::UpdateRecord& u : log) {
+        SCOPED_TRACE("update " + std::to_string(u.update));
+        EXPECT_EQ(u.env_steps, u.update * ppo::Agent<TinyCartPole>::batch_size);
+        EXPECT_GE(u.stats.approx_kl, 0.0);  // (r - 1) - log r >= 0 for every sample
+        EXPECT_GE(u.stats.clipfrac, 0.0);
+        EXPECT_LE(u.stats.clipfrac, 1.0);
+        EXPECT_GT(u.stats.entropy, 0.0);
+        EXPECT_LE(u.stats.entropy, std::log(2.0) + 1e-12);  // two actions
+        EXPECT_GE(u.stats.v_loss, 0.0);
+        EXPECT_GT(u.grad_norm, 0.0);
+        EXPECT_LE(u.explained_variance, 1.0);
+        EXPECT_EQ(u.policy_std, 0.0);  // categorical: no std
+        EXPECT_GT(u.mean_return, 0.0);  // CartPole's rewards are all 1
+    }
+    const std::vector<std::string> rows = lines_of(ppo::stats_csv_text(log));
+    ASSERT_EQ(rows.size(), log.size() + 1);
+    EXPECT_EQ(rows[0].substr(0, 15), "update,env_step");
+    for (std::size_t k = 0; k < log.size(); ++k) {
+        std::vector<double> v;
+        std::istringstream in(rows[k + 1]);
+        for (std::string cell; std::getline(in, cell, ',');) v.push_back(std::strtod(cell.c_str(), nullptr));
+        ASSERT_EQ(v.size(), 15u) << rows[k + 1];
+        EXPECT_EQ(v[0], double(log[k].update));
+        EXPECT_EQ(v[4], log[k].stats.pg_loss);
+        EXPECT_EQ(v[9], log[k].stats.clipfrac);
+        EXPECT_EQ(v[14], log[k].mean_return);
     }
 }
 
@@ -760,6 +797,8 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--load a.ckpt --steps 100", "--steps does nothing with --load"},
         {"--load a.ckpt --no-early-stop", "--no-early-stop does nothing with --load"},
         {"--load a.ckpt --csv c.csv", "--csv does nothing with --load"},
+        {"--load a.ckpt --stats s.csv", "--stats does nothing with --load"},
+        {"--csv x.out --stats x.out", "--csv and --stats name the same file"},
         // An output that is not a regular file, or in no folder, is refused before training.
         {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
         {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
@@ -949,6 +988,19 @@ TEST_F(Cli, CsvAndPlot) {
     EXPECT_NE(plot.find("</svg>"), std::string::npos);
     EXPECT_NE(plot.find("<polyline"), std::string::npos);
     EXPECT_NE(plot.find("CartPole-v1"), std::string::npos);
+    // --stats and --dashboard: one row per update, and one panel per statistic beside the returns.
+    const std::string stats = path("stats.csv"), dashboard = path("dashboard.svg");
+    const Outcome with_stats = run(std::string(kShortRun) + " --stats " + quoted(stats) + " --dashboard " + quoted(dashboard));
+    ASSERT_EQ(with_stats.status, 0) << with_stats.err;
+    EXPECT_EQ(lines_of(read_text(stats)).size(), 1u + 2048 / 512);  // the header, then 4 updates
+    const std::string panels = read_text(dashboard);
+    EXPECT_EQ(panels.rfind("<svg", 0), 0u);
+    EXPECT_NE(panels.find("</svg>"), std::string::npos);
+    std::size_t count = 0;
+    for (std::size_t at = panels.find("<rect x="); at != std::string::npos; at = panels.find("<rect x=", at + 1)) ++count;
+    EXPECT_EQ(count, 10u) << "the return curve and 9 statistics (no policy std: categorical)";
+    for (const char* name : {"pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac", "explained_variance", "grad_norm", "learning rate"})
+        EXPECT_NE(panels.find(name), std::string::npos) << name;
     // An output in a missing folder is refused before training (exit 2), not found out after it.
     const Outcome bad = run(std::string(kShortRun) + " --csv " + quoted(path("missing/curve.csv")));
     EXPECT_EQ(bad.status, 2);
