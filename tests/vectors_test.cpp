@@ -3,6 +3,7 @@
 // named after it, and so is every file in the folder named by PPO_EXTRA_VECTORS when it is set.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -169,17 +170,40 @@ void check_trajectory(const std::vector<Line>& lines) {
     EXPECT_GT(step_index, 0) << "the file has no step";
 }
 
+// Which environment a .traj file holds. CartPole's and Acrobot's states are both 4 numbers, so
+// the size cannot tell; the file says it twice: its header comment names the Gymnasium id
+// ("# Acrobot-v1 (pump) from Gymnasium 1.4.0"), and its name starts with the environment's
+// (acrobot_pump_1_0.traj). The comment decides; the name is the fallback for a file without one.
+std::string environment_of(const std::string& path) {
+    const std::vector<std::string> ids{ppo::CartPole::name, ppo::Pendulum::name, ppo::Acrobot::name};
+    std::ifstream in(path);
+    for (std::string text; std::getline(in, text);) {
+        if (text.empty() || text[0] != '#') continue;
+        for (const std::string& id : ids)
+            if (text.find(id) != std::string::npos) return id;
+    }
+    std::string file = fs::path(path).filename().string();
+    for (char& c : file) c = char(std::tolower(static_cast<unsigned char>(c)));
+    for (const std::string& id : ids) {
+        std::string prefix = id.substr(0, id.find('-')) + "_";  // "CartPole-v1" -> "cartpole_"
+        for (char& c : prefix) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (file.rfind(prefix, 0) == 0) return id;
+    }
+    return "";
+}
+
 class Trajectory : public ::testing::TestWithParam<VectorCase> {};
 
 TEST_P(Trajectory, EveryStepMatchesGymnasium) {
     const std::vector<Line> lines = read_lines(GetParam().path);
     ASSERT_FALSE(lines.empty());
     ASSERT_EQ(lines[0].key, "init");
-    switch (lines[0].values.size()) {
-        case 4: check_trajectory<ppo::CartPole>(lines); break;
-        case 2: check_trajectory<ppo::Pendulum>(lines); break;
-        default: FAIL() << "an init state of " << lines[0].values.size() << " numbers is neither CartPole (4) nor Pendulum (2)";
-    }
+    const std::string env = environment_of(GetParam().path);
+    if (env == ppo::CartPole::name) check_trajectory<ppo::CartPole>(lines);
+    else if (env == ppo::Pendulum::name) check_trajectory<ppo::Pendulum>(lines);
+    else if (env == ppo::Acrobot::name) check_trajectory<ppo::Acrobot>(lines);
+    else FAIL() << "neither the header comment nor the file name says which environment (CartPole-v1, Pendulum-v1, "
+                   "Acrobot-v1; files named cartpole_*, pendulum_*, acrobot_*)";
 }
 
 INSTANTIATE_TEST_SUITE_P(Files, Trajectory, ::testing::ValuesIn(collect(".traj")), case_name);
