@@ -1,8 +1,10 @@
-# make            build the two programs (g++ alone, no dependency)
+# make            build the three programs (g++ alone, no dependency)
 # make run        train PPO on CartPole-v1 and evaluate it
 # make run-pendulum  the same on Pendulum-v1
+# make run-acrobot   the same on Acrobot-v1
 # make test       configure CMake in build/, build the tests, run them with CTest
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
+# make bench-acrobot  the same for ppo_acrobot
 # make figures    redraw the training curves of tutorial/figures/ (and the README's)
 # make fuzz       fuzz the checkpoint loader with libFuzzer for FUZZ_SECONDS (needs clang++)
 # make clean
@@ -15,9 +17,9 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum test bench bench-pendulum figures fuzz clean
+.PHONY: all run run-pendulum run-acrobot test bench bench-pendulum bench-acrobot figures fuzz clean
 
-all: ppo_cartpole ppo_pendulum
+all: ppo_cartpole ppo_pendulum ppo_acrobot
 
 # The header, precompiled once: g++ then reads ppo.hpp.gch instead of parsing ppo.hpp and the
 # standard headers again for every program (it checks that the flags match, and parses the header
@@ -38,6 +40,12 @@ ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch
 run-pendulum: ppo_pendulum
 	./ppo_pendulum
 
+ppo_acrobot: ppo_acrobot.cpp ppo.hpp ppo.hpp.gch
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_acrobot.cpp
+
+run-acrobot: ppo_acrobot
+	./ppo_acrobot
+
 test:
 	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 	cmake --build build -j 2
@@ -49,6 +57,9 @@ bench: ppo_cartpole
 bench-pendulum: ppo_pendulum
 	./tests/bench.sh ./ppo_pendulum $(SEEDS)
 	./tests/bench.sh ./ppo_pendulum $(SEEDS) -- --preset rltools --eval-episodes 1000
+
+bench-acrobot: ppo_acrobot
+	./tests/bench.sh ./ppo_acrobot $(SEEDS)
 
 figures: ppo_cartpole ppo_pendulum
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv
@@ -65,4 +76,4 @@ fuzz:
 	cd build/fuzz && ./fuzz_checkpoint -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 corpus
 
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo.hpp.gch
+	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch

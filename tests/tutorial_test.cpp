@@ -10,6 +10,7 @@
 //        make T...                     every T is a target of the Makefile
 //        ./ppo_cartpole ARGS           every --flag (and --preset NAME) is one the built program
 //        ./ppo_pendulum ARGS           lists in --help, and the program accepts ARGS as a whole
+//        ./ppo_acrobot ARGS            (the same)
 //        tutorial/experiment.sh P N=V  P exists, and every N is a `static constexpr ... N =` that
 //                                      experiment.sh can change in P; flags after -- as above
 //                                      (the bare name, without arguments, must only exist)
@@ -303,7 +304,7 @@ struct ProgramFlags {
     std::set<std::string> presets;
 };
 
-const ProgramFlags& program_flags(const std::string& program) {  // "ppo_cartpole" or "ppo_pendulum"
+const ProgramFlags& program_flags(const std::string& program) {  // "ppo_cartpole", "ppo_pendulum", "ppo_acrobot"
     static std::map<std::string, ProgramFlags> cache;
     auto found = cache.find(program);
     if (found != cache.end()) return found->second;
@@ -313,6 +314,9 @@ const ProgramFlags& program_flags(const std::string& program) {  // "ppo_cartpol
 #endif
 #ifdef PPO_PENDULUM_BIN
     if (program == "ppo_pendulum") p.binary = PPO_PENDULUM_BIN;
+#endif
+#ifdef PPO_ACROBOT_BIN
+    if (program == "ppo_acrobot") p.binary = PPO_ACROBOT_BIN;
 #endif
     if (!p.binary.empty() && fs::is_regular_file(p.binary)) {
         const RunResult help = run(shell_quote(p.binary) + " --help");
@@ -339,7 +343,7 @@ std::string joined(const std::set<std::string>& names) {
     return s;
 }
 
-// The flags given to ppo_cartpole / ppo_pendulum: each listed by --help, and the whole argument
+// The flags given to ppo_cartpole / ppo_pendulum / ppo_acrobot: each listed by --help, and the whole argument
 // list accepted by the program's own parser (run with --help appended, which exits 0 only once
 // every earlier flag and value parsed).
 std::vector<std::string> check_program_args(const std::string& program, const std::vector<std::string>& args) {
