@@ -5,7 +5,8 @@
 //     reproducible bit for bit, and the seed matters.
 // (b) Checkpoints round-trip exactly, and every kind of damage is refused with its own status,
 //     leaving the agent as it was.
-// (c) The ppo_cartpole program: flags, exit codes, its result line, --save/--load, --csv/--plot.
+// (c) The ppo_cartpole program: flags, exit codes, its result line, --save/--load, --csv/--plot;
+//     and that ppo_acrobot's defaults solve Acrobot-v1.
 #include <gtest/gtest.h>
 
 #include "ppo.hpp"
@@ -612,11 +613,12 @@ struct Outcome {
 class Cli : public TempDir {
 protected:
     int runs = 0;
-    // Runs ppo_cartpole with `args`; stdout and stderr go to files (or both to one, `merged`).
+    const char* program = PPO_CARTPOLE_BIN;  // the program run() runs
+    // Runs the program with `args`; stdout and stderr go to files (or both to one, `merged`).
     Outcome run(const std::string& args, bool merged = false) {
         const std::string n = std::to_string(runs++);
         const std::string out = path("stdout" + n), err = path("stderr" + n);
-        const std::string command = quoted(PPO_CARTPOLE_BIN) + " " + args + " > " + quoted(out) +
+        const std::string command = quoted(program) + " " + args + " > " + quoted(out) +
                                     (merged ? " 2>&1" : " 2> " + quoted(err)) + " < /dev/null";
         const int raw = std::system(command.c_str());
         Outcome o;
@@ -789,6 +791,23 @@ TEST_F(Cli, TheDefaultsSolveCartPole) {
     EXPECT_EQ(kv["eval_episodes"], "100");
     EXPECT_LT(std::atoll(kv["env_steps"].c_str()), 500000) << "it should stop early, not use the whole budget";
 }
+
+#ifdef PPO_ACROBOT_BIN
+// What `make run-acrobot` does: ppo_acrobot with its defaults and seed 1 solves Acrobot-v1 (the
+// final 100-episode evaluation's mean return at least -100), stopping early. About a second.
+TEST_F(Cli, TheDefaultsSolveAcrobot) {
+    program = PPO_ACROBOT_BIN;
+    const Outcome o = run("--seed 1 --quiet");
+    ASSERT_EQ(o.status, 0) << o.err;
+    std::map<std::string, std::string> kv;
+    for (const auto& [k, v] : tokens_of(o.out)) kv[k] = v;
+    EXPECT_EQ(kv["env"], "Acrobot-v1") << o.out;
+    EXPECT_EQ(kv["solved"], "1") << o.out;
+    EXPECT_GE(std::atof(kv["eval_mean"].c_str()), -100.0) << o.out;
+    EXPECT_EQ(kv["eval_episodes"], "100");
+    EXPECT_LT(std::atoll(kv["env_steps"].c_str()), 500000) << "it should stop early, not use the whole budget";
+}
+#endif
 
 TEST_F(Cli, SaveThenLoadGivesTheSameEvaluation) {
     const std::string ckpt = path("agent.ckpt");
