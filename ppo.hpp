@@ -1232,14 +1232,25 @@ void deterministic_action(const Model& model, const double* obs, double* action)
 //                = values[t+1]            otherwise (last_value after the final step)
 //     delta_t = r_t + gamma * next_value - V(s_t)
 //     A_t     = delta_t + gamma * lambda * (1 - done_t) * A_{t+1}
-// and the critic's target is returns_t = A_t + V(s_t).
+// and the critic's target is returns_t = A_t + V(s_t). With `bootstrap_truncated` false (RLtools'
+// GAE), a step cut by the time limit gets A_t = 0 and returns_t = V(s_t) instead: its reward is
+// dropped rather than bootstrapped.
 
 inline void compute_advantages(int steps, const double* rewards, const double* values,
                                const std::uint8_t* terminated, const std::uint8_t* truncated,
                                const double* bootstrap_values, double last_value, double gamma,
-                               double lambda, double* advantages, double* returns) {
+                               double lambda, double* advantages, double* returns,
+                               bool bootstrap_truncated = true) {
     double next_advantage = 0.0;
     for (int t = steps - 1; t >= 0; --t) {
+        if (truncated[t] && !bootstrap_truncated) {
+            // RLtools' choice: the step the time limit cut gets no advantage, and its own value
+            // as the target; the steps before it build on that zero.
+            next_advantage = 0.0;
+            advantages[t] = 0.0;
+            returns[t] = values[t];
+            continue;
+        }
         double next_value = (t + 1 < steps) ? values[t + 1] : last_value;
         if (terminated[t]) next_value = 0.0;
         else if (truncated[t]) next_value = bootstrap_values[t];
@@ -1278,6 +1289,7 @@ struct LossSettings {
     double entropy_coef = 0.01;       // weight of the entropy bonus
     bool clip_value_loss = true;      // CleanRL's clipped value loss
     bool normalize_advantages = true; // per minibatch
+    bool advantage_std_unbiased = true;  // their std divides by n - 1 (torch.std); false: by n (RLtools)
     bool batched_weight_gradients = true;  // false: the plain per-sample weight updates (2.3), same bits
 };
 
@@ -1313,7 +1325,8 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
             const double d = batch.advantages[batch.indices[k]] - adv_mean;
             sum_sq += d * d;
         }
-        adv_std = std::sqrt(sum_sq / (batch.size - 1)) + 1e-8;  // torch.std is unbiased (n - 1)
+        // torch.std is unbiased (n - 1); RLtools divides by n.
+        adv_std = std::sqrt(sum_sq / (settings.advantage_std_unbiased ? batch.size - 1 : batch.size)) + 1e-8;
     }
 
     const double clip = settings.clip_range;
@@ -1396,6 +1409,9 @@ template <int NumParams>
 struct Adam {
     static constexpr double beta1 = 0.9, beta2 = 0.999;
     double eps = 1e-5;
+    // RLtools' Adam floors the corrected second moment before its square root:
+    // sqrt(max(v / (1 - b2^t), eps_sqrt)). 0 (PyTorch) never floors (a square root is >= 0).
+    double eps_sqrt = 0.0;
     long long t = 0;
 
     double beta1_to_t = 1.0, beta2_to_t = 1.0;  // b1^t and b2^t, one multiplication per step (no pow)
@@ -1407,16 +1423,18 @@ struct Adam {
         beta2_to_t *= beta2;
         const double correction1 = 1.0 - beta1_to_t;
         const double correction2_sqrt = std::sqrt(1.0 - beta2_to_t);
-        update(params, grads, 0, split, lr_first / correction1, correction2_sqrt);
-        update(params, grads, split, NumParams, lr_second / correction1, correction2_sqrt);
+        const double floor = std::sqrt(eps_sqrt);  // max(sqrt(x), sqrt(e)) = sqrt(max(x, e))
+        update(params, grads, 0, split, lr_first / correction1, correction2_sqrt, floor);
+        update(params, grads, split, NumParams, lr_second / correction1, correction2_sqrt, floor);
     }
 
 private:
-    void update(double* params, const double* grads, int begin, int end, double step_size, double correction2_sqrt) {
+    void update(double* params, const double* grads, int begin, int end, double step_size, double correction2_sqrt,
+                double floor) {
         for (int i = begin; i < end; ++i) {
             m[i] = beta1 * m[i] + (1.0 - beta1) * grads[i];
             v[i] = beta2 * v[i] + (1.0 - beta2) * grads[i] * grads[i];
-            params[i] -= step_size * m[i] / (std::sqrt(v[i]) / correction2_sqrt + eps);
+            params[i] -= step_size * m[i] / (std::max(std::sqrt(v[i]) / correction2_sqrt, floor) + eps);
         }
     }
 };
@@ -1799,6 +1817,10 @@ struct Agent {
     static_assert(Config::gae_lambda >= 0.0 && Config::gae_lambda <= 1.0, "GAE lambda must lie in [0, 1]");
     static_assert(Config::update_epochs >= 1, "at least one epoch per update");
     static_assert(Config::learning_rate_actor > 0.0 && Config::learning_rate_critic > 0.0, "learning rates must be positive");
+    static_assert(Config::adam_eps_sqrt >= 0.0, "adam_eps_sqrt must be at least 0 (0: no floor)");
+    static_assert(Config::obs_stats_warmup_rollouts >= 0, "obs_stats_warmup_rollouts must be at least 0 (0: no warm-up)");
+    static_assert(Config::obs_stats_warmup_rollouts == 0 || Config::normalize_observations,
+                  "a warm-up of the observation statistics needs normalize_observations");
 
     Model model;
     RunningMeanStd<obs_dim> obs_stats;
@@ -1871,9 +1893,14 @@ public:
 
     explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
         adam.eps = Config::adam_eps;
+        adam.eps_sqrt = Config::adam_eps_sqrt;
         agent.model.reserve_minibatch(A::minibatch_size);
         std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
-        for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(seed * 1000 + std::uint64_t(e)), true);
+        for (int e = 0; e < N; ++e) {
+            const auto first = envs[e].reset(seed * 1000 + std::uint64_t(e));
+            // A warm-up (below) plays on the raw observations; otherwise they are normalized now.
+            obs[e] = Config::obs_stats_warmup_rollouts > 0 ? first : agent.prepare(first, true);
+        }
     }
 
     // CleanRL's loop: a rollout, its advantages, an update; then logging and, every few updates,
@@ -1883,6 +1910,7 @@ public:
         const long long num_updates = std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size);
         reserve_logs(result, num_updates);
         const Clock::time_point start = Clock::now();
+        warm_up_observation_statistics();
         for (long long update = 1; update <= num_updates; ++update) {
             collect_rollout(result);
             const Clock::time_point update_start = Clock::now();
@@ -1923,6 +1951,30 @@ private:
         result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / Config::eval_every_updates + 1, most)));
     }
 
+    // ---- RLtools' observation warm-up (obs_stats_warmup_rollouts > 0) ------------------------
+    // The initial policy plays that many rollouts on the raw observations (RLtools' standardize
+    // layer starts as the identity); their observations give the statistics, which then stay
+    // frozen for the whole training, and every environment starts a fresh episode. Nothing is
+    // learned from these steps and they are not counted in env_steps. With 0 there is no warm-up:
+    // the statistics follow every observation of training (Gymnasium's NormalizeObservation).
+    void warm_up_observation_statistics() {
+        if constexpr (Config::obs_stats_warmup_rollouts > 0) {
+            for (int r = 0; r < Config::obs_stats_warmup_rollouts; ++r) {
+                for (int t = 0; t < T; ++t) {
+                    for (int e = 0; e < N; ++e) {
+                        agent.obs_stats.update(obs[e].data());
+                        std::array<double, action_size> action{};
+                        select_action(agent.model, obs[e].data(), rng, action.data());
+                        const StepResult<obs_dim> step = envs[e].step(env_action<Config>(action.data()).data());
+                        obs[e] = (step.terminated || step.truncated) ? envs[e].reset() : step.observation;
+                    }
+                }
+            }
+            agent.stats_frozen = true;
+            for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(), false);
+        }
+    }
+
     // ---- the rollout: play NumSteps steps in each environment ----------------------------------
     void collect_rollout(TrainResult& result) {
         const Clock::time_point rollout_start = Clock::now();
@@ -1948,7 +2000,8 @@ private:
                 if (!(step.terminated || step.truncated)) continue;
 
                 // The episode ended. A time limit bootstraps from the value of where it was cut.
-                if (memory.truncated[slot]) memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
+                if (memory.truncated[slot] && Config::bootstrap_truncated)
+                    memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
                 ++result.episodes;
                 result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[e]});
                 const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
@@ -1970,7 +2023,7 @@ private:
             compute_advantages(T, &memory.rewards[s], &memory.values[s], &memory.terminated[s],
                                &memory.truncated[s], &memory.bootstrap_values[s],
                                memory.last_values[e], Config::gamma, Config::gae_lambda,
-                               &memory.advantages[s], &memory.returns[s]);
+                               &memory.advantages[s], &memory.returns[s], Config::bootstrap_truncated);
         }
     }
 
@@ -2072,7 +2125,7 @@ private:
 
     static LossSettings loss_settings() {
         return LossSettings{Config::clip_range, Config::value_coef, Config::entropy_coef, Config::clip_value_loss,
-                            Config::normalize_advantages};
+                            Config::normalize_advantages, Config::advantage_std_unbiased};
     }
     Minibatch minibatch(int start) const {
         return Minibatch{A::minibatch_size, &indices[start], memory.observations.data(), memory.actions.data(),

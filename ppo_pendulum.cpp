@@ -43,15 +43,19 @@ struct PendulumConfig {
     static constexpr double value_coef = 0.5;            // weight of the critic's loss
     static constexpr bool clip_value_loss = false;       // RLtools does not clip the value loss
     static constexpr bool normalize_advantages = true;   // per minibatch
+    static constexpr bool advantage_std_unbiased = true; // their std over n - 1, as torch.std
+    static constexpr bool bootstrap_truncated = true;    // the time limit bootstraps from V(last state)
     static constexpr double max_grad_norm = 0.0;         // 0: no gradient clipping
     static constexpr double learning_rate_actor = 1e-3;  // separate rates, the tutorial's practice:
     static constexpr double learning_rate_critic = 3e-3; // a faster critic (measured: 49k steps vs 61k)
     static constexpr bool anneal_lr = false;             // early stop ends training, not a schedule
     static constexpr double adam_eps = 1e-8;             // PyTorch's default
+    static constexpr double adam_eps_sqrt = 0.0;         // no floor under Adam's sqrt (PyTorch)
     static constexpr double target_kl = 0.0;             // 0: no early stop on KL
 
     // ---- normalization -----------------------------------------------------------------------------
     static constexpr bool normalize_observations = true;  // running mean/std, frozen at evaluation
+    static constexpr int obs_stats_warmup_rollouts = 0;   // 0: the statistics follow all of training
     static constexpr bool normalize_rewards = true;       // divide by the std of the discounted return
     static constexpr double obs_clip = 10.0;              // bound of a normalized observation
     static constexpr double reward_clip = 10.0;           // bound of a scaled reward
@@ -80,17 +84,21 @@ struct RLtoolsPreset {
     static constexpr bool scale_actions = true;                     // RLtools acts in [-1, 1]
     static constexpr double initial_log_std = 0.69314718055994531;  // log(2): std 2
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
-    static constexpr long long total_steps = 300000;
+    static constexpr long long total_steps = 307200;  // 75 rollouts: RLtools' steps 0 to 74
     static constexpr int num_envs = 4, num_steps = 1024;
     static constexpr double gamma = 0.9, gae_lambda = 0.95;
     static constexpr int update_epochs = 2, num_minibatches = 16;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
+    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 1.0;  // 0.5 * MSE, as RLtools
     static constexpr bool clip_value_loss = false, normalize_advantages = true;
+    static constexpr bool advantage_std_unbiased = false;  // RLtools divides the advantages' spread by n
+    static constexpr bool bootstrap_truncated = false;     // RLtools: a cut step's advantage is 0
     static constexpr double max_grad_norm = 0.0;
     static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
     static constexpr bool anneal_lr = false;
     static constexpr double adam_eps = 1e-8, target_kl = 0.0;
+    static constexpr double adam_eps_sqrt = 1e-8;  // RLtools' floor under Adam's sqrt
     static constexpr bool normalize_observations = true, normalize_rewards = false;
+    static constexpr int obs_stats_warmup_rollouts = 1;  // RLtools: statistics of one rollout, frozen
     static constexpr double obs_clip = 1e9, reward_clip = 1e9;  // RLtools does not clip
     static constexpr bool early_stop = false;
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;

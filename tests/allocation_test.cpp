@@ -54,10 +54,13 @@ struct Config {
     static constexpr int update_epochs = 2, num_minibatches = 4;
     static constexpr double clip_range = 0.2, entropy_coef = 0.01, value_coef = 0.5;
     static constexpr bool clip_value_loss = true, normalize_advantages = true;
+    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
     static constexpr double max_grad_norm = 0.5;
     static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 3e-3;
     static constexpr bool anneal_lr = true;
     static constexpr double adam_eps = 1e-8, target_kl = 0.0;
+    static constexpr double adam_eps_sqrt = 0.0;
+    static constexpr int obs_stats_warmup_rollouts = 0;
     static constexpr bool normalize_observations = Normalize, normalize_rewards = Normalize;
     static constexpr double obs_clip = 10.0, reward_clip = 10.0;
     static constexpr bool early_stop = true;  // the periodic evaluations run too

@@ -51,11 +51,14 @@ struct TinyCartPole {
     static constexpr double value_coef = 0.5;
     static constexpr bool clip_value_loss = true;
     static constexpr bool normalize_advantages = true;
+    static constexpr bool advantage_std_unbiased = true;
+    static constexpr bool bootstrap_truncated = true;
     static constexpr double max_grad_norm = 0.5;
     static constexpr double learning_rate_actor = 2.5e-3;
     static constexpr double learning_rate_critic = 2.5e-3;
     static constexpr bool anneal_lr = true;
     static constexpr double adam_eps = 1e-5;
+    static constexpr double adam_eps_sqrt = 0.0;
     static constexpr double target_kl = 0.0;
 
     static constexpr double actor_last_layer_scale = 1.0;
@@ -63,6 +66,7 @@ struct TinyCartPole {
     static constexpr double initial_log_std = 0.0;
     static constexpr bool scale_actions = false;
     static constexpr bool normalize_observations = false;
+    static constexpr int obs_stats_warmup_rollouts = 0;
     static constexpr bool normalize_rewards = false;
     static constexpr double obs_clip = 10.0, reward_clip = 10.0;
 

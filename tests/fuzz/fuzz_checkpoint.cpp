@@ -29,9 +29,12 @@ struct FuzzConfig {  // ppo_cartpole.cpp's network sizes; the training constants
     static constexpr int update_epochs = 1, num_minibatches = 4;
     static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
     static constexpr bool clip_value_loss = false, normalize_advantages = true;
+    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
     static constexpr double max_grad_norm = 0.0, learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
     static constexpr bool anneal_lr = false;
     static constexpr double adam_eps = 1e-8, target_kl = 0.0;
+    static constexpr double adam_eps_sqrt = 0.0;
+    static constexpr int obs_stats_warmup_rollouts = 0;
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
     static constexpr bool scale_actions = false, normalize_observations = false, normalize_rewards = false;
     static constexpr double obs_clip = 10.0, reward_clip = 10.0;
