@@ -203,6 +203,111 @@ TEST(PendulumTraining, SavedAndLoadedAgentEvaluatesIdentically) {
     std::remove(path.c_str());
 }
 
+// ---- RLtools' settings (ppo_pendulum --preset rltools) -----------------------------------------------
+
+// obs_stats_warmup_rollouts: the statistics come from one rollout of the initial policy before
+// training, and stay frozen. After an update they still hold exactly that rollout's
+// num_envs * num_steps observations (plus Gymnasium's prior weight of 1e-4), and every environment
+// has started a fresh episode after the warm-up.
+struct WarmedUpPendulum : SmallPendulum {
+    static constexpr long long total_steps = 2048;  // one rollout of 4 x 512
+    static constexpr int obs_stats_warmup_rollouts = 1;
+    static constexpr bool normalize_rewards = false;
+};
+
+TEST(RLtoolsSettings, ObservationStatisticsComeFromTheWarmUpAndStayFrozen) {
+    using C = WarmedUpPendulum;
+    auto agent = std::make_unique<ppo::Agent<C>>(3);
+    auto trainer = std::make_unique<ppo::Trainer<C>>(*agent, 3);
+    ppo::TrainOptions options;
+    options.seed = 3;
+    options.total_steps = C::total_steps;
+    options.early_stop = false;
+    options.quiet = true;
+    const ppo::TrainResult result = trainer->train(options);
+    EXPECT_EQ(result.updates, 1);
+    EXPECT_EQ(result.env_steps, 2048);  // the warm-up's steps are not training's
+    EXPECT_TRUE(agent->stats_frozen);
+    EXPECT_DOUBLE_EQ(agent->obs_stats.count, C::num_envs * C::num_steps + 1e-4);
+    // The statistics are the warm-up's: a real spread of the angle's cosine, not the prior's 1.
+    EXPECT_GT(agent->obs_stats.var[0], 0.05);
+    EXPECT_LT(agent->obs_stats.var[0], 0.95);
+    // Fresh episodes after the warm-up: 512 steps per environment end 2 episodes each (at steps
+    // 200 and 400), not 3 as episodes that went on from the warm-up's step 512 would (88, 288, 488).
+    EXPECT_EQ(result.episodes, 4 * 2);
+}
+
+// advantage_std_unbiased = false divides the advantages' spread by n, not n - 1: with the ratio at 1
+// and no value or entropy term, every actor gradient grows by exactly sqrt(n / (n - 1)).
+TEST(RLtoolsSettings, AdvantageSpreadOverNScalesThePolicyGradient) {
+    using Model = SmallPendulum::Model;
+    auto model = std::make_unique<Model>();
+    ppo::Rng rng(11);
+    model->initialize(rng, 1.0, 1.0, 0.0);
+    constexpr int n = 4;
+    model->reserve_minibatch(n);
+    std::vector<double> obs, actions, log_probs, advantages = {1.0, -2.0, 0.5, 3.0}, returns(n, 0.0), values(n, 0.0);
+    for (int k = 0; k < n; ++k) {
+        const std::array<double, 3> o = {std::cos(0.7 * k), std::sin(0.7 * k), 0.3 * k - 0.5};
+        obs.insert(obs.end(), o.begin(), o.end());
+        double a = 0;
+        log_probs.push_back(ppo::select_action(*model, o.data(), rng, &a).log_prob);  // ratio 1
+        actions.push_back(a);
+    }
+    const std::vector<int> indices = {0, 1, 2, 3};
+    const ppo::Minibatch batch{n, indices.data(), obs.data(), actions.data(), log_probs.data(),
+                               advantages.data(), returns.data(), values.data()};
+    ppo::LossSettings settings;
+    settings.value_coef = 0.0;
+    settings.entropy_coef = 0.0;
+    settings.clip_value_loss = false;
+    ppo::loss_and_gradients(*model, batch, settings);
+    const std::vector<double> unbiased(model->grads(), model->grads() + Model::critic_offset);
+    settings.advantage_std_unbiased = false;
+    ppo::loss_and_gradients(*model, batch, settings);
+    const double factor = std::sqrt(double(n) / double(n - 1));
+    int nonzero = 0;
+    for (int i = 0; i < Model::critic_offset; ++i) {
+        if (unbiased[std::size_t(i)] == 0.0) continue;
+        ++nonzero;
+        EXPECT_NEAR(model->grads()[i] / unbiased[std::size_t(i)], factor, 1e-6) << "parameter " << i;
+    }
+    EXPECT_GT(nonzero, 10);
+}
+
+// bootstrap_truncated = false (RLtools' GAE): the step the time limit cut gets advantage 0 and its
+// own value as target, and the step before it builds on that 0 with V(s) of the cut step.
+TEST(RLtoolsSettings, ATruncatedStepGetsNoAdvantageWithoutBootstrap) {
+    const double rewards[4] = {-1.0, -2.0, -3.0, -4.0}, values[4] = {-5.0, -6.0, -7.0, -8.0};
+    const std::uint8_t terminated[4] = {0, 0, 0, 0}, truncated[4] = {0, 1, 0, 0};
+    const double bootstrap[4] = {0.0, -100.0, 0.0, 0.0};
+    const double gamma = 0.9, lambda = 0.95, last_value = -9.0;
+    double adv[4], ret[4], adv_boot[4], ret_boot[4];
+    ppo::compute_advantages(4, rewards, values, terminated, truncated, bootstrap, last_value, gamma, lambda, adv, ret, false);
+    ppo::compute_advantages(4, rewards, values, terminated, truncated, bootstrap, last_value, gamma, lambda, adv_boot, ret_boot);
+    EXPECT_EQ(adv[1], 0.0);
+    EXPECT_EQ(ret[1], values[1]);
+    EXPECT_DOUBLE_EQ(adv[0], rewards[0] + gamma * values[1] - values[0]);
+    EXPECT_DOUBLE_EQ(adv_boot[1], rewards[1] + gamma * bootstrap[1] - values[1]);  // the default bootstraps
+    for (int t = 2; t < 4; ++t) EXPECT_EQ(adv[t], adv_boot[t]) << "step " << t << ", after the cut, is not affected";
+}
+
+// adam_eps_sqrt: RLtools floors the corrected second moment at eps_sqrt before the square root.
+// A first step on a gradient of 1e-6 moves a parameter by lr * g / (sqrt(max(g^2, 1e-8)) + eps):
+// a hundredth of lr, where PyTorch's Adam (eps_sqrt 0) moves it by nearly lr.
+TEST(RLtoolsSettings, AdamFloorsTheSecondMomentWithEpsSqrt) {
+    const double g[1] = {1e-6}, lr = 1e-3;
+    ppo::Adam<1> floored, plain;
+    floored.eps = plain.eps = 1e-8;
+    floored.eps_sqrt = 1e-8;
+    double p_floored[1] = {0.0}, p_plain[1] = {0.0};
+    floored.step(p_floored, g, 1, lr, lr);
+    plain.step(p_plain, g, 1, lr, lr);
+    EXPECT_NEAR(p_floored[0], -lr * 1e-6 / (1e-4 + 1e-8), 1e-12);
+    EXPECT_NEAR(p_plain[0], -lr * 1e-6 / (1e-6 + 1e-8), 1e-12);
+}
+
+
 }  // namespace
 
 // ---- time limits are not failures -------------------------------------------------------------------
