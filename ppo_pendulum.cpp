@@ -1,7 +1,7 @@
 // ppo_pendulum.cpp: PPO learns Pendulum-v1 with a diagonal Gaussian policy.
 //
 //   make run-pendulum               train with the defaults below, then evaluate 100 episodes
-//   ./ppo_pendulum --preset rltools RLtools' PPO Pendulum example, the same work, for timing
+//   ./ppo_pendulum --preset rltools RLtools' PPO Pendulum example, to compare speed and learning
 //   ./ppo_pendulum --help           the flags
 //
 // Continuous control needs what the tutorial's best practices list: a Gaussian actor with a
@@ -68,13 +68,21 @@ struct PendulumConfig {
 };
 
 // RLtools' PPO Pendulum example (src/rl/environments/pendulum/ppo/cpu/training.cpp, its MEDIUM
-// mode), for a like-for-like timing: 4 x 1024 steps per rollout, minibatches of 256, 2 epochs,
-// gamma 0.9, two hidden layers of 64, initial std 2 on actions in [-1, 1], observation
-// normalization, PyTorch's Adam defaults, no entropy bonus; 300,000 steps rounded up to whole
-// rollouts (74 of 4096 steps), as RLtools runs; no early stop. RLtools' example does not set the
-// activation, and its loop's default (rl/algorithms/ppo/loop/core/config.h) is relu: `--preset
-// rltools` is that. `--preset rltools-tanh` is the same with tanh, as the issue describing the
-// preset reads it.
+// mode), for a like-for-like comparison of speed and of what it learns: 4 x 1024 steps per
+// rollout, minibatches of 256, 2 epochs, gamma 0.9, two hidden layers of 64, initial std 2 on
+// actions in [-1, 1], no entropy bonus; RLtools' loop runs steps 0 to 74 (STEP_LIMIT =
+// 300000 / 4096 + 1 = 74, and it stops once the step count exceeds it): 75 rollouts. Its
+// observation statistics come from one warm-up rollout of the initial policy, then stay frozen.
+// Its PPO divides the advantages' spread by n, gives a step cut by the time limit advantage 0,
+// and its critic's loss is 0.5 * MSE; its Adam (PyTorch's constants) floors the corrected
+// second moment at 1e-8 under the square root. RLtools' example does not set the activation, and
+// its loop's default (rl/algorithms/ppo/loop/core/config.h) is relu: `--preset rltools` is that.
+// `--preset rltools-tanh` is the same with tanh, as the issue describing the preset reads it.
+// Left different: RLtools computes in float32 with its own random numbers, and its Pendulum's
+// reward charges the unclipped action (0.001 * (2a)^2), where Gymnasium's, ours, clips it first.
+// Measured (`./ppo_pendulum --preset rltools --eval-episodes 1000 --quiet --seed N`, N = 0..9):
+// median final return -185.9, 8 of 10 seeds better than -200; RLtools' own binary, seeds 0-9 in
+// the same sitting: median -181.8, 8 of 10.
 template <Activation HiddenActivation>
 struct RLtoolsPreset {
     using Env = ppo::Pendulum;
