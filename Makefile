@@ -40,8 +40,8 @@ ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch
 run-pendulum: ppo_pendulum
 	./ppo_pendulum
 
-ppo_acrobot: ppo_acrobot.cpp ppo.hpp ppo.hpp.gch
-	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_acrobot.cpp
+ppo_acrobot: examples/ppo_acrobot.cpp ppo.hpp ppo.hpp.gch
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/ppo_acrobot.cpp
 
 run-acrobot: ppo_acrobot
 	./ppo_acrobot

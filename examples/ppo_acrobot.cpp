@@ -1,4 +1,4 @@
-// ppo_acrobot.cpp: PPO learns Acrobot-v1 with a categorical policy over three torques.
+// examples/ppo_acrobot.cpp: PPO learns Acrobot-v1 with a categorical policy over three torques.
 //
 //   make run-acrobot            train with the defaults below, then evaluate 100 episodes
 //   ./ppo_acrobot --help        the flags (seed, budget, render, save/load, CSV, SVG plot)
@@ -34,11 +34,14 @@ struct AcrobotConfig {
     static constexpr double value_coef = 0.5;           // weight of the critic's loss
     static constexpr bool clip_value_loss = true;       // CleanRL's clipped value loss
     static constexpr bool normalize_advantages = true;  // per minibatch (the tutorial's best practice)
+    static constexpr bool advantage_std_unbiased = true;  // their std over n - 1, as torch.std
+    static constexpr bool bootstrap_truncated = true;   // a time limit bootstraps from V(where it cut)
     static constexpr double max_grad_norm = 0.5;        // global gradient-norm clip (0: off)
     static constexpr double learning_rate_actor = 1e-3;   // CleanRL's 2.5e-4 needs ~3x the steps here
     static constexpr double learning_rate_critic = 1e-3;  // the same: one optimizer, as the tutorial
     static constexpr bool anneal_lr = true;             // decay the rates linearly to 0 over the budget
     static constexpr double adam_eps = 1e-5;            // CleanRL's Adam epsilon
+    static constexpr double adam_eps_sqrt = 0.0;        // no floor under Adam's sqrt (PyTorch)
     static constexpr double target_kl = 0.0;            // stop an update's epochs past this KL (0: off)
 
     // ---- initialization and normalization ------------------------------------------------------
@@ -47,6 +50,7 @@ struct AcrobotConfig {
     static constexpr double initial_log_std = 0.0;          // unused: the policy is categorical
     static constexpr bool scale_actions = false;            // unused: the policy is categorical
     static constexpr bool normalize_observations = false;   // measured: with it, most seeds never learn
+    static constexpr int obs_stats_warmup_rollouts = 0;     // unused: no observation normalization
     static constexpr bool normalize_rewards = true;         // -1 a step: returns near -100, scaled to ~1
     static constexpr double obs_clip = 10.0;                // bound of a normalized observation
     static constexpr double reward_clip = 10.0;             // bound of a scaled reward
