@@ -47,7 +47,7 @@
 //   PPOAgent.select_action                   7. selecting an action
 //   PPOAgent.compute_advantages              8. advantages (GAE)
 //   PPOAgent.update, optim.Adam              9. the clipped update   10. Adam
-//   gym.make("CartPole-v1"), Pendulum-v1     11. environments
+//   gym.make("CartPole-v1"), Pendulum, ...   11. environments (CartPole, Pendulum, Acrobot)
 //   (best practices: normalization)          12. normalization
 //   train()                                  13. training
 //   evaluate_agent(), render                 14. evaluation and rendering
