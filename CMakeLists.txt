@@ -43,6 +43,12 @@ if(TARGET ppo_pendulum)
 endif()
 add_dependencies(ppo_tests ppo_cartpole)
 
+# The gradient checks a learner runs (make gradcheck): every op, a layer, the networks, the
+# policies and the PPO loss against central differences; it exits 1 if any fails.
+add_executable(gradcheck examples/gradcheck.cpp)
+target_include_directories(gradcheck PRIVATE ${CMAKE_SOURCE_DIR})
+add_test(NAME GradCheck.EveryOpLayerNetworkPolicyAndTheLoss COMMAND gradcheck)
+
 # The checkpoint loader's fuzz target, built as a plain program that replays the corpus (make fuzz
 # builds the same file with libFuzzer).
 add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)

@@ -2,6 +2,8 @@
 # make run        train PPO on CartPole-v1 and evaluate it
 # make run-pendulum  the same on Pendulum-v1
 # make test       configure CMake in build/, build the tests, run them with CTest
+# make gradcheck  build and run examples/gradcheck.cpp: every autograd op, a layer, the networks, the
+#                 policies and the PPO loss against central differences, printed (exit 1 if any fails)
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make figures    redraw the training curves of tutorial/figures/ (and the README's)
 # make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
@@ -15,7 +17,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum test bench bench-pendulum figures fuzz clean
+.PHONY: all run run-pendulum test gradcheck bench bench-pendulum figures fuzz clean
 
 all: ppo_cartpole ppo_pendulum
 
@@ -43,6 +45,15 @@ test:
 	cmake --build build -j 2
 	cd build && ctest --output-on-failure
 
+# The gradient checks, a program to read as much as to run. At -O1 and without the precompiled
+# header (made for CXXFLAGS) it builds in a few seconds; the required flags still apply.
+GRADCHECK_CXXFLAGS ?= -std=c++17 -O1 -Wall -Wextra -Wpedantic
+examples/gradcheck: examples/gradcheck.cpp ppo.hpp tests/gradcheck.hpp
+	$(CXX) $(GRADCHECK_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/gradcheck.cpp
+
+gradcheck: examples/gradcheck
+	./examples/gradcheck
+
 bench: ppo_cartpole
 	./tests/bench.sh ./ppo_cartpole $(SEEDS)
 
@@ -68,4 +79,4 @@ fuzz:
 	done
 
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo.hpp.gch
+	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo.hpp.gch examples/gradcheck

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "ppo.hpp"
+#include "gradcheck.hpp"  // the central difference, kinks, the loss case: shared with examples/gradcheck.cpp
 
 #include <algorithm>
 #include <array>
@@ -30,34 +31,15 @@ using ppo::Rng;
 using ppo::Tape;
 using ppo::Var;
 
-constexpr double kStep = 1e-6;      // the finite-difference step
-constexpr double kGradTol = 1e-6;   // relative + absolute tolerance on a gradient
-constexpr double kValueTol = 1e-12; // tape value vs plain value
-constexpr double kMargin = 1e-3;    // how far every evaluation point stays from a kink
+constexpr double kStep = gradcheck::step;         // the finite-difference step
+constexpr double kGradTol = gradcheck::tolerance; // relative + absolute tolerance on a gradient
+constexpr double kValueTol = 1e-12;               // tape value vs plain value
+constexpr double kMargin = gradcheck::kink_margin; // how far every evaluation point stays from a kink
 
 bool near_rel(double a, double b, double tol) { return std::abs(a - b) <= tol * (1.0 + std::abs(b)); }
 
-// The graph under test: given the tape and its leaves (created before the mark), build the graph
-// and return its root. It is called again after every rewind, so it must only read the leaves.
-using Build = std::function<Var(Tape&, const std::vector<Var>&)>;
-
-// Central difference of the root with respect to each leaf, perturbing the leaf on the tape.
-std::vector<double> finite_differences(Tape& t, const std::vector<Var>& leaves, const Build& build) {
-    std::vector<double> fd;
-    for (const Var& leaf : leaves) {
-        const double saved = t.value(leaf.index);
-        t.value(leaf.index) = saved + kStep;
-        t.rewind();
-        const double up = build(t, leaves).value();
-        t.value(leaf.index) = saved - kStep;
-        t.rewind();
-        const double down = build(t, leaves).value();
-        t.value(leaf.index) = saved;
-        fd.push_back((up - down) / (2.0 * kStep));
-    }
-    t.rewind();
-    return fd;
-}
+using gradcheck::Build;
+using gradcheck::central_differences;
 
 // Builds `build` over leaves with values `x`, checks the root's value against `plain(x)` and the
 // backpropagated gradient of every leaf against finite differences. Returns the gradients.
@@ -75,7 +57,7 @@ std::vector<double> check_gradients(const std::string& what, const std::vector<d
     t.backward(root);
     std::vector<double> analytic;
     for (const Var& leaf : leaves) analytic.push_back(leaf.grad());
-    const std::vector<double> fd = finite_differences(t, leaves, build);
+    const std::vector<double> fd = central_differences(t, leaves, build);
     for (std::size_t i = 0; i < x.size(); ++i)
         EXPECT_TRUE(near_rel(analytic[i], fd[i], kGradTol))
             << what << ": d/dx" << i << " backward " << analytic[i] << " vs finite difference " << fd[i];
@@ -692,7 +674,7 @@ void check_mlp(std::uint64_t seed) {
         t.backward(root);
         std::vector<double> analytic;
         for (const Var& l : leaves) analytic.push_back(l.grad());
-        const std::vector<double> fd = finite_differences(t, leaves, build);
+        const std::vector<double> fd = central_differences(t, leaves, build);
         int nonzero = 0;
         for (int i = 0; i < P + In; ++i) {
             EXPECT_TRUE(near_rel(analytic[std::size_t(i)], fd[std::size_t(i)], kGradTol))
@@ -837,89 +819,9 @@ TEST(AutogradPolicy, GaussianTwo) {
 // The whole PPO loss
 // =================================================================================================
 
-template <class Model>
-struct LossFixture {
-    static constexpr int rows = 8;  // the buffer; the minibatch picks 6 of its rows
-    static constexpr int batch = 6;
-    static constexpr int obs_dim = Model::obs_dim, action_size = Model::action_size;
-    std::array<int, batch> indices{5, 2, 7, 0, 3, 6};  // rows 1 and 4 are not in the minibatch
-    std::array<double, rows * obs_dim> observations{};
-    std::array<double, rows * action_size> actions{};
-    std::array<double, rows> old_log_probs{}, advantages{}, returns{}, old_values{};
-
-    ppo::Minibatch minibatch() const {
-        return {batch, indices.data(), observations.data(), actions.data(), old_log_probs.data(),
-                advantages.data(), returns.data(), old_values.data()};
-    }
-};
-
-// How close the hidden pre-activations of both networks come to relu's kink at this observation.
-template <class Model>
-double closest_to_kink(const Model& model, const double* obs) {
-    std::array<double, Model::Actor::outputs> a{};
-    double v = 0;
-    const double ca = reference_forward<typename Model::Actor>(model.params() + Model::actor_offset, obs, a.data());
-    const double cc = reference_forward<typename Model::Critic>(model.params() + Model::critic_offset, obs, &v);
-    return std::min(ca, cc);
-}
-
-// A random model and a minibatch built so that every branch of the loss is taken by some row and
-// no row sits within kMargin of a kink:
-//   rows 0, 1: the ratio is past the clip range in the direction the advantage favours (clipped,
-//              zero policy gradient); rows 2, 3: past it the other way (not clipped); rows 4, 5:
-//              inside the range. The value moves past the value clip in rows 0, 1 and 4.
-template <class Model>
-void make_case(Model& model, LossFixture<Model>& f, std::uint64_t seed, double clip) {
-    using Policy = typename Model::Policy;
-    Rng rng(seed);
-    model.initialize(rng, 1.0, 1.0, 0.0);
-    for (int i = 0; i < Model::num_params; ++i) model.params()[i] *= 1.5;
-    if constexpr (!Policy::discrete)
-        for (int j = 0; j < Policy::num_own_params; ++j) model.params()[Model::own_offset + j] = rng.uniform(-1.0, 0.5);
-
-    // Rows that the minibatch must not read are NaN: reading one would make the loss NaN.
-    const double nan = std::nan("");
-    f.observations.fill(nan);
-    f.actions.fill(nan);
-    f.old_log_probs.fill(nan);
-    f.advantages.fill(nan);
-    f.returns.fill(nan);
-    f.old_values.fill(nan);
-
-    const std::array<double, 6> log_ratio{0.35, -0.4, 0.35, -0.4, 0.05, -0.1};  // ratio = exp(this)
-    const std::array<double, 6> advantage{1.5, -1.2, -0.9, 1.1, 0.3, -0.4};
-    const std::array<double, 6> value_move{0.4, -0.35, 0.1, -0.05, 0.3, -0.12};  // V - V_old
-    for (int k = 0; k < f.batch; ++k) {
-        const int row = f.indices[std::size_t(k)];
-        double* obs = &f.observations[std::size_t(row * Model::obs_dim)];
-        do {
-            for (int i = 0; i < Model::obs_dim; ++i) obs[i] = rng.normal();
-        } while (closest_to_kink(model, obs) < 10 * kMargin);
-
-        std::array<double, Policy::actor_outputs> out{};
-        model.actor_outputs(obs, out.data());
-        double* action = &f.actions[std::size_t(row * Model::action_size)];
-        if constexpr (Policy::discrete) action[0] = rng.below(Policy::actor_outputs);
-        else
-            for (int j = 0; j < Policy::action_size; ++j) action[j] = out[std::size_t(j)] + std::exp(model.own_params()[j]) * rng.normal();
-        const double log_p = Policy::log_prob(out.data(), model.own_params(), action);
-        f.old_log_probs[std::size_t(row)] = log_p - (log_ratio[std::size_t(k)] + rng.uniform(-0.03, 0.03));
-        f.advantages[std::size_t(row)] = advantage[std::size_t(k)] * rng.uniform(0.8, 1.2);
-
-        const double v = model.value(obs);
-        const double move = value_move[std::size_t(k)] + rng.uniform(-0.03, 0.03);
-        f.old_values[std::size_t(row)] = v - move;
-        const double clipped = f.old_values[std::size_t(row)] + std::clamp(move, -clip, clip);
-        // Where the value moved past the clip, the two squared errors of the clipped value loss are
-        // different functions and must not tie. (Inside the clip they are the same function.)
-        const bool value_clipped = std::abs(move) > clip;
-        double ret = 0;
-        do {
-            ret = v + rng.uniform(-2, 2);
-        } while (value_clipped && std::abs((v - ret) * (v - ret) - (clipped - ret) * (clipped - ret)) < 10 * kMargin);
-        f.returns[std::size_t(row)] = ret;
-    }
-}
+// The model and its minibatch come from gradcheck::make_loss_case (tests/gradcheck.hpp): every
+// branch of the loss is taken by some row, and no row sits on a kink.
+using gradcheck::LossFixture;
 
 // The loss computed from its definition on plain arrays, without the tape.
 template <class Model>
@@ -976,7 +878,7 @@ void check_loss(std::uint64_t seed) {
 
             auto model = std::make_unique<Model>();
             auto f = std::make_unique<LossFixture<Model>>();
-            make_case(*model, *f, seed, settings.clip_range);
+            gradcheck::make_loss_case(*model, *f, seed, settings.clip_range);
             const ppo::Minibatch batch = f->minibatch();
 
             // The values: the tape's loss is the loss as defined, computed without the tape.
