@@ -35,8 +35,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <vector>
@@ -61,7 +63,11 @@ struct Summary {
     std::vector<std::string> failed;
 };
 
-double error_of(const Gradient& g) { return gradcheck::error(g.analytic, g.numeric); }
+// A NaN (from a rule that divides by zero, say) counts as the worst error there is.
+double error_of(const Gradient& g) {
+    const double e = gradcheck::error(g.analytic, g.numeric);
+    return std::isnan(e) ? HUGE_VAL : e;
+}
 
 // Which gradients a block prints: `count` of the n, spread evenly over the list, always with the worst.
 std::vector<std::size_t> pick_shown(std::size_t n, std::size_t worst, int count) {
@@ -87,7 +93,7 @@ void report(Summary& summary, const std::string& name, const std::string& what, 
     for (std::size_t i = 0; i < gradients.size(); ++i)
         if (error_of(gradients[i]) > error_of(gradients[worst])) worst = i;
     const double worst_error = error_of(gradients[worst]);
-    const bool pass = worst_error < gradcheck::tolerance;  // false for NaN, too
+    const bool pass = worst_error < gradcheck::tolerance;
     std::printf("%-15s %s\n", name.c_str(), what.c_str());
     for (std::size_t i : pick_shown(gradients.size(), worst, max_shown))
         std::printf("  %-17s %+.11e  %+.11e  %.1e\n", gradients[i].name.c_str(), gradients[i].analytic,
@@ -117,9 +123,12 @@ std::vector<Gradient> tape_gradients(const std::vector<double>& x, const std::ve
     return gradients;
 }
 
-std::vector<Gradient> joined(std::vector<Gradient> a, const std::vector<Gradient>& b) {
-    a.insert(a.end(), b.begin(), b.end());
-    return a;
+// Several lists as one: the gradients of several checks in one block, the names of several leaves.
+template <class T>
+std::vector<T> joined(std::initializer_list<std::vector<T>> parts) {
+    std::vector<T> all;
+    for (const std::vector<T>& part : parts) all.insert(all.end(), part.begin(), part.end());
+    return all;
 }
 
 // The names of a network's parameters, layer by layer: W1[i][o] (input i to output o), b1[o], ...
@@ -132,14 +141,17 @@ std::string parameter_name(int k) {
     if (j < in * out) return "W" + layer + "[" + std::to_string(j / out) + "][" + std::to_string(j % out) + "]";
     return "b" + layer + "[" + std::to_string(j - in * out) + "]";
 }
+// A network's widths, input to output: "3-5-4-2".
+template <class Net>
+std::string shape() {
+    std::string text;
+    for (int w : Net::widths) text += (text.empty() ? "" : "-") + std::to_string(w);
+    return text;
+}
 std::vector<std::string> indexed(const std::string& name, int n) {
     std::vector<std::string> names;
     for (int i = 0; i < n; ++i) names.push_back(name + "[" + std::to_string(i) + "]");
     return names;
-}
-std::vector<std::string> concatenated(std::vector<std::string> a, const std::vector<std::string>& b) {
-    a.insert(a.end(), b.begin(), b.end());
-    return a;
 }
 
 // L = c . y over `count` outputs starting at `y`, with fixed weights c: one number from many.
@@ -167,27 +179,27 @@ void check_ops(Summary& s) {
     report(s, "tanh", "y = tanh(a) " + at_a, tape_gradients({a}, name_a, [](Tape&, Leaves v) { return tanh(v[0]); }));
     const auto relu = [](Tape&, Leaves v) { return ppo::relu(v[0]); };
     report(s, "relu", "y = max(a, 0) on both sides of its kink at 0",
-           joined(tape_gradients({a}, {"d/da, a = 0.62"}, relu), tape_gradients({-0.4}, {"d/da, a = -0.4"}, relu)));
+           joined<Gradient>({tape_gradients({a}, {"d/da, a = 0.62"}, relu), tape_gradients({-0.4}, {"d/da, a = -0.4"}, relu)}));
     report(s, "square", "y = a^2 " + at_a, tape_gradients({a}, name_a, [](Tape&, Leaves v) { return square(v[0]); }));
     report(s, "max", "y = max(a, b) " + at_ab, tape_gradients(ab, names_ab, [](Tape&, Leaves v) { return max(v[0], v[1]); }));
     report(s, "min", "y = min(a, b) " + at_ab, tape_gradients(ab, names_ab, [](Tape&, Leaves v) { return min(v[0], v[1]); }));
     const auto clamp = [](Tape&, Leaves v) { return ppo::clamp(v[0], -0.5, 0.5); };
     report(s, "clamp", "y = clamp(a, -0.5, 0.5) below, inside and above",
-           joined(joined(tape_gradients({-0.9}, {"d/da, a = -0.9"}, clamp), tape_gradients({0.3}, {"d/da, a = 0.3"}, clamp)),
-                  tape_gradients({0.8}, {"d/da, a = 0.8"}, clamp)));
+           joined<Gradient>({tape_gradients({-0.9}, {"d/da, a = -0.9"}, clamp), tape_gradients({0.3}, {"d/da, a = 0.3"}, clamp),
+                             tape_gradients({0.8}, {"d/da, a = 0.8"}, clamp)}));
     // The neuron: leaves w[0..3), x[0..3), bias.
     report(s, "dot", "y = tanh(bias + w . x), 3 inputs",
-           tape_gradients({0.5, -0.3, 0.8, 0.9, 0.4, -0.7, 0.1}, concatenated(concatenated(indexed("w", 3), indexed("x", 3)), {"bias"}),
+           tape_gradients({0.5, -0.3, 0.8, 0.9, 0.4, -0.7, 0.1}, joined<std::string>({indexed("w", 3), indexed("x", 3), {"bias"}}),
                           [](Tape& t, Leaves v) { return ppo::dot(t, v[0].index, v[3].index, 3, v[6].index, Activation::Tanh); }));
     report(s, "logsumexp", "y = log(sum_i exp(x[i])), 4 inputs",
            tape_gradients({0.3, -1.2, 2.0, 0.7}, indexed("x", 4), [](Tape& t, Leaves v) { return ppo::logsumexp(t, v[0].index, 4); }));
     const std::vector<double> just_a{a};
     report(s, "with double", "y = a + c, a - c, c - a, c * a, a * c at a = 0.62, c = 1.7",
-           joined(joined(joined(joined(tape_gradients(just_a, {"a + c: d/da"}, [c](Tape&, Leaves v) { return v[0] + c; }),
-                                       tape_gradients(just_a, {"a - c: d/da"}, [c](Tape&, Leaves v) { return v[0] - c; })),
-                                tape_gradients(just_a, {"c - a: d/da"}, [c](Tape&, Leaves v) { return c - v[0]; })),
-                         tape_gradients(just_a, {"c * a: d/da"}, [c](Tape&, Leaves v) { return c * v[0]; })),
-                  tape_gradients(just_a, {"a * c: d/da"}, [c](Tape&, Leaves v) { return v[0] * c; })),
+           joined<Gradient>({tape_gradients(just_a, {"a + c: d/da"}, [c](Tape&, Leaves v) { return v[0] + c; }),
+                             tape_gradients(just_a, {"a - c: d/da"}, [c](Tape&, Leaves v) { return v[0] - c; }),
+                             tape_gradients(just_a, {"c - a: d/da"}, [c](Tape&, Leaves v) { return c - v[0]; }),
+                             tape_gradients(just_a, {"c * a: d/da"}, [c](Tape&, Leaves v) { return c * v[0]; }),
+                             tape_gradients(just_a, {"a * c: d/da"}, [c](Tape&, Leaves v) { return v[0] * c; })}),
            5);  // one gradient of each form
 }
 
@@ -200,7 +212,7 @@ void check_layer(Summary& s) {
     for (int i = 0; i < In * Out + Out + In; ++i) x.push_back(rng.uniform(-1, 1));
     std::vector<std::string> names;
     for (int i = 0; i < In * Out; ++i) names.push_back("W[" + std::to_string(i / Out) + "][" + std::to_string(i % Out) + "]");
-    names = concatenated(concatenated(names, indexed("b", Out)), indexed("x", In));
+    names = joined<std::string>({names, indexed("b", Out), indexed("x", In)});
     report(s, "layer", "y = tanh(b + W x), 3 inputs, 4 outputs; L = c . y",
            tape_gradients(x, names, [](Tape& t, const std::vector<Var>&) {
                return weighted_sum(t, ppo::layer<In, Out>(t, 0, In * Out + Out, Activation::Tanh, true), Out);
@@ -219,8 +231,8 @@ void check_network(Summary& s, const std::string& name, std::uint64_t seed) {
     } while (gradcheck::closest_to_kink<Net>(x.data(), x.data() + P) < 10 * gradcheck::kink_margin);
     std::vector<std::string> names;
     for (int k = 0; k < P; ++k) names.push_back(parameter_name<Net>(k));
-    names = concatenated(names, indexed("x", In));
-    report(s, name, std::string(ppo::activation_name(Net::activation)) + " network 3-5-4-2, its input too; L = c . y",
+    names = joined<std::string>({names, indexed("x", In)});
+    report(s, name, std::string(ppo::activation_name(Net::activation)) + " network " + shape<Net>() + ", its input too; L = c . y",
            tape_gradients(x, names, [](Tape& t, const std::vector<Var>&) { return weighted_sum(t, Net::forward(t, 0, P), Net::outputs); }));
 }
 
@@ -237,7 +249,7 @@ void check_policies(Summary& s) {
            tape_gradients(logits, indexed("logit", 3), [action](Tape& t, Leaves v) { return Categorical::log_prob_entropy(t, v[0].index, 0, &action).second; }));
     using Gaussian = ppo::Gaussian<2>;
     const std::vector<double> mean_log_std{0.3, -0.6, -0.5, 0.2};
-    const std::vector<std::string> names = concatenated(indexed("mean", 2), indexed("log_std", 2));
+    const std::vector<std::string> names = joined<std::string>({indexed("mean", 2), indexed("log_std", 2)});
     const std::array<double, 2> a{0.9, -1.1};
     report(s, "gauss log_prob", "log N(a | mean, exp(log_std)), a = (0.9, -1.1), 2 dimensions",
            tape_gradients(mean_log_std, names, [a](Tape& t, Leaves v) { return Gaussian::log_prob_entropy(t, v[0].index, v[2].index, a.data()).first; }));
@@ -251,8 +263,10 @@ void check_policies(Summary& s) {
 // its gradients against central differences of its loss, for every parameter (but the unused
 // zeros that put the critic on a cache line).
 template <class Model>
-void check_loss(Summary& s, const std::string& name, const std::string& what, std::uint64_t seed) {
+void check_loss(Summary& s, const std::string& name, const std::string& policy, std::uint64_t seed) {
     using Policy = typename Model::Policy;
+    using Actor = typename Model::Actor;
+    using Critic = typename Model::Critic;
     ppo::LossSettings settings;  // all on: clipped value loss, normalized advantages
     settings.value_coef = 0.7;
     settings.entropy_coef = 0.05;
@@ -265,10 +279,10 @@ void check_loss(Summary& s, const std::string& name, const std::string& what, st
     std::vector<Gradient> gradients;
     for (int i = 0; i < Model::num_params; ++i) {
         std::string parameter;
-        if (i < Model::own_offset) parameter = "actor " + parameter_name<typename Model::Actor>(i);
+        if (i < Model::own_offset) parameter = "actor " + parameter_name<Actor>(i);
         else if (i < Model::own_offset + Policy::num_own_params) parameter = "log_std[" + std::to_string(i - Model::own_offset) + "]";
         else if (i < Model::critic_offset) continue;  // padding
-        else parameter = "critic " + parameter_name<typename Model::Critic>(i - Model::critic_offset);
+        else parameter = "critic " + parameter_name<Critic>(i - Model::critic_offset);
         double& p = model->params()[i];
         const double saved = p;
         p = saved + gradcheck::step;
@@ -278,7 +292,10 @@ void check_loss(Summary& s, const std::string& name, const std::string& what, st
         p = saved;
         gradients.push_back({parameter, analytic[std::size_t(i)], (up - down) / (2.0 * gradcheck::step)});
     }
-    report(s, name, what, gradients);
+    report(s, name,
+           policy + ", " + ppo::activation_name(Actor::activation) + " actor " + shape<Actor>() + " and critic " + shape<Critic>() +
+               ", minibatch of " + std::to_string(fixture->batch),
+           gradients);
 }
 
 }  // namespace
@@ -296,8 +313,8 @@ int main() {
     check_policies(summary);
     using CategoricalModel = ppo::ActorCritic<ppo::Categorical<3>, ppo::Mlp<4, 3, Activation::Tanh, 6>, ppo::Mlp<4, 1, Activation::Tanh, 6>>;
     using GaussianModel = ppo::ActorCritic<ppo::Gaussian<2>, ppo::Mlp<4, 2, Activation::Relu, 6>, ppo::Mlp<4, 1, Activation::Relu, 6>>;
-    check_loss<CategoricalModel>(summary, "PPO loss cat", "Categorical<3>, tanh actor 4-6-3 and critic 4-6-1, minibatch of 6", 51);
-    check_loss<GaussianModel>(summary, "PPO loss gauss", "Gaussian<2>, relu actor 4-6-2 and critic 4-6-1, minibatch of 6", 61);
+    check_loss<CategoricalModel>(summary, "PPO loss cat", "Categorical<3>", 51);
+    check_loss<GaussianModel>(summary, "PPO loss gauss", "Gaussian<2>", 61);
 
     if (summary.failed.empty()) {
         std::printf("\ngradcheck: %d checks, all PASS\n", summary.checks);
