@@ -3,6 +3,8 @@
 # make run-pendulum  the same on Pendulum-v1
 # make run-acrobot   the same on Acrobot-v1
 # make test       configure CMake in build/, build the tests, run them with CTest
+# make gradcheck  build and run examples/gradcheck.cpp: every autograd op, a layer, the networks, the
+#                 policies and the PPO loss against central differences, printed (exit 1 if any fails)
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make bench-acrobot  the same for ppo_acrobot
 # make figures    redraw the training curves of tutorial/figures/ (and the README's)
@@ -17,7 +19,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum run-acrobot test bench bench-pendulum bench-acrobot figures fuzz clean
+.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures fuzz clean
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -51,6 +53,15 @@ test:
 	cmake --build build -j 2
 	cd build && ctest --output-on-failure
 
+# The gradient checks, a program to read as much as to run. At -O1 and without the precompiled
+# header (made for CXXFLAGS) it builds in a few seconds; the required flags still apply.
+GRADCHECK_CXXFLAGS ?= -std=c++17 -O1 -Wall -Wextra -Wpedantic
+examples/gradcheck: examples/gradcheck.cpp ppo.hpp tests/gradcheck.hpp
+	$(CXX) $(GRADCHECK_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/gradcheck.cpp
+
+gradcheck: examples/gradcheck
+	./examples/gradcheck
+
 bench: ppo_cartpole
 	./tests/bench.sh ./ppo_cartpole $(SEEDS)
 
@@ -81,4 +92,4 @@ fuzz:
 	done
 
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch
+	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck
