@@ -56,8 +56,9 @@
 //   main()                                   17. the command line
 //
 // Everything is double precision, so the tests can compare against PyTorch's float64 numbers to
-// about 1e-9. Sizes are template parameters, so every array has a size known at compile time and
-// nothing is allocated on the heap while training.
+// about 1e-9. Network sizes are template parameters, so the parameters, gradients, buffers and
+// rollout memory are arrays of a size known at compile time; the tape (a std::vector-like buffer
+// sized once, before training) is the exception, and nothing is allocated while training.
 //
 // The same seed gives the same run, to the last bit, on every compiler, flag set and CPU. That
 // takes three rules, kept throughout: every sum is added in an order written in the source (never
@@ -86,8 +87,8 @@
 #include <utility>
 #include <vector>
 #if __has_include(<unistd.h>)
-#include <unistd.h>  // fsync (POSIX), the one function here that is not standard C++: see write_file
-#define PPO_HAVE_FSYNC 1
+#include <unistd.h>  // fsync and isatty (POSIX), the only functions here that are not standard C++
+#define PPO_HAVE_POSIX 1
 #endif
 
 namespace ppo {
@@ -1281,7 +1282,9 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
 //
 // The max of the two negated surrogates is the min of the surrogates: once the ratio has moved
 // past 1 +- clip in the direction the advantage favours, the clamped term wins and its gradient
-// is zero, so no sample can pull the policy further than the clip range in one rollout.
+// is zero: past the clip, a sample stops asking for more. It is not a hard wall: the weights are
+// shared, so other samples' gradients can still carry its ratio beyond 1 +- clip, and its entropy
+// and value terms still reach the networks (clipfrac counts how often the ratio is outside).
 //
 // Because the loss is a mean of per-sample terms, we build and backpropagate one sample at a time
 // (seeding its gradient with 1/B) and rewind the tape in between: the gradient of the mean is the
@@ -1551,6 +1554,9 @@ struct Pendulum {
     static constexpr int obs_dim = 3;
     static constexpr int action_dim = 1;  // continuous: one torque, in [action_low, action_high]
     static constexpr int max_episode_steps = 200;
+    // Gymnasium registers no reward_threshold for Pendulum-v1: -200 is this project's own bar, a
+    // policy that swings up within about a second from a typical start and then holds the pendulum
+    // up (a random policy scores about -1200).
     static constexpr double solved_return = -200.0;
     static constexpr double max_speed = 8.0, max_torque = 2.0, dt = 0.05;
     static constexpr double g = 10.0, m = 1.0, l = 1.0;
@@ -2040,6 +2046,10 @@ public:
     std::array<double, Model::num_params> last_good_params{};
     Rng rng;
 
+    // The seeds of everything random here derive from the run's seed, each in its own way, so that
+    // no two streams coincide: the trainer's generator (sampling, shuffling) from seed times an odd
+    // 64-bit constant (a multiplier of Marsaglia's xorshift* generator: any odd one would do), and
+    // environment e's episodes from seed * 1000 + e (distinct for up to 1000 environments).
     explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
         adam.eps = Config::adam_eps;
         adam.eps_sqrt = Config::adam_eps_sqrt;
@@ -2067,7 +2077,7 @@ public:
             const UpdateOutcome outcome = update_epochs(learning_rate_fraction(Config::anneal_lr, update, num_updates));
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
-            if (!options.quiet) log_progress(result, start);
+            if (!options.quiet) log_progress(result);
             if (options.early_stop && update % Config::eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
                 result.stopped_early = true;
                 break;
@@ -2257,13 +2267,14 @@ private:
     }
 
     // ---- progress, as the tutorial prints it: every log_every_episodes episodes ----------------
-    void log_progress(const TrainResult& result, Clock::time_point start) {
+    void log_progress(const TrainResult& result) {
         if (result.episodes < episodes_logged + Config::log_every_episodes) return;
         episodes_logged = result.episodes;
         const int window = std::min<int>(result.episodes, int(recent.size()));
+        // Steps per second of training alone: rollouts and updates, not the periodic evaluations.
         std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
                     result.episodes, result.curve.back().episode_return, window, recent_sum / window,
-                    result.env_steps, result.env_steps / seconds_since(start));
+                    result.env_steps, result.env_steps / std::max(1e-9, result.rollout_seconds + result.update_seconds));
         const UpdateRecord& u = result.update_log.back();  // means over the update's minibatches
         std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
                     result.updates, u.stats.pg_loss, u.stats.v_loss, u.stats.entropy, u.stats.approx_kl, u.stats.clipfrac,
@@ -2273,6 +2284,8 @@ private:
     // ---- the periodic evaluation: the deterministic policy on fresh episodes -------------------
     bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
         const long long update = result.updates;
+        // Fresh starts for each evaluation, never those of training: seed and update mixed by two
+        // primes (7919, 104729: the 1000th and 10000th), so no two evaluations share a start.
         const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
         result.evaluations.push_back({result.env_steps, update, check.mean, check.std});
         if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
@@ -2316,6 +2329,20 @@ private:
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
 // With `render`, the first episode is drawn in the terminal, one frame per step.
 
+// On a terminal, each frame replaces the last (clear the screen, cursor home) at about 50 frames a
+// second; into a file or a pipe, the frames follow one another, without escape codes or waiting.
+inline void draw_frame(const std::string& picture, double total) {
+#ifdef PPO_HAVE_POSIX
+    static const bool terminal = isatty(fileno(stdout)) != 0;
+#else
+    static const bool terminal = true;
+#endif
+    std::printf("%s%s  return %.1f\n", terminal ? "\033[H\033[2J" : "\n", picture.c_str(), total);
+    if (!terminal) return;
+    std::fflush(stdout);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
 template <class Config>
 EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render) {
     using A = Agent<Config>;
@@ -2333,11 +2360,7 @@ EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool
             const auto step = env.step(to_env.data());
             total += step.reward;
             obs = agent.prepare(step.observation, false);
-            if (render && episode == 0) {
-                std::printf("\033[H\033[2J%s  return %.1f\n", env.render().c_str(), total);
-                std::fflush(stdout);
-                std::this_thread::sleep_for(std::chrono::milliseconds(20));
-            }
+            if (render && episode == 0) draw_frame(env.render(), total);
             if (step.terminated || step.truncated) break;
         }
         sum += total;
@@ -2465,7 +2488,7 @@ inline std::string write_file(const std::string& path, const void* data, std::si
     // leave the new name on a file whose bytes never reached the disk. Standard C++ has no way to
     // ask for that, POSIX has fsync; elsewhere the data reaches the operating system only.
     bool written = std::fwrite(data, 1, size, file) == size && std::fflush(file) == 0;
-#ifdef PPO_HAVE_FSYNC
+#ifdef PPO_HAVE_POSIX
     written = written && fsync(fileno(file)) == 0;
 #endif
     const int saved_errno = errno;
@@ -2823,7 +2846,7 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --plot PATH         draw the training curve as SVG\n"
                  "  --stats PATH        write CleanRL's statistics of every update as CSV\n"
                  "  --dashboard PATH    draw those statistics and the return curve as one SVG\n"
-                 "  --no-early-stop     train for the whole budget\n"
+                 "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
                  "  --quiet             print only the final result line\n",
                  program);
     if (!presets.empty()) {
@@ -2983,7 +3006,8 @@ int run(const Options& options) {
         ok = report(write_file(options.plot_path, svg_plot(result, Env::solved_return,
                                                            std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;
 
-    // Fresh episodes: seeds that training and the periodic evaluations never used.
+    // Fresh episodes: seeds that training and the periodic evaluations never used (a large prime
+    // times seed + 1 lies far above both).
     const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, 1000000007ULL * (options.seed + 1), options.render);
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;

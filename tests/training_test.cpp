@@ -877,6 +877,15 @@ TEST_F(Cli, TwoNamesOfOneFileAreRefused) {
     EXPECT_EQ(read_bytes(original), std::vector<char>{'x'});  // untouched
 }
 
+// --render into a file (not a terminal): the frames one after another, without escape codes.
+TEST_F(Cli, RenderIntoAFileWritesPlainFrames) {
+    const Outcome o = run("--steps 512 --eval-episodes 1 --render --no-early-stop");
+    ASSERT_EQ(o.status, 0) << o.err;
+    EXPECT_EQ(o.out.find("\033["), std::string::npos) << "escape codes in a file";
+    EXPECT_NE(o.out.find("step   1 "), std::string::npos);
+    EXPECT_NE(o.out.find("step   2 "), std::string::npos);
+}
+
 TEST_F(Cli, LoadAndSaveTheSameFileIsRefused) {
     const Outcome o = run("--load " + quoted(path("a.ckpt")) + " --save " + quoted(path("a.ckpt")), true);
     EXPECT_EQ(o.status, 2);
