@@ -27,6 +27,10 @@
 //     std::array<double, obs_dim> reset(std::uint64_t seed), reset();   the first observation
 //     ppo::StepResult<obs_dim> step(const double* action);  observation, reward, terminated, truncated
 //     std::string render() const;                           a text drawing, for --render
+// and, for --replay only (an environment without them refuses --replay; section 16):
+//     static constexpr double seconds_per_step;             real time between two steps
+//     static ppo::SvgScene svg_scene();                     its picture: still shapes, moving parts
+//     std::vector<double> svg_pose() const;                 where each moving part is now
 // `terminated` means the task ended (no future reward); `truncated` that the time limit cut it
 // (the future is unknown, and training bootstraps from the critic). A member that is missing or
 // has the wrong type is one compile error that names it (contract::Check, section 13).
@@ -52,7 +56,7 @@
 //   train()                                  13. training
 //   evaluate_agent(), render                 14. evaluation and rendering
 //   torch.save / load_state_dict             15. saving and loading
-//   plt.plot(rewards)                        16. the training curve: CSV and SVG
+//   plt.plot(rewards), env.render()          16. the training curve: CSV and SVG; a replay as SVG
 //   main()                                   17. the command line
 //
 // Everything is double precision, so the tests can compare against PyTorch's float64 numbers to
@@ -1453,6 +1457,23 @@ struct StepResult {
     bool truncated;   // the time limit cut the episode: the future is unknown, not zero
 };
 
+// How an environment draws itself for --replay (section 16 makes the animation). The picture is
+// still shapes plus moving parts; a part is a group of shapes drawn around its own origin, moved
+// at every step by one number of svg_pose(): a "translate" slides it along x by that many pixels,
+// a "rotate" turns it by that many degrees. SVG's y points down, so a positive angle is clockwise.
+struct SvgPart {
+    std::string name;        // the group's id: "cart", "pole", ...
+    std::string type;        // "translate" (along x) or "rotate" (degrees, about the part's origin)
+    double x, y;             // where its origin sits: on the picture, or on the part it rides on
+    bool rides_on_previous;  // drawn inside the part before it (the pole rides on the cart)
+    std::string shapes;      // SVG elements, in coordinates around the origin
+};
+struct SvgScene {
+    int width, height;            // pixels; the top 48 are left for the title and the step counter
+    std::string still;            // what never moves: the track, its ends
+    std::vector<SvgPart> parts;   // in drawing order, one svg_pose() number each
+};
+
 struct CartPole {
     static constexpr const char* name = "CartPole-v1";
     static constexpr int obs_dim = 4;
@@ -1524,6 +1545,21 @@ struct CartPole {
                       state[2] * 180.0 / pi);
         return out + line;
     }
+
+    // The same picture as SVG, for --replay: 100 pixels a metre, so the track's ends (x = +-2.4 m)
+    // are 240 pixels either side of the middle and the pole (1 m) is 100 pixels long; Gymnasium's
+    // cart is 50 x 30 with the axle a quarter of its height down from the top.
+    static constexpr double seconds_per_step = tau;
+    static constexpr double svg_pixels_per_meter = 100;
+    static SvgScene svg_scene() {
+        return {600, 240,
+                "<line x1='0' y1='200' x2='600' y2='200' stroke='#000'/>"
+                "<line x1='60' y1='185' x2='60' y2='215' stroke='#c00'/><line x1='540' y1='185' x2='540' y2='215' stroke='#c00'/>\n",
+                {{"cart", "translate", 300, 200, false, "<rect x='-25' y='-30' width='50' height='30' fill='#333'/>"},
+                 {"pole", "rotate", 0, -22, true,
+                  "<rect x='-5' y='-100' width='10' height='100' fill='#ca9865'/><circle r='5' fill='#8184cb'/>"}}};
+    }
+    std::vector<double> svg_pose() const { return {state[0] * svg_pixels_per_meter, state[2] * 180.0 / pi}; }
 };
 
 struct Pendulum {
@@ -1589,6 +1625,16 @@ struct Pendulum {
                       angle_normalize(state[0]) * 180.0 / pi, state[1]);
         return out + line;
     }
+
+    // The same picture as SVG, for --replay: the rod (1 m, 100 pixels) turns about the pivot,
+    // upright at theta = 0 and clockwise for a positive theta, as render() draws it.
+    static constexpr double seconds_per_step = dt;
+    static SvgScene svg_scene() {
+        return {320, 300, "",
+                {{"rod", "rotate", 160, 175, false,
+                  "<rect x='-10' y='-110' width='20' height='120' rx='10' fill='#cc4d4d'/><circle r='4' fill='#000'/>"}}};
+    }
+    std::vector<double> svg_pose() const { return {angle_normalize(state[0]) * 180.0 / pi}; }
 };
 
 // =================================================================================================
@@ -1689,6 +1735,18 @@ struct EvalResult {
     double mean = 0, std = 0;
 };
 
+// One evaluation episode as it was played, kept for --replay (section 16): the environment after
+// each step (what --render draws then) and the return so far.
+template <class Env>
+struct PlayedEpisode {
+    std::vector<Env> after_step;
+    std::vector<double> returns;
+};
+
+// The final evaluation's first seed (episode k uses this + k): seeds that training and the
+// periodic evaluations never use.
+inline std::uint64_t final_evaluation_seed(std::uint64_t seed) { return 1000000007ULL * (seed + 1); }
+
 // The learning rates' factor at update `update` of `num_updates` (counted from 1). Annealed, it
 // falls linearly from 1 at the first update to 1/num_updates at the last, as CleanRL's
 // `frac = 1.0 - (iteration - 1.0) / num_iterations`; never 0, so the last update still learns.
@@ -1744,6 +1802,13 @@ struct has_step<E, D, std::void_t<decltype(std::declval<E&>().step(std::declval<
 template <class E, class = void> struct has_render : std::false_type {};
 template <class E> struct has_render<E, std::void_t<decltype(std::declval<const E&>().render())>>
     : std::is_convertible<decltype(std::declval<const E&>().render()), std::string> {};
+// Optional, for --replay only: seconds_per_step, svg_scene() and svg_pose() (the Use block).
+template <class E, class = void> struct has_svg_drawing : std::false_type {};
+template <class E>
+struct has_svg_drawing<E, std::void_t<decltype(E::seconds_per_step), decltype(E::svg_scene()), decltype(std::declval<const E&>().svg_pose())>>
+    : std::bool_constant<std::is_convertible_v<decltype(E::seconds_per_step), double> &&
+                         std::is_same_v<decltype(E::svg_scene()), SvgScene> &&
+                         std::is_same_v<decltype(std::declval<const E&>().svg_pose()), std::vector<double>>> {};
 
 // The checks themselves, in the order a reader would write the members. Agent reads obs_dim
 // through here, where a missing one has a stand-in, so one missing member gives one message.
@@ -1850,7 +1915,8 @@ std::array<double, Config::Model::action_size> env_action(const double* action) 
 }
 
 template <class Config>
-EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render = false);
+EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render = false,
+                    PlayedEpisode<typename Config::Env>* first = nullptr);
 
 template <class Config>
 class Trainer {
@@ -2089,10 +2155,11 @@ private:
 // =================================================================================================
 // The tutorial's evaluate_agent: no learning, the most likely action (argmax; the mean for a
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
-// With `render`, the first episode is drawn in the terminal, one frame per step.
+// With `render`, the first episode is drawn in the terminal, one frame per step; with `first`,
+// it is kept there, step by step, for --replay to draw (section 16).
 
 template <class Config>
-EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render) {
+EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render, PlayedEpisode<typename Config::Env>* first) {
     using A = Agent<Config>;
     typename A::Env env;
     const bool was_frozen = agent.stats_frozen;
@@ -2112,6 +2179,10 @@ EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool
                 std::printf("\033[H\033[2J%s  return %.1f\n", env.render().c_str(), total);
                 std::fflush(stdout);
                 std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            }
+            if (first && episode == 0) {
+                first->after_step.push_back(env);
+                first->returns.push_back(total);
             }
             if (step.terminated || step.truncated) break;
         }
@@ -2365,7 +2436,7 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
 }
 
 // =================================================================================================
-// 16. The training curve: CSV and an SVG plot
+// 16. Pictures: the training curve (CSV and an SVG plot) and the replay (an animated SVG)
 // =================================================================================================
 // The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
 // (plain text, opens in any browser): each training episode's return as a light line, the mean
@@ -2461,6 +2532,80 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
     return s + buf + "</svg>\n";
 }
 
+// ---- 16.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
+// --render draws the first evaluation episode in the terminal; --replay writes the same episode to
+// a file that plays in a browser. The animation is SMIL, the one built into SVG: a group holds an
+// <animateTransform> listing one transform per step (values="a;b;c;..."), the moment each one
+// starts as a fraction of the whole (keyTimes="0;0.002;..."), and the whole's duration (dur).
+// calcMode="discrete" jumps from one value to the next with nothing in between, so the picture
+// shows exactly the states the episode went through, each for the environment's time step: it
+// plays at real time. repeatCount="indefinite" loops it. No script: an SVG shown as an image
+// (<img>, or a README on GitHub) never runs one, but it does play SMIL.
+//
+// The environment draws itself (section 11): svg_scene() is the picture, svg_pose() the number
+// that moves each part in the current state. The step counter and the return are text lines, one
+// per step, stacked in a strip that the same kind of animation slides past a small window.
+
+template <class Env>
+std::string svg_replay(const PlayedEpisode<Env>& episode, const std::string& title) {
+    const SvgScene scene = Env::svg_scene();
+    const std::size_t frames = episode.after_step.size();  // evaluate plays at least one step
+    std::vector<std::vector<double>> poses;
+    for (const Env& env : episode.after_step) poses.push_back(env.svg_pose());
+    char buf[256];
+    // Every animation has the same moments: frame i starts at i / frames of the duration.
+    std::string key_times;
+    for (std::size_t i = 0; i < frames; ++i) {
+        std::snprintf(buf, sizeof buf, "%s%.6g", i ? ";" : "", double(i) / double(frames));
+        key_times += buf;
+    }
+    std::snprintf(buf, sizeof buf, "%.6g", double(frames) * Env::seconds_per_step);
+    const std::string timing = std::string(" dur='") + buf + "s' repeatCount='indefinite' calcMode='discrete' keyTimes='" + key_times + "'";
+    // A group whose transform is values[0] (what a viewer without SMIL shows), animated through all.
+    auto moving_group = [&](const std::string& id, const std::string& type, const std::vector<std::string>& values) {
+        std::string joined;
+        for (const std::string& v : values) joined += (joined.empty() ? "" : ";") + v;
+        return "<g id='" + id + "' transform='" + type + "(" + values[0] + ")'><animateTransform attributeName='transform' type='" +
+               type + "'" + timing + " values='" + joined + "'/>";
+    };
+
+    std::string s;
+    std::snprintf(buf, sizeof buf, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' font-family='sans-serif' font-size='13'>\n"
+                  "<rect width='100%%' height='100%%' fill='white'/>\n", scene.width, scene.height);
+    s += buf;
+    s += scene.still;
+    int open = 0;  // parts whose groups are still open (a part rides on the one before it)
+    for (std::size_t p = 0; p < scene.parts.size(); ++p) {
+        const SvgPart& part = scene.parts[p];
+        if (!part.rides_on_previous)
+            for (; open > 0; --open) s += "</g></g>\n";
+        std::vector<std::string> values;
+        for (const std::vector<double>& pose : poses) {
+            std::snprintf(buf, sizeof buf, "%.2f", p < pose.size() ? pose[p] : 0.0);
+            values.push_back(buf);
+        }
+        std::snprintf(buf, sizeof buf, "<g transform='translate(%g,%g)'>", part.x, part.y);
+        s += buf + moving_group(part.name, part.type, values) + part.shapes + "\n";
+        ++open;
+    }
+    for (; open > 0; --open) s += "</g></g>\n";
+
+    // The title, then the strip of step counters: line i at 18 i pixels below the window, slid up
+    // by 18 i pixels during frame i.
+    std::snprintf(buf, sizeof buf, "<text x='10' y='20' font-size='14'>%s</text>\n"
+                  "<clipPath id='window'><rect x='0' y='26' width='%d' height='20'/></clipPath>\n<g clip-path='url(#window)'>",
+                  title.c_str(), scene.width);
+    s += buf;
+    std::vector<std::string> offsets;
+    for (std::size_t i = 0; i < frames; ++i) offsets.push_back("0 " + std::to_string(-18 * long(i)));
+    s += moving_group("labels", "translate", offsets) + "\n";
+    for (std::size_t i = 0; i < frames; ++i) {
+        std::snprintf(buf, sizeof buf, "<text x='10' y='%ld'>step %zu, return %.1f</text>\n", 41 + 18 * long(i), i + 1, episode.returns[i]);
+        s += buf;
+    }
+    return s + "</g></g>\n</svg>\n";
+}
+
 // =================================================================================================
 // 17. The command line
 // =================================================================================================
@@ -2472,7 +2617,7 @@ struct Options {
     long long steps = -1;  // -1: the configuration's default budget
     int eval_episodes = 100;
     bool render = false, quiet = false, early_stop = true;
-    std::string save_path, load_path, csv_path, plot_path, preset;
+    std::string save_path, load_path, csv_path, plot_path, replay_path, preset;
 };
 
 inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets) {
@@ -2486,6 +2631,7 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --load PATH         evaluate a saved agent instead of training\n"
                  "  --csv PATH          write the training curve as CSV\n"
                  "  --plot PATH         draw the training curve as SVG\n"
+                 "  --replay PATH       write the first evaluation episode as an animated SVG\n"
                  "  --no-early-stop     train for the whole budget\n"
                  "  --quiet             print only the final result line\n",
                  program);
@@ -2544,6 +2690,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--load") o.load_path = file_name(i);
         else if (flag == "--csv") o.csv_path = file_name(i);
         else if (flag == "--plot") o.plot_path = file_name(i);
+        else if (flag == "--replay") o.replay_path = file_name(i);  // with --load too: watch a saved agent
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
         else if (flag == "--preset" && !presets.empty()) {
@@ -2564,7 +2711,8 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
     // name, or two names of one existing file.
     const std::vector<std::pair<const char*, const std::string*>> files{
-        {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path}};
+        {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
+        {"--replay", &o.replay_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
         for (std::size_t j = 0; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
@@ -2610,6 +2758,10 @@ template <class Config>
 int run(const Options& options) {
     using A = Agent<Config>;
     using Env = typename A::Env;
+    if (!contract::has_svg_drawing<Env>::value && !options.replay_path.empty()) {  // before any training
+        std::fprintf(stderr, "error: --replay: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n", Env::name);
+        return 2;
+    }
     auto agent = std::make_unique<A>(options.seed);  // large (the tape, the buffers): heap, once
     TrainResult result;
     if (!options.load_path.empty()) {
@@ -2637,8 +2789,15 @@ int run(const Options& options) {
         ok = report(write_file(options.plot_path, svg_plot(result, Env::solved_return,
                                                            std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;
 
-    // Fresh episodes: seeds that training and the periodic evaluations never used.
-    const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, 1000000007ULL * (options.seed + 1), options.render);
+    // Fresh episodes: seeds that training and the periodic evaluations never used. The first one
+    // is kept for --replay.
+    PlayedEpisode<Env> first;
+    const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, final_evaluation_seed(options.seed), options.render,
+                                             options.replay_path.empty() ? nullptr : &first);
+    if constexpr (contract::has_svg_drawing<Env>::value)
+        if (!options.replay_path.empty())
+            ok = report(write_file(options.replay_path, svg_replay(first, std::string("PPO on ") + Env::name + ", seed " +
+                                                                             std::to_string(options.seed)))) && ok;
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
     std::printf("result env=%s seed=%llu env_steps=%lld updates=%lld train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
