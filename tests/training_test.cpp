@@ -751,10 +751,13 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--save ''", "--save needs a file name"},
         {"--csv ''", "--csv needs a file name"},
         {"--plot ''", "--plot needs a file name"},
+        {"--replay ''", "--replay needs a file name"},
         // Two outputs naming one file would destroy it; so would a file and another's temporary.
         {"--save x.out --csv x.out", "--save and --csv name the same file"},
         {"--save x.out --plot x.out", "--save and --plot name the same file"},
         {"--csv x.out --plot x.out", "--csv and --plot name the same file"},
+        {"--plot x.out --replay x.out", "--plot and --replay name the same file"},
+        {"--load x.out --replay x.out", "--load and --replay name the same file"},
         {"--load x.out --save y.out --plot x.out", "--plot does nothing with --load"},
         // Flags that would do nothing with --load are refused, not ignored.
         {"--load a.ckpt --steps 100", "--steps does nothing with --load"},
@@ -762,6 +765,7 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--load a.ckpt --csv c.csv", "--csv does nothing with --load"},
         // An output that is not a regular file, or in no folder, is refused before training.
         {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
+        {"--replay /dev/null", "--replay: /dev/null exists and is not a regular file"},
         {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
         // A repeated flag is refused (which value was meant?), and so are flags that contradict.
         {"--seed 1 --seed 2", "--seed is given twice"},
@@ -787,7 +791,7 @@ TEST_F(Cli, HelpExitsZeroAndPrintsUsage) {
     const Outcome o = run("--help");
     EXPECT_EQ(o.status, 0);
     EXPECT_EQ(o.out.rfind("usage:", 0), 0u) << o.out;
-    for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--no-early-stop", "--quiet"})
+    for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--replay", "--no-early-stop", "--quiet"})
         EXPECT_NE(o.out.find(flag), std::string::npos) << flag;
     EXPECT_EQ(o.err, "");
 }
@@ -954,6 +958,29 @@ TEST_F(Cli, CsvAndPlot) {
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.err.find("missing does not exist"), std::string::npos) << bad.err;
     EXPECT_EQ(bad.out.find("result env="), std::string::npos) << "it must not have trained: " << bad.out;
+}
+
+// --replay writes the final evaluation's first episode (tests/replay_test.cpp checks its frames);
+// a saved agent, loaded with the same seed, plays the same episode, so the file is the same.
+TEST_F(Cli, ReplayWritesTheFirstEvaluationEpisodeAlsoWithLoad) {
+    const std::string ckpt = path("agent.ckpt"), trained = path("trained.svg"), loaded = path("loaded.svg");
+    const Outcome o = run(std::string(kShortRun) + " --save " + quoted(ckpt) + " --replay " + quoted(trained));
+    ASSERT_EQ(o.status, 0) << o.err;
+    const std::string svg = read_text(trained);
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << svg.substr(0, 80);
+    EXPECT_NE(svg.find("<animateTransform"), std::string::npos);
+    EXPECT_NE(svg.find("CartPole-v1, seed 3"), std::string::npos);
+    for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    const Outcome again = run("--quiet --eval-episodes 3 --seed 3 --load " + quoted(ckpt) + " --replay " + quoted(loaded));
+    ASSERT_EQ(again.status, 0) << again.err;
+    EXPECT_EQ(read_text(loaded), svg) << "the loaded agent replays the same episode";
+    // An unusable --replay is refused before training (exit 2), not found out after it.
+    const Outcome bad = run(std::string(kShortRun) + " --replay " + quoted(path("missing/replay.svg")));
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("--replay: the folder"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find("missing does not exist"), std::string::npos) << bad.err;
+    EXPECT_EQ(bad.out.find("result env="), std::string::npos) << "it must not have trained: " << bad.out;
+    EXPECT_FALSE(fs::exists(path("missing")));
 }
 
 }  // namespace

@@ -27,7 +27,7 @@ void check_accepted(const ppo::Options& o) {
     if (o.seed > (std::uint64_t(1) << 62)) std::abort();
     if (o.render && o.quiet) std::abort();
     if (!o.preset.empty() && std::find(presets.begin(), presets.end(), o.preset) == presets.end()) std::abort();
-    const std::string* files[] = {&o.load_path, &o.save_path, &o.csv_path, &o.plot_path};
+    const std::string* files[] = {&o.load_path, &o.save_path, &o.csv_path, &o.plot_path, &o.replay_path};
     for (const std::string* a : files)
         for (const std::string* b : files)
             if (a != b && !a->empty() && *a == *b) std::abort();  // two flags naming one file
