@@ -1806,7 +1806,7 @@ template <class E> struct has_render<E, std::void_t<decltype(std::declval<const 
 template <class E, class = void> struct has_svg_drawing : std::false_type {};
 template <class E>
 struct has_svg_drawing<E, std::void_t<decltype(E::seconds_per_step), decltype(E::svg_scene()), decltype(std::declval<const E&>().svg_pose())>>
-    : std::bool_constant<std::is_convertible_v<decltype(E::seconds_per_step), double> &&
+    : std::bool_constant<std::is_same_v<std::remove_cv_t<decltype(E::seconds_per_step)>, double> &&
                          std::is_same_v<decltype(E::svg_scene()), SvgScene> &&
                          std::is_same_v<decltype(std::declval<const E&>().svg_pose()), std::vector<double>>> {};
 

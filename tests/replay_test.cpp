@@ -270,4 +270,26 @@ TEST_F(Replay, AShortEpisodeGivesAShortAnimation) {
     expect_replay_of(ppo::svg_replay(recorded, "test"), played);
 }
 
+// An environment without the drawing members keeps the rest of the contract: --replay is refused
+// (exit 2) before any training, and nothing is written.
+struct Undrawn : ppo::CartPole {
+    static constexpr const char* name = "Undrawn";
+    static constexpr int seconds_per_step = 0;  // hides CartPole's: not a drawing (svg_scene() is still there)
+};
+struct UndrawnConfig : TinyCartPole {
+    using Env = Undrawn;
+};
+static_assert(ppo::contract::has_svg_drawing<ppo::CartPole>::value && ppo::contract::has_svg_drawing<ppo::Pendulum>::value);
+
+TEST_F(Replay, AnEnvironmentWithoutADrawingRefusesReplayBeforeTraining) {
+    ppo::Options options;
+    options.quiet = true;
+    options.replay_path = (dir / "replay.svg").string();
+    testing::internal::CaptureStderr();
+    EXPECT_EQ(ppo::run<UndrawnConfig>(options), 2);
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("Undrawn has no SVG drawing"), std::string::npos) << err;
+    EXPECT_FALSE(fs::exists(options.replay_path));
+}
+
 }  // namespace
