@@ -3,7 +3,7 @@
 # make run-pendulum  the same on Pendulum-v1
 # make test       configure CMake in build/, build the tests, run them with CTest
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
-# make figures    redraw the training curves of tutorial/figures/ (and the README's)
+# make figures    redraw the training curves and replays of tutorial/figures/ (and the README's)
 # make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
 # make clean
 CXX      ?= g++
@@ -51,8 +51,10 @@ bench-pendulum: ppo_pendulum
 	./tests/bench.sh ./ppo_pendulum $(SEEDS) -- --preset rltools --eval-episodes 1000
 
 figures: ppo_cartpole ppo_pendulum
-	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv
-	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv
+	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv \
+	  --replay tutorial/figures/cartpole_replay.svg
+	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv \
+	  --replay tutorial/figures/pendulum_replay.svg
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
