@@ -7,7 +7,7 @@
 #                 policies and the PPO loss against central differences, printed (exit 1 if any fails)
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make bench-acrobot  the same for ppo_acrobot
-# make figures    redraw the training curves of tutorial/figures/ (and the README's)
+# make figures    redraw the training curves, dashboards and replays of tutorial/figures/ (and the README's)
 # make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
 # make clean
 CXX      ?= g++
@@ -74,9 +74,11 @@ bench-acrobot: ppo_acrobot
 
 figures: ppo_cartpole ppo_pendulum
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv \
-	  --stats tutorial/figures/cartpole_stats.csv --dashboard tutorial/figures/cartpole_dashboard.svg
+	  --stats tutorial/figures/cartpole_stats.csv --dashboard tutorial/figures/cartpole_dashboard.svg \
+	  --replay tutorial/figures/cartpole_replay.svg
 	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv \
-	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg
+	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg \
+	  --replay tutorial/figures/pendulum_replay.svg
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
