@@ -44,6 +44,7 @@ struct CartPoleConfig {
     static constexpr double target_kl = 0.0;            // stop an update's epochs past this KL (0: off)
 
     // ---- initialization and normalization ------------------------------------------------------
+    static constexpr bool orthogonal_init = false;          // PyTorch's default uniform init (see below)
     static constexpr double actor_last_layer_scale = 1.0;   // 1: PyTorch's default init throughout
     static constexpr double critic_last_layer_scale = 1.0;  // the same for the critic's last layer
     static constexpr double initial_log_std = 0.0;          // unused: the policy is categorical

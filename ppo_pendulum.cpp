@@ -25,6 +25,7 @@ struct PendulumConfig {
     using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
     static constexpr bool scale_actions = true;               // act in [-1, 1], stretched to [-2, 2]
     static constexpr double initial_log_std = 0.0;            // std 1 at first, on [-1, 1]
+    static constexpr bool orthogonal_init = false;            // PyTorch's default uniform init
     static constexpr double actor_last_layer_scale = 1.0;     // 1: PyTorch's default init
     static constexpr double critic_last_layer_scale = 1.0;    // the same for the critic's last layer
 
@@ -80,6 +81,7 @@ struct RLtoolsPreset {
     static constexpr bool scale_actions = true;                     // RLtools acts in [-1, 1]
     static constexpr double initial_log_std = 0.69314718055994531;  // log(2): std 2
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr bool orthogonal_init = false;
     static constexpr long long total_steps = 300000;
     static constexpr int num_envs = 4, num_steps = 1024;
     static constexpr double gamma = 0.9, gae_lambda = 0.95;

@@ -48,6 +48,7 @@ struct Config {
     static constexpr bool scale_actions = true;
     static constexpr double initial_log_std = 0.0;
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr bool orthogonal_init = false;
     static constexpr long long total_steps = 1024;
     static constexpr int num_envs = 2, num_steps = 256;
     static constexpr double gamma = 0.9, gae_lambda = 0.95;

@@ -20,6 +20,7 @@ struct SmallPendulum {
     static constexpr bool scale_actions = true;
     static constexpr double initial_log_std = 0.69314718055994531;
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr bool orthogonal_init = false;
     static constexpr long long total_steps = 40960;
     static constexpr int num_envs = 4, num_steps = 512;
     static constexpr double gamma = 0.9, gae_lambda = 0.95;

@@ -58,6 +58,7 @@ struct TinyCartPole {
     static constexpr double adam_eps = 1e-5;
     static constexpr double target_kl = 0.0;
 
+    static constexpr bool orthogonal_init = false;
     static constexpr double actor_last_layer_scale = 1.0;
     static constexpr double critic_last_layer_scale = 1.0;
     static constexpr double initial_log_std = 0.0;

@@ -33,6 +33,7 @@ struct FuzzConfig {  // ppo_cartpole.cpp's network sizes; the training constants
     static constexpr bool anneal_lr = false;
     static constexpr double adam_eps = 1e-8, target_kl = 0.0;
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
+    static constexpr bool orthogonal_init = false;
     static constexpr bool scale_actions = false, normalize_observations = false, normalize_rewards = false;
     static constexpr double obs_clip = 10.0, reward_clip = 10.0;
     static constexpr bool early_stop = false;
