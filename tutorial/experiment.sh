@@ -33,6 +33,8 @@ for change in ${changes[@]+"${changes[@]}"}; do
   fi
   sed -E -i "0,/^};/ s/(static constexpr [a-z: ]+ $name = )[^;]*;/\1$value;/" "$work/program.cpp"
 done
-${CXX:-g++} -std=c++17 -O3 -march=native -fno-trapping-math -I"$here" -o "$work/program" "$work/program.cpp"
+# The Makefile's flags, -ffp-contract=off above all: without it g++ fuses multiplies and adds (FMA)
+# on CPUs that have them, and the runs are not the ones `make` builds.
+${CXX:-g++} -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -ffp-contract=off -I"$here" -o "$work/program" "$work/program.cpp"
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
 "$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 5; fi
