@@ -2,6 +2,7 @@
 //
 //   make run-pendulum               train with the defaults below, then evaluate 100 episodes
 //   ./ppo_pendulum --preset rltools RLtools' PPO Pendulum example, the same work, for timing
+//   ./ppo_pendulum --preset cleanrl CleanRL's ppo_continuous_action.py settings
 //   ./ppo_pendulum --help           the flags
 //
 // Continuous control needs what the tutorial's best practices list: a Gaussian actor with a
@@ -25,7 +26,12 @@ struct PendulumConfig {
     using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
     static constexpr bool scale_actions = true;               // act in [-1, 1], stretched to [-2, 2]
     static constexpr double initial_log_std = 0.0;            // std 1 at first, on [-1, 1]
-    static constexpr bool orthogonal_init = false;            // PyTorch's default uniform init
+    // Weights: PyTorch's default uniform init (false) or CleanRL's orthogonal one (true: ppo.hpp
+    // section 3; gain sqrt(2) in the hidden layers, the last-layer scales as the output gains, biases
+    // 0). Measured, seeds 1-10, with the actor's gain 0.01 as CleanRL's: median 51,200 steps to
+    // solve, 9 of 10 solved, against 47,104 and 9 of 10 with the uniform init; with both output
+    // gains 1, 57,344 and 10 of 10. So the uniform init stays. (The commands: the README.)
+    static constexpr bool orthogonal_init = false;
     static constexpr double actor_last_layer_scale = 1.0;     // 1: PyTorch's default init
     static constexpr double critic_last_layer_scale = 1.0;    // the same for the critic's last layer
 
@@ -64,6 +70,9 @@ struct PendulumConfig {
     static constexpr int log_every_episodes = 100;       // a progress line every 100 episodes
 };
 
+// A preset is the defaults above and its differences: each one derives from PendulumConfig and
+// lists only what it changes, so it reads as that list.
+
 // RLtools' PPO Pendulum example (src/rl/environments/pendulum/ppo/cpu/training.cpp, its MEDIUM
 // mode), for a like-for-like timing: 4 x 1024 steps per rollout, minibatches of 256, 2 epochs,
 // gamma 0.9, two hidden layers of 64, initial std 2 on actions in [-1, 1], observation
@@ -71,36 +80,63 @@ struct PendulumConfig {
 // rollouts (74 of 4096 steps), as RLtools runs; no early stop. RLtools' example does not set the
 // activation, and its loop's default (rl/algorithms/ppo/loop/core/config.h) is relu: `--preset
 // rltools` is that. `--preset rltools-tanh` is the same with tanh, as the issue describing the
-// preset reads it.
+// preset reads it. What it shares with the defaults (the rollout's shape, gamma, lambda, the
+// clip range, the actor's learning rate, Adam's epsilon, ...) is not repeated here.
 template <Activation HiddenActivation>
-struct RLtoolsPreset {
-    using Env = ppo::Pendulum;
+struct RLtoolsPreset : PendulumConfig {
     using Actor = ppo::Mlp<3, 1, HiddenActivation, 64, 64>;
     using Critic = ppo::Mlp<3, 1, HiddenActivation, 64, 64>;
     using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
-    static constexpr bool scale_actions = true;                     // RLtools acts in [-1, 1]
     static constexpr double initial_log_std = 0.69314718055994531;  // log(2): std 2
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
-    static constexpr bool orthogonal_init = false;
     static constexpr long long total_steps = 300000;
-    static constexpr int num_envs = 4, num_steps = 1024;
-    static constexpr double gamma = 0.9, gae_lambda = 0.95;
-    static constexpr int update_epochs = 2, num_minibatches = 16;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
-    static constexpr bool clip_value_loss = false, normalize_advantages = true;
-    static constexpr double max_grad_norm = 0.0;
-    static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
-    static constexpr bool anneal_lr = false;
-    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
-    static constexpr bool normalize_observations = true, normalize_rewards = false;
-    static constexpr double obs_clip = 1e9, reward_clip = 1e9;  // RLtools does not clip
+    static constexpr int update_epochs = 2;
+    static constexpr double learning_rate_critic = 1e-3;            // one rate for both
+    static constexpr bool normalize_rewards = false;
+    static constexpr double obs_clip = 1e9, reward_clip = 1e9;      // RLtools does not clip
     static constexpr bool early_stop = false;
-    static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;
+};
+
+// CleanRL's ppo_continuous_action.py, its defaults (written for MuJoCo) on Pendulum-v1: two
+// hidden layers of 64 tanh units, orthogonal init (gains sqrt(2), 0.01 for the actor, 1 for the
+// critic), a state-independent log std starting at 0 (as the defaults), one environment of 2048
+// steps, 10 epochs of 32 minibatches, gamma 0.99, lambda 0.95, clip 0.2, no entropy bonus, value
+// coefficient 0.5 with the clipped value loss, one Adam (lr 3e-4 annealed to 0, eps 1e-5),
+// gradients clipped to norm 0.5, and its wrappers: ClipAction (actions clipped to [-2, 2], not
+// scaled), NormalizeObservation with observations clipped to +-10, NormalizeReward (gamma 0.99)
+// with rewards clipped to +-10. Where this is not exactly CleanRL:
+//  - CleanRL runs total_timesteps // batch = 488 iterations (999,424 steps); the budget here is
+//    that, since the trainer rounds up to whole rollouts (1,000,000 would give 489).
+//  - CleanRL's done is terminated or truncated, so the 200-step time limit, Pendulum's only end,
+//    is treated as a termination: no bootstrap. Here a truncated episode is bootstrapped from
+//    V(final observation) (ppo.hpp section 6); there is no switch to do otherwise.
+//  - CleanRL computes in float32 (torch.Tensor, and Pendulum-v1's observations are float32);
+//    everything here is double. The wrappers' statistics (count 1e-4, epsilon 1e-8, updated on
+//    every step and reset, the return reset only by a termination) are ppo.hpp section 12's.
+//  - CleanRL's evaluation samples actions from the policy; this program's takes the mean, with the
+//    observation statistics frozen. And no early stop, as CleanRL trains the whole budget.
+struct CleanRLPreset : PendulumConfig {
+    using Actor = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
+    using Critic = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
+    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    static constexpr bool scale_actions = false;            // ClipAction
+    static constexpr bool orthogonal_init = true;
+    static constexpr double actor_last_layer_scale = 0.01;  // the critic's gain is 1, as the defaults
+    static constexpr long long total_steps = 488 * 2048;
+    static constexpr int num_envs = 1, num_steps = 2048;
+    static constexpr double gamma = 0.99;
+    static constexpr int update_epochs = 10, num_minibatches = 32;
+    static constexpr bool clip_value_loss = true;
+    static constexpr double max_grad_norm = 0.5;
+    static constexpr double learning_rate_actor = 3e-4, learning_rate_critic = 3e-4;
+    static constexpr bool anneal_lr = true;
+    static constexpr double adam_eps = 1e-5;
+    static constexpr bool early_stop = false;
 };
 
 int main(int argc, char** argv) {
-    const ppo::Options options = ppo::parse_options(argc, argv, {"rltools", "rltools-tanh"});
+    const ppo::Options options = ppo::parse_options(argc, argv, {"rltools", "rltools-tanh", "cleanrl"});
     if (options.preset == "rltools") return ppo::run<RLtoolsPreset<Activation::Relu>>(options);
     if (options.preset == "rltools-tanh") return ppo::run<RLtoolsPreset<Activation::Tanh>>(options);
+    if (options.preset == "cleanrl") return ppo::run<CleanRLPreset>(options);
     return ppo::run<PendulumConfig>(options);
 }
