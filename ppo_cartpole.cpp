@@ -2,6 +2,7 @@
 //
 //   make run                    train with the defaults below, then evaluate 100 episodes
 //   ./ppo_cartpole --help       the flags (seed, budget, render, save/load, CSV, SVG plot)
+//   ./ppo_cartpole --preset cleanrl   CleanRL's ppo.py settings
 //
 // Every hyperparameter is a constant here; change one, `make run` again, and watch what happens.
 // Where a default comes from is said beside it; "measured" means chosen by timing seeds 1 to 5 with
@@ -44,7 +45,12 @@ struct CartPoleConfig {
     static constexpr double target_kl = 0.0;            // stop an update's epochs past this KL (0: off)
 
     // ---- initialization and normalization ------------------------------------------------------
-    static constexpr bool orthogonal_init = false;          // PyTorch's default uniform init (see below)
+    // Weights: PyTorch's default uniform init (false) or CleanRL's orthogonal one (true: ppo.hpp
+    // section 3; gain sqrt(2) in the hidden layers, the last-layer scales as the output gains, biases
+    // 0). Measured, seeds 1-10, with the actor's gain 0.01 as CleanRL's: median 17,920 steps to
+    // solve, 10 of 10 solved, the same as the uniform init's 17,920 and 10 of 10 (means 22,016 and
+    // 22,272); with both output gains 1, 19,200. A tie: the uniform init stays. (Commands: README.)
+    static constexpr bool orthogonal_init = false;
     static constexpr double actor_last_layer_scale = 1.0;   // 1: PyTorch's default init throughout
     static constexpr double critic_last_layer_scale = 1.0;  // the same for the critic's last layer
     static constexpr double initial_log_std = 0.0;          // unused: the policy is categorical
@@ -61,7 +67,34 @@ struct CartPoleConfig {
     static constexpr int log_every_episodes = 50;      // the tutorial prints every 50 episodes
 };
 
+// A preset is the defaults above and its differences: it derives from CartPoleConfig and lists
+// only what it changes.
+
+// CleanRL's ppo.py, its defaults (which are for CartPole-v1): two hidden layers of 64 tanh units,
+// orthogonal init (gains sqrt(2), 0.01 for the actor, 1 for the critic), one Adam at 2.5e-4
+// annealed to 0 (eps 1e-5), 4 environments x 128 steps, 4 epochs of 4 minibatches, gamma 0.99,
+// lambda 0.95, clip 0.2, entropy 0.01, value 0.5 with the clipped value loss, gradients clipped
+// to norm 0.5, no target KL, 500,000 steps, no early stop. Where this is not exactly CleanRL:
+//  - CleanRL runs total_timesteps // batch = 976 updates (499,712 steps); the budget here is that,
+//    since the trainer rounds up to whole rollouts (500,000 would give 977).
+//  - ppo.py uses gym's done, which is true at the 500-step time limit too: a truncated episode is
+//    treated as terminated, with no bootstrap. Here it is bootstrapped from V(final observation)
+//    (ppo.hpp section 6); there is no switch to do otherwise.
+//  - CleanRL computes in float32; everything here is double. Its evaluation samples actions; this
+//    program's takes the most likely one.
+struct CleanRLPreset : CartPoleConfig {
+    using Actor = ppo::Mlp<4, 2, ppo::Activation::Tanh, 64, 64>;
+    using Critic = ppo::Mlp<4, 1, ppo::Activation::Tanh, 64, 64>;
+    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+    static constexpr bool orthogonal_init = true;
+    static constexpr double actor_last_layer_scale = 0.01;  // the critic's gain is 1, as the defaults
+    static constexpr double learning_rate_actor = 2.5e-4, learning_rate_critic = 2.5e-4;
+    static constexpr long long total_steps = 976 * 512;
+    static constexpr bool early_stop = false;
+};
+
 int main(int argc, char** argv) {
-    const ppo::Options options = ppo::parse_options(argc, argv);
+    const ppo::Options options = ppo::parse_options(argc, argv, {"cleanrl"});
+    if (options.preset == "cleanrl") return ppo::run<CleanRLPreset>(options);
     return ppo::run<CartPoleConfig>(options);
 }
