@@ -14,14 +14,16 @@ cmake_pendulum=${3:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# What each build runs: CartPole to solved (seed 2), the Pendulum defaults briefly, and the
-# tanh preset briefly (tanh goes through the portable tanh, relu does not).
+# What each build runs: CartPole to solved (seed 2), the Pendulum defaults briefly, the tanh
+# preset briefly (tanh goes through the portable tanh, relu does not), and CartPole's cleanrl
+# preset briefly (its orthogonal initialization: Gram-Schmidt's sums and sqrt).
 runs() {  # cartpole pendulum output_dir: prints the result lines, leaves curves and agents in output_dir
   local cartpole=$1 pendulum=$2 out=$3
   "$cartpole" --seed 2 --quiet --csv "$out/1.csv" --save "$out/1.ckpt"
   "$cartpole" --seed 3 --steps 8192 --no-early-stop --eval-episodes 20 --quiet --csv "$out/2.csv" --save "$out/2.ckpt"
   "$pendulum" --seed 1 --steps 12288 --eval-episodes 20 --quiet --csv "$out/3.csv" --save "$out/3.ckpt"
   "$pendulum" --preset rltools-tanh --seed 4 --steps 8192 --eval-episodes 5 --quiet --csv "$out/4.csv" --save "$out/4.ckpt"
+  "$cartpole" --preset cleanrl --seed 5 --steps 2048 --eval-episodes 5 --quiet --csv "$out/5.csv" --save "$out/5.ckpt"
 }
 without_timings() { sed -E 's/ (train_seconds|rollout_us_per_step|update_us_per_sample)=[^ ]*//g'; }
 
@@ -38,7 +40,7 @@ check() {  # name, output directory (results, *.csv, *.ckpt)
     return
   fi
   local differs=""
-  for f in results 1.csv 2.csv 3.csv 4.csv 1.ckpt 2.ckpt 3.ckpt 4.ckpt; do
+  for f in results 1.csv 2.csv 3.csv 4.csv 5.csv 1.ckpt 2.ckpt 3.ckpt 4.ckpt 5.ckpt; do
     cmp -s "$reference/$f" "$out/$f" || differs="$differs $f"
   done
   if [ -z "$differs" ]; then
