@@ -49,7 +49,7 @@ struct CartPoleConfig {
     // section 3; gain sqrt(2) in the hidden layers, the last-layer scales as the output gains, biases
     // 0). Measured, seeds 1-10, with the actor's gain 0.01 as CleanRL's: median 17,920 steps to
     // solve, 10 of 10 solved, the same as the uniform init's 17,920 and 10 of 10 (means 22,016 and
-    // 22,272); with both output gains 1, 19,200. A tie: the uniform init stays. (Commands: README.)
+    // 22,272); with both output gains 1, 19,200. A tie: the uniform init stays. (Commands: tutorial ch. 5.)
     static constexpr bool orthogonal_init = false;
     static constexpr double actor_last_layer_scale = 1.0;   // 1: PyTorch's default init throughout
     static constexpr double critic_last_layer_scale = 1.0;  // the same for the critic's last layer

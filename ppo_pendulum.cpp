@@ -30,7 +30,7 @@ struct PendulumConfig {
     // section 3; gain sqrt(2) in the hidden layers, the last-layer scales as the output gains, biases
     // 0). Measured, seeds 1-10, with the actor's gain 0.01 as CleanRL's: median 51,200 steps to
     // solve, 9 of 10 solved, against 47,104 and 9 of 10 with the uniform init; with both output
-    // gains 1, 57,344 and 10 of 10. So the uniform init stays. (The commands: the README.)
+    // gains 1, 57,344 and 10 of 10. So the uniform init stays. (Commands: tutorial chapter 5.)
     static constexpr bool orthogonal_init = false;
     static constexpr double actor_last_layer_scale = 1.0;     // 1: PyTorch's default init
     static constexpr double critic_last_layer_scale = 1.0;    // the same for the critic's last layer
