@@ -40,6 +40,7 @@ struct TinyCartPole {
     static constexpr bool anneal_lr = true;
     static constexpr double adam_eps = 1e-5, target_kl = 0.0;
     static constexpr double adam_eps_sqrt = 0.0;
+    static constexpr bool orthogonal_init = false;
     static constexpr int obs_stats_warmup_rollouts = 0;
     static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
@@ -65,6 +66,7 @@ struct TinyPendulum {
     static constexpr bool anneal_lr = false;
     static constexpr double adam_eps = 1e-8, target_kl = 0.0;
     static constexpr double adam_eps_sqrt = 0.0;
+    static constexpr bool orthogonal_init = false;
     static constexpr int obs_stats_warmup_rollouts = 0;
     static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
     static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
