@@ -2759,7 +2759,8 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
 }
 
 // =================================================================================================
-// 16. Pictures: the training curve (CSV and an SVG plot) and the replay (an animated SVG)
+// 16. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
+//     dashboard), and the replay (an animated SVG)
 // =================================================================================================
 // The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
 // (plain text, opens in any browser): each training episode's return as a light line, the mean
