@@ -19,7 +19,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures fuzz clean
+.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands fuzz clean
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -79,6 +79,19 @@ figures: ppo_cartpole ppo_pendulum
 	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv \
 	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg \
 	  --replay tutorial/figures/pendulum_replay.svg
+	$(MAKE) seed-bands
+
+# Ten seeds of each program, the whole budget given (no early stop, which would end each run at
+# another point), drawn as the median and the interquartile band by examples/seed_band.cpp.
+BAND_SEEDS = 1 2 3 4 5 6 7 8 9 10
+examples/seed_band: examples/seed_band.cpp ppo.hpp
+	$(CXX) -std=c++17 -O1 $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/seed_band.cpp
+seed-bands: ppo_cartpole ppo_pendulum examples/seed_band
+	mkdir -p build/seeds
+	for s in $(BAND_SEEDS); do ./ppo_cartpole --seed $$s --quiet --no-early-stop --steps 100000 --csv build/seeds/cartpole_$$s.csv || exit 1; done
+	for s in $(BAND_SEEDS); do ./ppo_pendulum --seed $$s --quiet --no-early-stop --steps 200704 --csv build/seeds/pendulum_$$s.csv || exit 1; done
+	examples/seed_band "PPO on CartPole-v1, seeds 1-10" 475 tutorial/figures/cartpole_seeds.svg $(BAND_SEEDS:%=build/seeds/cartpole_%.csv)
+	examples/seed_band "PPO on Pendulum-v1, seeds 1-10" -200 tutorial/figures/pendulum_seeds.svg $(BAND_SEEDS:%=build/seeds/pendulum_%.csv)
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
@@ -94,4 +107,4 @@ fuzz:
 	done
 
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck
+	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band
