@@ -8,6 +8,8 @@
 # make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
 # make bench-acrobot  the same for ppo_acrobot
 # make figures    redraw the training curves, dashboards and replays of tutorial/figures/ (and the README's)
+# make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
+#                 `console check` block and compare the figures (exit 1 if any differs; timings aside)
 # make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
 # make clean
 CXX      ?= g++
@@ -19,7 +21,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures fuzz clean
+.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures check-numbers fuzz clean
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -80,6 +82,15 @@ figures: ppo_cartpole ppo_pendulum
 	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg \
 	  --replay tutorial/figures/pendulum_replay.svg
 
+# The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
+# its lines are compared. Every command runs from here, one at a time, in the order of the files.
+CHECK_MARKDOWN = README.md $(sort $(wildcard tutorial/*.md))
+tests/check_numbers: tests/check_numbers.cpp
+	$(CXX) -std=c++17 -O1 -Wall -Wextra -Wpedantic -o $@ tests/check_numbers.cpp
+
+check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot
+	./tests/check_numbers $(CHECK_MARKDOWN)
+
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
 # CTest replays it from then on). Each target runs FUZZ_SECONDS.
@@ -94,4 +105,4 @@ fuzz:
 	done
 
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck
+	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck tests/check_numbers

@@ -1,0 +1,336 @@
+// make check-numbers: every figure the README and the tutorial quote from a run, run again and compared.
+//
+// usage: tests/check_numbers FILE.md...   (from the project's top folder; `make check-numbers` runs it)
+//
+// A quoted run is a fenced block whose info string is `console check`:
+//
+//     ```console check
+//     $ ./ppo_cartpole --quiet
+//     result env=CartPole-v1 seed=1 env_steps=30720 updates=60 train_seconds=0.16 solved=1 ...
+//     ```
+//
+// Each `$ COMMAND` line (a trailing `\` continues it on the next line) is run with `sh -c` from the
+// project's top folder, stdin from /dev/null, stdout and stderr together; the lines under it, up to
+// the next `$ ` line or the end of the block, are its expected output. A command with no lines under
+// it is run (later commands may read what it writes) but its output is not compared. A command that
+// exits non-zero is a mismatch. Commands run in the order of the files and blocks; an identical command
+// string is run once and its output reused.
+//
+// How a quoted line is compared with the measured one:
+//  - `result ...` lines key by key: every key of the measured line but the timings must be in the
+//    quoted line with the same value, and the quoted line must have no key the measured one lacks.
+//    The timings are `train_seconds` and every key containing `_us_`: the quote may give them any
+//    value (what it measured once, for the reader), write them as `train_seconds=…`, or omit them.
+//  - every other line exactly, except that wall-clock figures are masked on both sides: the number
+//    after `steps/s`, a number followed by ` s`, ` ms` or ` us` (seconds, milliseconds,
+//    microseconds), and a number followed by ` GFLOP/s`. A `…` in a quoted line also matches any run
+//    of non-blank characters (for other figures that are not the program's to decide).
+//  - a line that is only `...` or `…` stands for any number of measured lines (an excerpt); without
+//    one the quoted lines must be the whole output, line for line.
+// A mismatch prints the markdown file and line, the command, the quoted and the measured line (and,
+// for result lines, each key that differs); all blocks are checked before the exit status (1 if any
+// mismatch) is returned. The total wall time is printed at the end.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>  // WIFEXITED, WEXITSTATUS: pclose's status (POSIX, as popen)
+
+namespace {
+
+const std::string ellipsis = "\xE2\x80\xA6";  // …, UTF-8
+
+std::string trim(const std::string& s) {
+    const std::size_t b = s.find_first_not_of(" \t");
+    if (b == std::string::npos) return "";
+    const std::size_t e = s.find_last_not_of(" \t");
+    return s.substr(b, e - b + 1);
+}
+
+bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+
+std::vector<std::string> split_lines(const std::string& text) {
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        lines.push_back(line);
+    }
+    return lines;
+}
+
+// ---- the check blocks of a markdown file ------------------------------------------------------------
+
+struct Expected {
+    int line;  // 1-based, in the markdown file
+    std::string text;
+};
+
+struct Check {
+    std::string file;
+    int line;  // of the `$ ` line
+    std::string command;
+    std::vector<Expected> expected;
+};
+
+std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& problems) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) { problems.push_back(path + ": cannot open"); return {}; }
+    std::stringstream all;
+    all << in.rdbuf();
+    const std::vector<std::string> lines = split_lines(all.str());
+    static const std::regex fence_open(R"(^( {0,3})(`{3,}|~{3,})(.*)$)");
+    std::vector<Check> checks;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+        std::smatch m;
+        if (!std::regex_match(lines[i], m, fence_open)) continue;
+        const std::string fence = m[2];
+        std::istringstream info(m[3].str());
+        std::string language, word;
+        info >> language;
+        bool check = false;
+        while (info >> word) check = check || word == "check";
+        check = check && language == "console";
+        const std::size_t indent = m[1].length();
+        const int open_line = int(i) + 1;
+        bool closed = false, in_command = false;
+        for (++i; i < lines.size(); ++i) {
+            const std::string t = trim(lines[i]);
+            if (t.size() >= fence.size() && t.find_first_not_of(fence[0]) == std::string::npos &&
+                lines[i].find_first_not_of(' ') <= 3) { closed = true; break; }
+            if (!check) continue;
+            std::string text = lines[i];
+            std::size_t k = 0;
+            while (k < indent && k < text.size() && text[k] == ' ') ++k;
+            text = text.substr(k);
+            if (in_command) {  // the continuation of a `\` line
+                Check& c = checks.back();
+                in_command = !text.empty() && text.back() == '\\';
+                c.command += in_command ? text.substr(0, text.size() - 1) + " " : text;
+            } else if (starts_with(text, "$ ")) {
+                text = text.substr(2);
+                in_command = !text.empty() && text.back() == '\\';
+                checks.push_back({path, int(i) + 1, in_command ? text.substr(0, text.size() - 1) + " " : text, {}});
+            } else if (!checks.empty() && checks.back().line > open_line) {
+                checks.back().expected.push_back({int(i) + 1, text});
+            } else if (!trim(text).empty()) {
+                problems.push_back(path + ":" + std::to_string(i + 1) + ": a `console check` block must start with a `$ ` command line");
+            }
+        }
+        if (!closed) problems.push_back(path + ":" + std::to_string(open_line) + ": the fence opened here is never closed");
+    }
+    for (Check& c : checks) c.command = trim(c.command);
+    return checks;
+}
+
+// ---- running ---------------------------------------------------------------------------------------
+
+struct Measured {
+    int status = -1;
+    std::vector<std::string> lines;
+    double seconds = 0;
+};
+
+std::string shell_quote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+Measured run(const std::string& command) {
+    Measured r;
+    const auto start = std::chrono::steady_clock::now();
+    std::FILE* pipe = popen(("sh -c " + shell_quote(command) + " 2>&1 < /dev/null").c_str(), "r");
+    if (pipe) {
+        std::string output;
+        char buffer[4096];
+        for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
+        const int raw = pclose(pipe);
+        r.status = (raw != -1 && WIFEXITED(raw)) ? WEXITSTATUS(raw) : -1;
+        r.lines = split_lines(output);
+    }
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+}
+
+// ---- comparing ---------------------------------------------------------------------------------------
+
+bool is_result(const std::string& s) { return starts_with(s, "result "); }
+
+bool is_timing_key(const std::string& key) { return key == "train_seconds" || key.find("_us_") != std::string::npos; }
+
+std::vector<std::pair<std::string, std::string>> keys_of(const std::string& line) {
+    std::vector<std::pair<std::string, std::string>> kv;
+    std::istringstream words(line.substr(7));
+    for (std::string w; words >> w;) {
+        const std::size_t eq = w.find('=');
+        kv.push_back(eq == std::string::npos ? std::make_pair(w, std::string()) : std::make_pair(w.substr(0, eq), w.substr(eq + 1)));
+    }
+    return kv;
+}
+
+// The keys of two result lines that differ, as "key: quoted A, measured B"; empty if they agree.
+std::vector<std::string> result_differences(const std::string& quoted, const std::string& measured) {
+    const auto q = keys_of(quoted), m = keys_of(measured);
+    auto find = [](const std::vector<std::pair<std::string, std::string>>& kv, const std::string& key) -> const std::string* {
+        for (const auto& p : kv) if (p.first == key) return &p.second;
+        return nullptr;
+    };
+    std::vector<std::string> out;
+    for (const auto& [key, value] : m) {
+        if (is_timing_key(key)) continue;
+        const std::string* qv = find(q, key);
+        if (!qv) out.push_back(key + ": not quoted, measured " + value);
+        else if (*qv != value) out.push_back(key + ": quoted " + *qv + ", measured " + value);
+    }
+    for (const auto& [key, value] : q)
+        if (!find(m, key)) out.push_back(key + ": quoted " + value + ", not in the measured line");
+    return out;
+}
+
+// Wall-clock figures replaced by … (on both sides of a comparison).
+std::string mask_timings(const std::string& s) {
+    static const std::regex steps_per_second(R"(steps/s +[0-9]+(\.[0-9]+)?)");
+    static const std::regex with_unit(R"([0-9]+(\.[0-9]+)? (s|ms|us|GFLOP/s)\b)");
+    std::string out = std::regex_replace(s, steps_per_second, "steps/s " + ellipsis);
+    return std::regex_replace(out, with_unit, ellipsis + " $2");
+}
+
+// `quoted` against `measured`, where … in `quoted` matches any run of non-blank characters.
+bool glob_match(const std::string& q, std::size_t qi, const std::string& m, std::size_t mi) {
+    while (qi < q.size()) {
+        if (q.compare(qi, ellipsis.size(), ellipsis) == 0) {
+            qi += ellipsis.size();
+            for (std::size_t end = mi;; ++end) {
+                if (glob_match(q, qi, m, end)) return true;
+                if (end >= m.size() || m[end] == ' ' || m[end] == '\t') return false;
+            }
+        }
+        if (mi >= m.size() || q[qi] != m[mi]) return false;
+        ++qi, ++mi;
+    }
+    return mi == m.size();
+}
+
+bool same_line(const std::string& quoted, const std::string& measured) {
+    if (is_result(quoted) && is_result(measured)) return result_differences(quoted, measured).empty();
+    if (is_result(quoted) != is_result(measured)) return false;
+    return glob_match(mask_timings(quoted), 0, mask_timings(measured), 0);
+}
+
+// The same kind of line, figures aside: the text with digits and signs removed is the same.
+bool same_shape(const std::string& quoted, const std::string& measured) {
+    if (is_result(quoted) || is_result(measured)) return is_result(quoted) && is_result(measured);
+    auto shape = [](const std::string& s) {
+        std::string out;
+        for (char c : mask_timings(s))
+            if (!(c >= '0' && c <= '9') && c != '.' && c != '-' && c != '+' && c != ' ') out += c;
+        return out;
+    };
+    return shape(quoted) == shape(measured);
+}
+
+bool is_gap(const std::string& s) { return trim(s) == "..." || trim(s) == ellipsis; }
+
+// Every mismatch of a check against its measured output, each a few lines of text. The quoted lines
+// are cut at the gaps (`...`) into runs. The first run, unless a gap precedes it, is compared with the
+// output's first lines; the last, unless a gap follows it, with its last lines; a run between two gaps
+// with the first place in the output where it matches whole (else where its first line's kind of
+// line first appears), at or after the end of the run before it.
+std::vector<std::string> compare(const Check& c, const Measured& m) {
+    std::vector<std::string> out;
+    const std::string head = "`" + c.command + "`";
+    auto report = [&](const Expected& e, const std::string& measured) {
+        std::string s = c.file + ":" + std::to_string(e.line) + ": " + head + "\n    quoted:   " + e.text + "\n    measured: " + measured;
+        if (is_result(e.text) && is_result(measured))
+            for (const std::string& d : result_differences(e.text, measured)) s += "\n      " + d;
+        out.push_back(s);
+    };
+    if (m.status != 0)
+        out.push_back(c.file + ":" + std::to_string(c.line) + ": " + head + " exited with status " + std::to_string(m.status) +
+                      (m.lines.empty() ? "" : "; its last line: " + m.lines.back()));
+    if (c.expected.empty()) return out;
+    struct Run { std::vector<Expected> lines; bool gap_before = false, gap_after = false; };
+    std::vector<Run> runs(1);
+    for (const Expected& e : c.expected) {
+        if (!is_gap(e.text)) { runs.back().lines.push_back(e); continue; }
+        runs.back().gap_after = true;
+        runs.emplace_back();
+        runs.back().gap_before = true;
+    }
+    const std::vector<std::string>& ml = m.lines;
+    auto matches_at = [&](const Run& r, std::size_t at) {
+        if (at + r.lines.size() > ml.size()) return false;
+        for (std::size_t k = 0; k < r.lines.size(); ++k)
+            if (!same_line(r.lines[k].text, ml[at + k])) return false;
+        return true;
+    };
+    std::size_t pos = 0;
+    for (const Run& r : runs) {
+        if (r.lines.empty()) continue;
+        std::size_t at = pos;
+        if (r.gap_before && !r.gap_after) {
+            at = ml.size() >= r.lines.size() ? std::max(pos, ml.size() - r.lines.size()) : pos;
+        } else if (r.gap_before) {
+            std::size_t j = pos;
+            while (j < ml.size() && !matches_at(r, j)) ++j;
+            if (j == ml.size()) {
+                j = pos;
+                while (j < ml.size() && !same_shape(r.lines[0].text, ml[j])) ++j;
+            }
+            at = j;
+        }
+        for (std::size_t k = 0; k < r.lines.size(); ++k) {
+            if (at + k >= ml.size()) report(r.lines[k], "(the output has ended)");
+            else if (!same_line(r.lines[k].text, ml[at + k])) report(r.lines[k], ml[at + k]);
+        }
+        pos = std::min(ml.size(), at + r.lines.size());
+    }
+    if (!runs.back().gap_before && pos < ml.size())
+        out.push_back(c.file + ":" + std::to_string(c.expected.back().line) + ": " + head + ": the output goes on for " +
+                      std::to_string(ml.size() - pos) + " more line(s) than quoted, the first:\n    measured: " + ml[pos]);
+    return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const auto start = std::chrono::steady_clock::now();
+    // A command such as `make run` must not think it is a sub-make of `make check-numbers`.
+    unsetenv("MAKEFLAGS");
+    unsetenv("MFLAGS");
+    unsetenv("MAKELEVEL");
+    std::vector<std::string> problems;
+    std::vector<Check> checks;
+    for (int i = 1; i < argc; ++i)
+        for (Check& c : checks_of(argv[i], problems)) checks.push_back(std::move(c));
+    std::map<std::string, Measured> cache;
+    int mismatches = 0, runs = 0;
+    for (const Check& c : checks) {
+        auto found = cache.find(c.command);
+        if (found == cache.end()) {
+            std::cout << c.file << ":" << c.line << ": $ " << c.command << std::flush;
+            found = cache.emplace(c.command, run(c.command)).first;
+            ++runs;
+            std::printf("   (%.1f s)\n", found->second.seconds);
+        }
+        for (const std::string& p : compare(c, found->second)) {
+            std::cout << "MISMATCH " << p << "\n";
+            ++mismatches;
+        }
+    }
+    for (const std::string& p : problems) std::cout << "PROBLEM " << p << "\n";
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("check-numbers: %zu quoted commands in %d file(s), %d run (the rest identical to one before), "
+                "%d mismatch(es), %zu problem(s); %.1f s wall time\n",
+                checks.size(), argc - 1, runs, mismatches, problems.size(), seconds);
+    return (mismatches || !problems.empty()) ? 1 : 0;
+}
