@@ -21,7 +21,7 @@
 //    quoted line with the same value, and the quoted line must have no key the measured one lacks.
 //    The timings are `train_seconds` and every key containing `_us_`: the quote may give them any
 //    value (what it measured once, for the reader), write them as `train_seconds=…`, or omit them.
-//  - every other line exactly, except that wall-clock figures are masked on both sides: the number
+//  - every other line exactly (trailing blanks aside), except that wall-clock figures are masked on both sides: the number
 //    after `steps/s`, a number followed by ` s`, ` ms` or ` us` (seconds, milliseconds,
 //    microseconds), and a number followed by ` GFLOP/s`. A `…` in a quoted line also matches any run
 //    of non-blank characters (for other figures that are not the program's to decide).
@@ -220,7 +220,10 @@ bool glob_match(const std::string& q, std::size_t qi, const std::string& m, std:
     return mi == m.size();
 }
 
-bool same_line(const std::string& quoted, const std::string& measured) {
+bool same_line(const std::string& quoted_line, const std::string& measured_line) {
+    // Trailing blanks aside (editors strip them from markdown).
+    const std::string quoted = quoted_line.substr(0, quoted_line.find_last_not_of(" \t") + 1);
+    const std::string measured = measured_line.substr(0, measured_line.find_last_not_of(" \t") + 1);
     if (is_result(quoted) && is_result(measured)) return result_differences(quoted, measured).empty();
     if (is_result(quoted) != is_result(measured)) return false;
     return glob_match(mask_timings(quoted), 0, mask_timings(measured), 0);
