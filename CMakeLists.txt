@@ -59,6 +59,10 @@ add_test(NAME GradCheck.EveryOpLayerNetworkPolicyAndTheLoss COMMAND gradcheck)
 
 # The checkpoint loader's fuzz target, built as a plain program that replays the corpus (make fuzz
 # builds the same file with libFuzzer).
+# make check-numbers' checker (std only), and the test that it fails on what it exists to catch.
+add_executable(check_numbers tests/check_numbers.cpp)
+add_test(NAME CheckNumbers.TheCheckerBites COMMAND sh ${CMAKE_SOURCE_DIR}/tests/check_numbers_test.sh $<TARGET_FILE:check_numbers>)
+
 add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
 target_include_directories(fuzz_checkpoint PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME Fuzz.CheckpointCorpusReplays COMMAND fuzz_checkpoint ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/checkpoint)

@@ -14,7 +14,8 @@
 // the next `$ ` line or the end of the block, are its expected output. A command with no lines under
 // it is run (later commands may read what it writes) but its output is not compared. A command that
 // exits non-zero is a mismatch. Commands run in the order of the files and blocks; an identical command
-// string is run once and its output reused.
+// string is run once and its output reused (so a command that reads a file another command writes
+// should follow that command in the same block, and name a file no other block writes).
 //
 // How a quoted line is compared with the measured one:
 //  - `result ...` lines key by key: every key of the measured line but the timings must be in the

@@ -666,12 +666,14 @@ TEST(TutorialChecker, CommandsThatDoNotExistAreCaught) {
     EXPECT_TRUE(problems({"```sh", "make run", "make test && make figures", "./ppo_cartpole --seed 3 --steps 20000 --quiet", "```"}).empty());
     EXPECT_TRUE(problems({"```console", "$ ./ppo_pendulum --preset rltools --quiet | tail -n 1", "result env=... (output)", "```"}).empty());
     EXPECT_TRUE(problems({"```sh", "./ppo_cartpole --preset cleanrl --seed 2 --quiet", "./ppo_pendulum --preset cleanrl", "```"}).empty());
+    EXPECT_TRUE(problems({"```console check", "$ ./ppo_cartpole --quiet --stats /tmp/s.csv", "result env=CartPole-v1 train_seconds=…", "```"}).empty());  // make check-numbers' blocks
     EXPECT_TRUE(problems({"Run `tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.02 -- --steps 100000` and `make bench`."}).empty());
     EXPECT_TRUE(problems({"```sh", "SEEDS=\"1 2 3\" tutorial/experiment.sh ppo_pendulum.cpp normalize_observations=false", "```"}).empty());
     // Ones that do not.
     EXPECT_EQ(problems({"```sh", "make benchmark", "```"}).size(), 1u);
     EXPECT_EQ(problems({"Then `make run-cartpole`."}).size(), 1u);
     EXPECT_EQ(problems({"```sh", "./ppo_cartpole --episodes 10", "```"}).size(), 1u);
+    EXPECT_EQ(problems({"```console check", "$ ./ppo_cartpole --episodes 10", "result ...", "```"}).size(), 1u);
     EXPECT_EQ(problems({"```sh", "./ppo_cartpole --preset rltools", "```"}).size(), 1u);  // rltools is only ppo_pendulum's
     EXPECT_EQ(problems({"```sh", "./ppo_pendulum --preset fast", "```"}).size(), 1u);
     EXPECT_EQ(problems({"```sh", "./ppo_cartpole --seed abc", "```"}).size(), 1u);       // the program's own parser refuses it

@@ -1,0 +1,57 @@
+#!/bin/sh
+# The checker of `make check-numbers` bites: tests/check_numbers on scratch markdown files whose
+# commands are cheap (printf), what must pass passes and what must fail fails, naming the file, the
+# line, the command, the quoted and the measured value. usage: tests/check_numbers_test.sh CHECKER
+set -eu
+checker=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+cd "$dir"
+fail() { echo "FAIL: $*"; cat out.txt; exit 1; }
+fence='```'
+
+# Passes: timings differ or are left out or written as …, steps/s and seconds are masked, `...` skips
+# lines, a trailing blank is ignored, an identical command runs once.
+cat > pass.md <<MD
+# Chapter
+$fence console check
+\$ printf 'episode 1  steps/s 12345\nnoise\nnoise\ntrained 512 steps in 1 updates, 0.25 s (rollout 0.01 s)\nresult env=X seed=1 env_steps=512 train_seconds=0.25 rollout_us_per_step=0.3 solved=1\n'
+episode 1  steps/s 999
+...
+trained 512 steps in 1 updates, 9.99 s (rollout 1.00 s) 
+result env=X seed=1 env_steps=512 train_seconds=… solved=1
+\$ echo run >> count.txt; wc -l < count.txt
+1
+$fence
+$fence console check
+\$ echo run >> count.txt; wc -l < count.txt
+1
+$fence
+MD
+"$checker" pass.md > out.txt 2>&1 || fail "pass.md did not pass"
+grep -q '3 quoted commands in 1 file(s), 2 run' out.txt || fail "the identical command did not run once"
+grep -q 'wall time' out.txt || fail "no wall time"
+
+# Fails: a quoted figure that differs, in a result line and in another line; more output than quoted;
+# a command that exits non-zero. All are reported, and the exit status is 1.
+cat > fail.md <<MD
+# Chapter
+$fence console check
+\$ printf 'update 5: evaluation over 20 episodes, mean return 118.5\nresult env=X seed=1 env_steps=512 train_seconds=0.25 solved=1\n'
+update 5: evaluation over 20 episodes, mean return 118.6
+result env=X seed=1 env_steps=513 train_seconds=0.25 solved=1
+\$ printf 'a\nb\n'
+a
+\$ false
+$fence
+MD
+if "$checker" fail.md > out.txt 2>&1; then fail "fail.md passed"; fi
+grep -q "fail.md:4: \`printf" out.txt || fail "the line of the first mismatch is not named"
+grep -q 'quoted:   update 5: evaluation over 20 episodes, mean return 118.6' out.txt || fail "no quoted line"
+grep -q 'measured: update 5: evaluation over 20 episodes, mean return 118.5' out.txt || fail "no measured line"
+grep -q 'fail.md:5: ' out.txt || fail "the result line's mismatch is not named"
+grep -q 'env_steps: quoted 513, measured 512' out.txt || fail "the key that differs is not named"
+grep -q 'goes on for 1 more line' out.txt || fail "the extra output line is not reported"
+grep -q '`false` exited with status 1' out.txt || fail "the failing command is not reported"
+grep -q '4 mismatch(es)' out.txt || fail "not 4 mismatches"
+echo "check_numbers bites: ok"
