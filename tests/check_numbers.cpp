@@ -318,6 +318,7 @@ int main(int argc, char** argv) {
         for (Check& c : checks_of(argv[i], problems)) checks.push_back(std::move(c));
     std::map<std::string, Measured> cache;
     int mismatches = 0, runs = 0;
+    std::vector<std::string> failed;  // each mismatch's first line, listed again at the end
     for (const Check& c : checks) {
         auto found = cache.find(c.command);
         if (found == cache.end()) {
@@ -328,10 +329,15 @@ int main(int argc, char** argv) {
         }
         for (const std::string& p : compare(c, found->second)) {
             std::cout << "MISMATCH " << p << "\n";
+            failed.push_back(p.substr(0, p.find('\n')));
             ++mismatches;
         }
     }
     for (const std::string& p : problems) std::cout << "PROBLEM " << p << "\n";
+    if (!failed.empty()) {
+        std::cout << "\nThe mismatches, again:\n";
+        for (const std::string& f : failed) std::cout << "  " << f << "\n";
+    }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("check-numbers: %zu quoted commands in %d file(s), %d run (the rest identical to one before), "
                 "%d mismatch(es), %zu problem(s); %.1f s wall time\n",
