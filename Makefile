@@ -21,7 +21,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands check-numbers fuzz clean
+.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands check-numbers fuzz clean
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -82,6 +82,7 @@ figures: ppo_cartpole ppo_pendulum
 	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg \
 	  --replay tutorial/figures/pendulum_replay.svg
 	$(MAKE) seed-bands
+	$(MAKE) tuning-bands
 
 # Ten seeds of each program, the whole budget given (no early stop, which would end each run at
 # another point), drawn as the median and the interquartile band by examples/seed_band.cpp.
@@ -94,6 +95,33 @@ seed-bands: ppo_cartpole ppo_pendulum examples/seed_band
 	for s in $(BAND_SEEDS); do ./ppo_pendulum --seed $$s --quiet --no-early-stop --steps 200704 --csv build/seeds/pendulum_$$s.csv || exit 1; done
 	examples/seed_band "PPO on CartPole-v1, seeds 1-10" 475 tutorial/figures/cartpole_seeds.svg $(BAND_SEEDS:%=build/seeds/cartpole_%.csv)
 	examples/seed_band "PPO on Pendulum-v1, seeds 1-10" -200 tutorial/figures/pendulum_seeds.svg $(BAND_SEEDS:%=build/seeds/pendulum_%.csv)
+
+# Chapter 5's tuning figures: 10 seeds of each setting, side by side, the same fixed budgets as
+# seed-bands (a setting's early stop would end each run at another point). Each group's median and
+# band at a quarter, half and all of the steps are printed (chapter 5 quotes them).
+TUNING_CARTPOLE = --no-early-stop --steps 100000
+TUNING_PENDULUM = --no-early-stop --steps 200704
+define tuning_runs
+	rm -rf build/tuning/$(1) && mkdir -p build/tuning/$(1) && \
+	  CSV_DIR=build/tuning/$(1) SEEDS="$(BAND_SEEDS)" tutorial/experiment.sh $(2) $(3) -- $(4) > build/tuning/$(1).txt
+endef
+tuning-bands: examples/seed_band
+	$(call tuning_runs,cp_lr1e-4,ppo_cartpole.cpp,learning_rate_actor=1e-4 learning_rate_critic=1e-4,$(TUNING_CARTPOLE))
+	$(call tuning_runs,cp_default,ppo_cartpole.cpp,,$(TUNING_CARTPOLE))
+	$(call tuning_runs,cp_lr1e-2,ppo_cartpole.cpp,learning_rate_actor=1e-2 learning_rate_critic=1e-2,$(TUNING_CARTPOLE))
+	$(call tuning_runs,cp_clip0.02,ppo_cartpole.cpp,clip_range=0.02,$(TUNING_CARTPOLE))
+	$(call tuning_runs,pd_default,ppo_pendulum.cpp,,$(TUNING_PENDULUM))
+	$(call tuning_runs,pd_critic1e-3,ppo_pendulum.cpp,learning_rate_critic=1e-3,$(TUNING_PENDULUM))
+	examples/seed_band "CartPole-v1: the learning rate (actor and critic), seeds 1-10" 475 tutorial/figures/tuning_cartpole_lr.svg \
+	  --group "1e-4" $(BAND_SEEDS:%=build/tuning/cp_lr1e-4/seed_%.csv) \
+	  --group "1e-3 (default)" $(BAND_SEEDS:%=build/tuning/cp_default/seed_%.csv) \
+	  --group "1e-2" $(BAND_SEEDS:%=build/tuning/cp_lr1e-2/seed_%.csv)
+	examples/seed_band "CartPole-v1: the clip range, seeds 1-10" 475 tutorial/figures/tuning_cartpole_clip.svg \
+	  --group "clip_range 0.02" $(BAND_SEEDS:%=build/tuning/cp_clip0.02/seed_%.csv) \
+	  --group "clip_range 0.2 (default)" $(BAND_SEEDS:%=build/tuning/cp_default/seed_%.csv)
+	examples/seed_band "Pendulum-v1: the critic's learning rate, seeds 1-10" -200 tutorial/figures/tuning_pendulum_critic_lr.svg \
+	  --group "learning_rate_critic 1e-3" $(BAND_SEEDS:%=build/tuning/pd_critic1e-3/seed_%.csv) \
+	  --group "3e-3 (default)" $(BAND_SEEDS:%=build/tuning/pd_default/seed_%.csv)
 
 # The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
 # its lines are compared. Every command runs from here, one at a time, in the order of the files.

@@ -2541,6 +2541,13 @@ struct LoadResult {
 constexpr char checkpoint_magic[8] = {'P', 'P', 'O', 'C', 'K', 'P', 'T', '\0'};
 constexpr std::uint32_t checkpoint_version = 2;  // 2: weights stored W[in][out]
 
+// The layout, in bytes: magic (8), version (4), shape count (4), the shape (4 each), then in
+// doubles the parameters, the observations' mean and variance and their count, then the checksum (8).
+// save_agent writes exactly this many bytes; load_agent reads no more and expects no fewer.
+inline std::size_t checkpoint_bytes(std::size_t shape_count, std::size_t num_params, std::size_t obs_dim) {
+    return 8 + 4 + 4 + 4 * shape_count + 8 * (num_params + 2 * obs_dim + 1) + 8;
+}
+
 inline std::uint64_t fnv1a(const unsigned char* data, std::size_t n) {
     std::uint64_t h = 1469598103934665603ULL;
     for (std::size_t i = 0; i < n; ++i) h = (h ^ data[i]) * 1099511628211ULL;
@@ -2659,6 +2666,7 @@ std::string save_agent(const Agent<Config>& agent, const std::string& path) {
     using Model = typename Agent<Config>::Model;
     const std::vector<std::uint32_t> shape = checkpoint_shape<Config>();
     std::vector<unsigned char> bytes;
+    bytes.reserve(checkpoint_bytes(shape.size(), Model::num_params, Model::obs_dim));
     append_bytes(bytes, checkpoint_magic, 8);
     append_bytes(bytes, &checkpoint_version, 1);
     const std::uint32_t count = std::uint32_t(shape.size());
@@ -2691,7 +2699,7 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     // Never more than this build's own checkpoint is read: a larger file is refused from its first
     // bytes (other sizes, or bytes too many), without holding all of it.
     const std::vector<std::uint32_t> mine = checkpoint_shape<Config>();
-    const std::size_t own_size = 8 + 4 + 4 + 4 * mine.size() + 8 * std::size_t(Model::num_params + 2 * Model::obs_dim + 1) + 8;
+    const std::size_t own_size = checkpoint_bytes(mine.size(), Model::num_params, Model::obs_dim);
     std::FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(LoadStatus::Missing, std::string("cannot open the checkpoint (missing or unreadable): ") + std::strerror(errno));
     // One byte more than we would accept, to see a file that is too long (or grew since its size).
@@ -2729,7 +2737,7 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
                                                std::to_string(own_size) + ")");
     const std::size_t num_params = count > 3 ? shape[3] : 0;
     const std::size_t obs_dim = count > 1 ? shape[1] : 0;
-    const std::size_t expected = at + 8 * (num_params + 2 * obs_dim + 1) + 8;
+    const std::size_t expected = checkpoint_bytes(count, num_params, obs_dim);
     if (bytes.size() < expected) return fail(LoadStatus::Truncated, "truncated: " + std::to_string(bytes.size()) + " bytes of " + std::to_string(expected));
     if (bytes.size() > expected) return fail(LoadStatus::Corrupted, "corrupted: " + std::to_string(bytes.size() - expected) + " bytes too many");
     std::uint64_t stored = 0;

@@ -4,6 +4,8 @@
 # the layer sizes: a multiply and an add per weight), and the median time and steps to solve.
 # usage: tests/bench.sh PROGRAM SEED... [-- EXTRA FLAGS]
 # Wall times on a shared machine are noisy: read the medians, and run it more than once.
+# With CSV_DIR=DIR in the environment, each seed's run also writes its training curve to
+# DIR/seed_SEED.csv (`--csv`), for examples/seed_band.
 set -eu
 program=$1; shift
 seeds=(); extra=()
@@ -13,7 +15,8 @@ while [ $# -gt 0 ]; do
 done
 lines=()
 for seed in "${seeds[@]}"; do
-  line=$("$program" --seed "$seed" --quiet ${extra[@]+"${extra[@]}"} | tail -n 1)
+  csv=(); [ -n "${CSV_DIR:-}" ] && csv=(--csv "$CSV_DIR/seed_$seed.csv")
+  line=$("$program" --seed "$seed" --quiet ${csv[@]+"${csv[@]}"} ${extra[@]+"${extra[@]}"} | tail -n 1)
   echo "$line"
   lines+=("$line")
 done

@@ -6,6 +6,7 @@
 #   tutorial/experiment.sh ppo_cartpole.cpp update_epochs=10 num_minibatches=8 -- --no-early-stop
 #   SEEDS="1 2 3" tutorial/experiment.sh ppo_pendulum.cpp normalize_observations=false
 #   VERBOSE=1 tutorial/experiment.sh ppo_cartpole.cpp     (also every seed's result line)
+#   CSV_DIR=/tmp/runs tutorial/experiment.sh ppo_cartpole.cpp   (also every seed's curve, seed_N.csv)
 #
 # Each NAME=VALUE replaces the value of `static constexpr ... NAME = ...;` in the program's first
 # configuration struct (the defaults). Flags after -- go to every run. Nothing in the project
