@@ -95,6 +95,20 @@ seed-bands: ppo_cartpole ppo_pendulum examples/seed_band
 	examples/seed_band "PPO on CartPole-v1, seeds 1-10" 475 tutorial/figures/cartpole_seeds.svg $(BAND_SEEDS:%=build/seeds/cartpole_%.csv)
 	examples/seed_band "PPO on Pendulum-v1, seeds 1-10" -200 tutorial/figures/pendulum_seeds.svg $(BAND_SEEDS:%=build/seeds/pendulum_%.csv)
 
+# Chapter 10's dashboards of runs that go wrong, one run each (tutorial/10-when-it-does-not-learn.md
+# runs the same commands into /tmp and compares the figures with these). Five of the six build a
+# changed copy first, so this takes a few minutes: `make figures` does not run it.
+.PHONY: figures-diagnose
+TRUNCATION_AS_FAILURE = 's/= step.terminated;/= step.terminated || step.truncated;/'
+NO_WARMUP_ASSERT = 's/Config::obs_stats_warmup_rollouts == 0 || Config::normalize_observations,/true,/'
+figures-diagnose: ppo_cartpole
+	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp learning_rate_actor=1e-1 -- --steps 204800 --dashboard tutorial/figures/diag_lr.svg
+	SEEDS=1 tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.01 -- --dashboard tutorial/figures/diag_clip.svg
+	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp initial_log_std=-2.5 -- --steps 102400 --dashboard tutorial/figures/diag_entropy.svg
+	./ppo_cartpole --quiet --no-early-stop --dashboard tutorial/figures/diag_critic.svg
+	SEEDS=1 tutorial/patched-experiment.sh $(NO_WARMUP_ASSERT) ppo_pendulum.cpp normalize_rewards=false normalize_observations=false -- --steps 102400 --dashboard tutorial/figures/diag_no_norm.svg
+	SEEDS=1 tutorial/patched-experiment.sh $(TRUNCATION_AS_FAILURE) ppo_cartpole.cpp -- --no-early-stop --dashboard tutorial/figures/diag_truncation.svg
+
 # The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
 # its lines are compared. Every command runs from here, one at a time, in the order of the files.
 CHECK_MARKDOWN = README.md $(sort $(wildcard tutorial/*.md))
