@@ -83,6 +83,7 @@ figures: ppo_cartpole ppo_pendulum
 	  --replay tutorial/figures/pendulum_replay.svg
 	$(MAKE) seed-bands
 	$(MAKE) tuning-bands
+	$(MAKE) figures-diagnose
 
 # Ten seeds of each program, the whole budget given (no early stop, which would end each run at
 # another point), drawn as the median and the interquartile band by examples/seed_band.cpp.
@@ -122,6 +123,19 @@ tuning-bands: examples/seed_band
 	examples/seed_band "Pendulum-v1: the critic's learning rate, seeds 1-10" -200 tutorial/figures/tuning_pendulum_critic_lr.svg \
 	  --group "learning_rate_critic 1e-3" $(BAND_SEEDS:%=build/tuning/pd_critic1e-3/seed_%.csv) \
 	  --group "3e-3 (default)" $(BAND_SEEDS:%=build/tuning/pd_default/seed_%.csv)
+
+# Chapter 10's dashboards of runs that go wrong, one run each (tutorial/10-when-it-does-not-learn.md
+# runs the same commands into /tmp and compares the figures with these). Five of the six build a
+# changed copy first, so this takes a few minutes.
+.PHONY: figures-diagnose
+TRUNCATION_AS_FAILURE = 's/= step.terminated;/= step.terminated || step.truncated;/'
+figures-diagnose: ppo_cartpole
+	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp learning_rate_actor=1e-1 -- --steps 204800 --dashboard tutorial/figures/diag_lr.svg
+	SEEDS=1 tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.01 -- --dashboard tutorial/figures/diag_clip.svg
+	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp initial_log_std=-2.5 -- --steps 102400 --dashboard tutorial/figures/diag_entropy.svg
+	./ppo_cartpole --quiet --no-early-stop --dashboard tutorial/figures/diag_critic.svg
+	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp normalize_rewards=false normalize_observations=false -- --steps 102400 --dashboard tutorial/figures/diag_no_norm.svg
+	SEEDS=1 tutorial/patched-experiment.sh $(TRUNCATION_AS_FAILURE) ppo_cartpole.cpp -- --no-early-stop --dashboard tutorial/figures/diag_truncation.svg
 
 # The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
 # its lines are compared. Every command runs from here, one at a time, in the order of the files.
