@@ -57,6 +57,11 @@ add_executable(gradcheck examples/gradcheck.cpp)
 target_include_directories(gradcheck PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME GradCheck.EveryOpLayerNetworkPolicyAndTheLoss COMMAND gradcheck)
 
+# The seed bands of `make figures` (examples/seed_band): what it prints is what it computes.
+add_executable(seed_band examples/seed_band.cpp)
+target_include_directories(seed_band PRIVATE ${CMAKE_SOURCE_DIR})
+add_test(NAME SeedBand.MedianAndQuartilesOfEachGroup COMMAND sh ${CMAKE_SOURCE_DIR}/tests/seed_band_test.sh $<TARGET_FILE:seed_band>)
+
 # The checkpoint loader's fuzz target, built as a plain program that replays the corpus (make fuzz
 # builds the same file with libFuzzer).
 # make check-numbers' checker (std only), and the test that it fails on what it exists to catch.

@@ -1,0 +1,33 @@
+#!/bin/sh
+# examples/seed_band computes what it prints: runs whose every episode has the same return, so that
+# a run's "mean of its last 20 episodes" is known, and the median and quartiles over runs are
+# numpy's (linear between order statistics). usage: tests/seed_band_test.sh SEED_BAND
+set -eu
+band=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+cd "$dir"
+fail() { echo "FAIL: $*"; cat out.txt; exit 1; }
+# run K: 40 episodes of 25 steps each (up to step 1000), every one with return K (or 100 + K for the b runs).
+for k in 1 2 3 4; do
+  awk -v k="$k" 'BEGIN { print "env_steps,episode,return"; for (e = 1; e <= 40; e++) printf "%d,%d,%d\n", 25 * e, e, k * 10 }' > a$k.csv
+  awk -v k="$k" 'BEGIN { print "env_steps,episode,return"; for (e = 1; e <= 40; e++) printf "%d,%d,%d\n", 25 * e, e, 100 + k }' > b$k.csv
+done
+# One group: values 10, 20, 30, 40 -> quartiles 17.5, 25, 32.5 at every point.
+"$band" "T" 30 one.svg a1.csv a2.csv a3.csv a4.csv > out.txt
+grep -qx '4 seeds:  at 250 steps median 25.0 (17.5 to 32.5)  at 500 steps median 25.0 (17.5 to 32.5)  at 1000 steps median 25.0 (17.5 to 32.5)' out.txt \
+  || fail "one group's median and quartiles"
+grep -q '<polyline' one.svg || fail "no curve drawn"
+# Two groups, labelled, each summarized on its own line and drawn in the legend.
+"$band" "T" 30 two.svg --group "low <a>" a1.csv a2.csv a3.csv a4.csv --group high b1.csv b2.csv b3.csv > out.txt
+grep -qx 'low <a>, 4 seeds:  at 250 steps median 25.0 (17.5 to 32.5)  at 500 steps median 25.0 (17.5 to 32.5)  at 1000 steps median 25.0 (17.5 to 32.5)' out.txt \
+  || fail "first group"
+grep -qx 'high, 3 seeds:  at 250 steps median 102.0 (101.5 to 102.5)  at 500 steps median 102.0 (101.5 to 102.5)  at 1000 steps median 102.0 (101.5 to 102.5)' out.txt \
+  || fail "second group"
+[ "$(grep -c '<polyline' two.svg)" = 2 ] || fail "two curves"
+grep -q 'low &lt;a&gt;' two.svg || fail "the label, escaped, in the legend"
+# Bad input: exit 2 and a message, nothing written.
+if "$band" "T" thirty bad.svg a1.csv > out.txt 2>&1; then fail "a threshold that is no number was accepted"; fi
+if "$band" "T" 30 bad.svg --group empty > out.txt 2>&1; then fail "a group without runs was accepted"; fi
+[ ! -e bad.svg ] || fail "a refused command wrote its figure"
+echo "seed_band: all checks passed"
