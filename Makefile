@@ -140,7 +140,7 @@ figures-diagnose: ppo_cartpole
 # The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
 # its lines are compared. Every command runs from here, one at a time, in the order of the files.
 CHECK_MARKDOWN = README.md $(sort $(wildcard tutorial/*.md))
-tests/check_numbers: tests/check_numbers.cpp
+tests/check_numbers: tests/check_numbers.cpp tests/markdown.hpp
 	$(CXX) -std=c++17 -O1 -Wall -Wextra -Wpedantic -o $@ tests/check_numbers.cpp
 
 check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot

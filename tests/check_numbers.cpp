@@ -43,30 +43,17 @@
 #include <string>
 #include <vector>
 
+#include "markdown.hpp"
+
 #include <sys/wait.h>  // WIFEXITED, WEXITSTATUS: pclose's status (POSIX, as popen)
 
 namespace {
 
 const std::string ellipsis = "\xE2\x80\xA6";  // …, UTF-8
 
-std::string trim(const std::string& s) {
-    const std::size_t b = s.find_first_not_of(" \t");
-    if (b == std::string::npos) return "";
-    const std::size_t e = s.find_last_not_of(" \t");
-    return s.substr(b, e - b + 1);
-}
-
-bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
-
-std::vector<std::string> split_lines(const std::string& text) {
-    std::vector<std::string> lines;
-    std::istringstream in(text);
-    for (std::string line; std::getline(in, line);) {
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        lines.push_back(line);
-    }
-    return lines;
-}
+using markdown::split_lines;
+using markdown::starts_with;
+using markdown::trim;
 
 // ---- the check blocks of a markdown file ------------------------------------------------------------
 
@@ -88,30 +75,21 @@ std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& 
     std::stringstream all;
     all << in.rdbuf();
     const std::vector<std::string> lines = split_lines(all.str());
-    static const std::regex fence_open(R"(^( {0,3})(`{3,}|~{3,})(.*)$)");
     std::vector<Check> checks;
     for (std::size_t i = 0; i < lines.size(); ++i) {
-        std::smatch m;
-        if (!std::regex_match(lines[i], m, fence_open)) continue;
-        const std::string fence = m[2];
-        std::istringstream info(m[3].str());
+        markdown::Fence fence;
+        if (!markdown::read_fence(lines, i, fence)) continue;
+        if (!fence.closed) problems.push_back(path + ":" + std::to_string(fence.line) + ": the fence opened here is never closed");
+        std::istringstream info(fence.info);
         std::string language, word;
         info >> language;
         bool check = false;
         while (info >> word) check = check || word == "check";
-        check = check && language == "console";
-        const std::size_t indent = m[1].length();
-        const int open_line = int(i) + 1;
-        bool closed = false, in_command = false;
-        for (++i; i < lines.size(); ++i) {
-            const std::string t = trim(lines[i]);
-            if (t.size() >= fence.size() && t.find_first_not_of(fence[0]) == std::string::npos &&
-                lines[i].find_first_not_of(' ') <= 3) { closed = true; break; }
-            if (!check) continue;
-            std::string text = lines[i];
-            std::size_t k = 0;
-            while (k < indent && k < text.size() && text[k] == ' ') ++k;
-            text = text.substr(k);
+        if (!check || language != "console") continue;
+        bool in_command = false;
+        for (std::size_t k = 0; k < fence.content.size(); ++k) {
+            std::string text = fence.content[k];
+            const int line = fence.content_lines[k];
             if (in_command) {  // the continuation of a `\` line
                 Check& c = checks.back();
                 in_command = !text.empty() && text.back() == '\\';
@@ -119,14 +97,13 @@ std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& 
             } else if (starts_with(text, "$ ")) {
                 text = text.substr(2);
                 in_command = !text.empty() && text.back() == '\\';
-                checks.push_back({path, int(i) + 1, in_command ? text.substr(0, text.size() - 1) + " " : text, {}});
-            } else if (!checks.empty() && checks.back().line > open_line) {
-                checks.back().expected.push_back({int(i) + 1, text});
+                checks.push_back({path, line, in_command ? text.substr(0, text.size() - 1) + " " : text, {}});
+            } else if (!checks.empty() && checks.back().line > fence.line) {
+                checks.back().expected.push_back({line, text});
             } else if (!trim(text).empty()) {
-                problems.push_back(path + ":" + std::to_string(i + 1) + ": a `console check` block must start with a `$ ` command line");
+                problems.push_back(path + ":" + std::to_string(line) + ": a `console check` block must start with a `$ ` command line");
             }
         }
-        if (!closed) problems.push_back(path + ":" + std::to_string(open_line) + ": the fence opened here is never closed");
     }
     for (Check& c : checks) c.command = trim(c.command);
     return checks;

@@ -34,6 +34,8 @@
 #include <string>
 #include <vector>
 
+#include "markdown.hpp"
+
 #include <sys/wait.h>  // WIFEXITED, WEXITSTATUS: pclose's status (POSIX, as popen)
 
 namespace {
@@ -45,22 +47,13 @@ namespace fs = std::filesystem;
 std::vector<std::string> read_lines(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("cannot open " + path.string());
-    std::vector<std::string> lines;
-    for (std::string line; std::getline(in, line);) {
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        lines.push_back(line);
-    }
-    return lines;
+    std::stringstream all;
+    all << in.rdbuf();
+    return markdown::split_lines(all.str());
 }
 
-std::string trim(const std::string& s) {
-    const std::size_t b = s.find_first_not_of(" \t");
-    if (b == std::string::npos) return "";
-    const std::size_t e = s.find_last_not_of(" \t");
-    return s.substr(b, e - b + 1);
-}
-
-bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+using markdown::starts_with;
+using markdown::trim;
 
 // ---- markdown: fenced blocks and inline code spans ---------------------------------------------------
 
@@ -87,34 +80,22 @@ struct Markdown {
 Markdown parse_markdown(const std::vector<std::string>& lines) {
     Markdown md;
     std::string chapter, section;
-    static const std::regex fence_open(R"(^( {0,3})(`{3,}|~{3,})(.*)$)");
     for (std::size_t i = 0; i < lines.size(); ++i) {
         const std::string& line = lines[i];
-        std::smatch m;
-        if (std::regex_match(line, m, fence_open) && !(m[2].str()[0] == '`' && m[3].str().find('`') != std::string::npos)) {
+        markdown::Fence fence;
+        if (markdown::read_fence(lines, i, fence)) {
             Block b;
-            b.line = int(i) + 1;
+            b.line = fence.line;
             b.chapter = chapter;
             b.section = section;
-            const std::size_t indent = m[1].length();
-            const std::string fence = m[2];
-            std::istringstream info(m[3].str());
+            std::istringstream info(fence.info);
             std::string word;
             if (info >> word) b.language = word;
             while (info >> word)
                 if (starts_with(word, "file=")) b.file = word.substr(5);
             if (starts_with(b.language, "file=")) { b.file = b.language.substr(5); b.language.clear(); }
-            bool closed = false;
-            for (++i; i < lines.size(); ++i) {
-                const std::string t = trim(lines[i]);
-                if (t.size() >= fence.size() && t.find_first_not_of(fence[0]) == std::string::npos &&
-                    lines[i].find_first_not_of(' ') <= 3) { closed = true; break; }
-                std::string content = lines[i];
-                std::size_t k = 0;
-                while (k < indent && k < content.size() && content[k] == ' ') ++k;  // CommonMark: strip the fence's indentation
-                b.content.push_back(content.substr(k));
-            }
-            if (!closed) md.problems.push_back("line " + std::to_string(b.line) + ": the fence opened here is never closed");
+            b.content = std::move(fence.content);
+            if (!fence.closed) md.problems.push_back("line " + std::to_string(b.line) + ": the fence opened here is never closed");
             md.blocks.push_back(std::move(b));
             continue;
         }
