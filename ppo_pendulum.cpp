@@ -109,6 +109,7 @@ struct RLtoolsPreset : PendulumConfig {
     static constexpr double learning_rate_critic = 1e-3;     // one rate for both
     static constexpr double adam_eps_sqrt = 1e-8;            // RLtools' floor under Adam's sqrt
     static constexpr int obs_stats_warmup_rollouts = 1;      // statistics of one rollout, then frozen
+    static constexpr bool normalize_observations = true;     // RLtools normalizes; the warm-up needs it
     static constexpr bool normalize_rewards = false;
     static constexpr double obs_clip = 1e9, reward_clip = 1e9;  // RLtools does not clip
     static constexpr bool early_stop = false;
