@@ -66,6 +66,8 @@ add_test(NAME SeedBand.MedianAndQuartilesOfEachGroup COMMAND sh ${CMAKE_SOURCE_D
 # builds the same file with libFuzzer).
 # make check-numbers' checker (std only), and the test that it fails on what it exists to catch.
 add_executable(check_numbers tests/check_numbers.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(check_numbers PRIVATE Threads::Threads)
 add_test(NAME CheckNumbers.TheCheckerBites COMMAND sh ${CMAKE_SOURCE_DIR}/tests/check_numbers_test.sh $<TARGET_FILE:check_numbers>)
 
 add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)

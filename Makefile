@@ -138,13 +138,15 @@ figures-diagnose: ppo_cartpole
 	SEEDS=1 tutorial/patched-experiment.sh $(TRUNCATION_AS_FAILURE) ppo_cartpole.cpp -- --no-early-stop --dashboard tutorial/figures/diag_truncation.svg
 
 # The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
-# its lines are compared. Every command runs from here, one at a time, in the order of the files.
+# its lines are compared. Every command runs from here; CHECK_JOBS blocks at a time, each block's
+# commands in order.
 CHECK_MARKDOWN = README.md $(sort $(wildcard tutorial/*.md))
+CHECK_JOBS ?= 2
 tests/check_numbers: tests/check_numbers.cpp tests/markdown.hpp
-	$(CXX) -std=c++17 -O1 -Wall -Wextra -Wpedantic -o $@ tests/check_numbers.cpp
+	$(CXX) -std=c++17 -O1 -Wall -Wextra -Wpedantic -pthread -o $@ tests/check_numbers.cpp
 
 check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot
-	./tests/check_numbers $(CHECK_MARKDOWN)
+	./tests/check_numbers -j $(CHECK_JOBS) $(CHECK_MARKDOWN)
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where

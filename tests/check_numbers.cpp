@@ -1,6 +1,7 @@
 // make check-numbers: every figure the README and the tutorial quote from a run, run again and compared.
 //
-// usage: tests/check_numbers FILE.md...   (from the project's top folder; `make check-numbers` runs it)
+// usage: tests/check_numbers [-j JOBS] FILE.md...   (from the project's top folder; `make check-numbers`
+//        runs it with -j 2: two blocks at a time)
 //
 // A quoted run is a fenced block whose info string is `console check`:
 //
@@ -13,9 +14,10 @@
 // project's top folder, stdin from /dev/null, stdout and stderr together; the lines under it, up to
 // the next `$ ` line or the end of the block, are its expected output. A command with no lines under
 // it is run (later commands may read what it writes) but its output is not compared. A command that
-// exits non-zero is a mismatch. Commands run in the order of the files and blocks; an identical command
-// string is run once and its output reused (so a command that reads a file another command writes
-// should follow that command in the same block, and name a file no other block writes).
+// exits non-zero is a mismatch. A block's commands run in their order; blocks run in the order of the
+// files, JOBS at a time (so a command that reads a file another command writes must follow that
+// command in the same block, and name a file no other block writes). An identical command string is
+// run once and its output reused.
 //
 // How a quoted line is compared with the measured one:
 //  - `result ...` lines key by key: every key of the measured line but the timings must be in the
@@ -33,14 +35,17 @@
 // mismatch) is returned. The total wall time is printed at the end.
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "markdown.hpp"
@@ -67,6 +72,7 @@ struct Check {
     int line;  // of the `$ ` line
     std::string command;
     std::vector<Expected> expected;
+    int block = 0;  // the line of its block's opening fence: a block's commands run in order
 };
 
 std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& problems) {
@@ -97,7 +103,7 @@ std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& 
             } else if (starts_with(text, "$ ")) {
                 text = text.substr(2);
                 in_command = !text.empty() && text.back() == '\\';
-                checks.push_back({path, line, in_command ? text.substr(0, text.size() - 1) + " " : text, {}});
+                checks.push_back({path, line, in_command ? text.substr(0, text.size() - 1) + " " : text, {}, fence.line});
             } else if (!checks.empty() && checks.back().line > fence.line) {
                 checks.back().expected.push_back({line, text});
             } else if (!trim(text).empty()) {
@@ -289,27 +295,72 @@ int main(int argc, char** argv) {
     unsetenv("MAKEFLAGS");
     unsetenv("MFLAGS");
     unsetenv("MAKELEVEL");
+    int jobs = 1, first_file = 1;
+    if (argc > 2 && std::string(argv[1]) == "-j") {
+        jobs = std::atoi(argv[2]);
+        first_file = 3;
+        if (jobs < 1 || jobs > 64) { std::fprintf(stderr, "check_numbers: -j needs a number of jobs from 1 to 64, not '%s'\n", argv[2]); return 2; }
+    }
     std::vector<std::string> problems;
     std::vector<Check> checks;
-    for (int i = 1; i < argc; ++i)
+    for (int i = first_file; i < argc; ++i)
         for (Check& c : checks_of(argv[i], problems)) checks.push_back(std::move(c));
-    std::map<std::string, Measured> cache;
-    int mismatches = 0, runs = 0;
-    std::vector<std::string> failed;  // each mismatch's first line, listed again at the end
-    for (const Check& c : checks) {
-        auto found = cache.find(c.command);
-        if (found == cache.end()) {
-            std::cout << c.file << ":" << c.line << ": $ " << c.command << std::flush;
-            found = cache.emplace(c.command, run(c.command)).first;
-            ++runs;
-            std::printf("   (%.1f s)\n", found->second.seconds);
+    // The blocks are independent (a command may read only what an earlier command of its own block
+    // wrote), so `-j N` runs N blocks at a time; within a block the commands run in order. An
+    // identical command string runs once: a block that needs one already running waits for it.
+    std::vector<std::vector<std::size_t>> blocks;  // indices into checks
+    for (std::size_t k = 0; k < checks.size(); ++k) {
+        if (k == 0 || checks[k].file != checks[k - 1].file || checks[k].block != checks[k - 1].block) blocks.emplace_back();
+        blocks.back().push_back(k);
+    }
+    struct Entry { bool done = false; Measured measured; };
+    std::map<std::string, Entry> cache;
+    std::mutex mutex;
+    std::condition_variable finished;
+    std::size_t next_block = 0;
+    int runs = 0;
+    auto measure = [&](const Check& c) -> const Measured& {
+        std::unique_lock<std::mutex> lock(mutex);
+        auto [it, is_new] = cache.try_emplace(c.command);
+        if (!is_new) {
+            finished.wait(lock, [&] { return it->second.done; });
+            return it->second.measured;
         }
-        for (const std::string& p : compare(c, found->second)) {
+        ++runs;
+        lock.unlock();
+        Measured m = run(c.command);
+        lock.lock();
+        std::printf("%s:%d: $ %s   (%.1f s)\n", c.file.c_str(), c.line, c.command.c_str(), m.seconds);
+        std::fflush(stdout);
+        it->second.measured = std::move(m);
+        it->second.done = true;
+        finished.notify_all();
+        return it->second.measured;
+    };
+    std::vector<std::vector<std::string>> mismatches_of(checks.size());
+    auto worker = [&] {
+        for (;;) {
+            std::size_t b;
+            {
+                std::lock_guard<std::mutex> lock(mutex);
+                if (next_block == blocks.size()) return;
+                b = next_block++;
+            }
+            for (std::size_t k : blocks[b]) mismatches_of[k] = compare(checks[k], measure(checks[k]));
+        }
+    };
+    std::vector<std::thread> workers;
+    for (int j = 0; j < jobs; ++j) workers.emplace_back(worker);
+    for (std::thread& w : workers) w.join();
+
+    int mismatches = 0;
+    std::vector<std::string> failed;  // each mismatch's first line, listed again at the end
+    for (std::size_t k = 0; k < checks.size(); ++k)
+        for (const std::string& p : mismatches_of[k]) {
             std::cout << "MISMATCH " << p << "\n";
             failed.push_back(p.substr(0, p.find('\n')));
             ++mismatches;
         }
-    }
     for (const std::string& p : problems) std::cout << "PROBLEM " << p << "\n";
     if (!failed.empty()) {
         std::cout << "\nThe mismatches, again:\n";
@@ -318,6 +369,6 @@ int main(int argc, char** argv) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("check-numbers: %zu quoted commands in %d file(s), %d run (the rest identical to one before), "
                 "%d mismatch(es), %zu problem(s); %.1f s wall time\n",
-                checks.size(), argc - 1, runs, mismatches, problems.size(), seconds);
+                checks.size(), argc - first_file, runs, mismatches, problems.size(), seconds);
     return (mismatches || !problems.empty()) ? 1 : 0;
 }

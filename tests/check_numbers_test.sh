@@ -54,4 +54,26 @@ grep -q 'env_steps: quoted 513, measured 512' out.txt || fail "the key that diff
 grep -q 'goes on for 1 more line' out.txt || fail "the extra output line is not reported"
 grep -q '`false` exited with status 1' out.txt || fail "the failing command is not reported"
 grep -q '4 mismatch(es)' out.txt || fail "not 4 mismatches"
+# -j 2: two blocks at a time (the first block waits for the second one's file; one at a time, it would
+# wait in vain and print nothing), each block's commands in order, an identical command still run once.
+rm -f count.txt
+cat > parallel.md <<MD
+# Chapter
+$fence console check
+\$ for i in \$(seq 100); do [ -e second.flag ] && break; sleep 0.1; done; [ -e second.flag ] && echo together
+together
+\$ echo run >> count.txt; wc -l < count.txt
+1
+$fence
+$fence console check
+\$ touch second.flag; echo second
+second
+\$ echo run >> count.txt; wc -l < count.txt
+1
+$fence
+MD
+"$checker" -j 2 parallel.md > out.txt 2>&1 || fail "parallel.md did not pass with -j 2"
+grep -q '4 quoted commands in 1 file(s), 3 run' out.txt || fail "the identical command did not run once with -j 2"
+rm -f second.flag count.txt
+if "$checker" -j 0 pass.md > out.txt 2>&1; then fail "-j 0 was accepted"; fi
 echo "check_numbers bites: ok"
