@@ -11,6 +11,11 @@
 # make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
 #                 `console check` block and compare the figures (exit 1 if any differs; timings aside)
 # make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
+# make web       build the page web/index.html runs: both programs compiled to WebAssembly by em++
+#                 (emscripten), web/ppo_cartpole.js and web/ppo_pendulum.js (they run under node too)
+# make test-web   train on the page in headless Chromium, compare its result lines with the native
+#                 programs' and node's, and save web/screenshot.png (needs emscripten, chromium, npm)
+# make bench-web  time to solve, seeds 1-5, in headless Chromium against native (medians)
 # make clean
 CXX      ?= g++
 # -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
@@ -21,7 +26,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands check-numbers fuzz clean
+.PHONY: all web test-web bench-web run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands check-numbers fuzz clean
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -117,5 +122,47 @@ fuzz:
 	  (cd build/fuzz/$$t && ../fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 -print_final_stats=1 corpus) || exit 1; \
 	done
 
+# The page (web/index.html) and the two programs compiled to WebAssembly, from the same sources,
+# unchanged. em++ is emscripten's g++: the same C++ and the same header, compiled to WebAssembly,
+# with its C library (printf, files in memory) written in JavaScript. Flags:
+#  - PPO_REQUIRED_FLAGS as for every build (WebAssembly has no fused multiply-add anyway);
+#  - -msimd128: WebAssembly's 128-bit vectors (two doubles), where the kernels' loops vectorize;
+#  - -fno-slp-vectorize: with -msimd128, this em++'s (clang 14's) SLP vectorizer, which packs
+#    neighbouring statements into vectors, made Pendulum train differently from every other build
+#    (seen: the observation statistics' variance after the first steps); without it, the same
+#    numbers (make test-web checks). The loops still vectorize.
+#  - -fexceptions: the command line's parser reports a bad flag by a C++ exception, which
+#    emscripten does not catch by default;
+#  - -sSINGLE_FILE: the WebAssembly inside the .js file as base64 (one file per program, which a page
+#    opened from a file can load; node 20 needs it too), -sALLOW_MEMORY_GROWTH, -sEXIT_RUNTIME (exit
+#    codes and the last output under node; the worker learns the end from it);
+#  - -lnodefs.js and web/program_pre.js: files written under node reach the disk.
+# Debian's emscripten needs NODE_PATH=/usr/share/nodejs to find acorn (package node-acorn).
+EMXX ?= em++
+EMXXFLAGS ?= -std=c++17 -O3 -msimd128 -fno-slp-vectorize -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
+EM_LINK_FLAGS = -fexceptions -sALLOW_MEMORY_GROWTH=1 -sSINGLE_FILE=1 -sEXIT_RUNTIME=1 -sEXPORTED_RUNTIME_METHODS=FS \
+  -lnodefs.js --pre-js web/program_pre.js --extern-pre-js web/program_wrap_start.js --extern-post-js web/program_wrap_end.js
+WEB_DEPS = Makefile ppo.hpp web/program_pre.js web/program_wrap_start.js web/program_wrap_end.js
+web: web/ppo_cartpole.js web/ppo_pendulum.js
+
+web/ppo_cartpole.js: ppo_cartpole.cpp $(WEB_DEPS)
+	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) $(EM_LINK_FLAGS) -o $@ ppo_cartpole.cpp
+
+web/ppo_pendulum.js: ppo_pendulum.cpp $(WEB_DEPS)
+	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) $(EM_LINK_FLAGS) -o $@ ppo_pendulum.cpp
+
+# playwright-core (npm; tests/web/package-lock.json pins it) drives Debian's Chromium, and
+# downloads no browser. It is installed into build/web-test/.
+build/web-test/node_modules/playwright-core/package.json: tests/web/package.json tests/web/package-lock.json
+	mkdir -p build/web-test
+	cp tests/web/package.json tests/web/package-lock.json build/web-test/
+	cd build/web-test && npm ci --no-audit --no-fund --loglevel=error
+
+test-web: web ppo_cartpole ppo_pendulum build/web-test/node_modules/playwright-core/package.json
+	NODE_PATH=build/web-test/node_modules node tests/web/test_web.js
+
+bench-web: web ppo_cartpole ppo_pendulum build/web-test/node_modules/playwright-core/package.json
+	NODE_PATH=build/web-test/node_modules node tests/web/bench_web.js $(SEEDS)
+
 clean:
-	rm -rf build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band tests/check_numbers
+	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band tests/check_numbers
