@@ -139,7 +139,7 @@ fuzz:
 #  - -lnodefs.js and web/program_pre.js: files written under node reach the disk.
 # Debian's emscripten needs NODE_PATH=/usr/share/nodejs to find acorn (package node-acorn).
 EMXX ?= em++
-EMXXFLAGS ?= -std=c++17 -O3 -msimd128 -fno-slp-vectorize -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
+EMXXFLAGS ?= -std=c++17 -O2 -msimd128 -fno-slp-vectorize -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
 EM_LINK_FLAGS = -fexceptions -sALLOW_MEMORY_GROWTH=1 -sSINGLE_FILE=1 -sEXIT_RUNTIME=1 -sEXPORTED_RUNTIME_METHODS=FS \
   -lnodefs.js --pre-js web/program_pre.js --extern-pre-js web/program_wrap_start.js --extern-post-js web/program_wrap_end.js
 WEB_DEPS = Makefile ppo.hpp web/program_pre.js web/program_wrap_start.js web/program_wrap_end.js
