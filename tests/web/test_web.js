@@ -4,8 +4,9 @@
 //     (--csv, 17 digits) and the saved agents (--save, byte for byte) of short runs of both
 //     programs and their presets.
 //  2. In headless Chromium (Debian's, driven by playwright-core; no browser is downloaded), the page
-//     web/index.html, opened as a file: it trains CartPole (seed 1) and Pendulum (seed 2) in its
-//     worker, and its result line must be the native program's for the same seed, timings aside.
+//     web/index.html trains CartPole (seed 1) and Pendulum (seed 2) in its worker, opened as a
+//     file, and CartPole (seed 3) served over HTTP (from 127.0.0.1); each result line must be the
+//     native program's for the same seed, timings aside.
 //     The page must stay responsive meanwhile (frames are drawn while training) and show the
 //     replay. A screenshot of the Pendulum run is saved to web/screenshot.png.
 // Prints "N passed, N failed" and exits 1 if any failed.
@@ -60,9 +61,20 @@ async function browserTests() {
   // --no-sandbox: CI runs as root, where Chromium's sandbox refuses to start.
   const browser = await chromium.launch({ executablePath: chromiumPath, args: ['--no-sandbox'] });
   const page = await browser.newPage({ viewport: { width: 1360, height: 1100 } });
-  const pageUrl = 'file://' + path.join(root, 'web', 'index.html');
-  const pageRuns = [['ppo_cartpole', '1'], ['ppo_pendulum', '2']];
-  for (const [program, seed] of pageRuns) {
+  // The page opened as a file, and served by a static host (a server of files on 127.0.0.1 here).
+  const server = require('http').createServer((request, response) => {
+    const name = path.join(root, 'web', path.basename(new URL(request.url, 'http://localhost').pathname) || 'index.html');
+    fs.readFile(name, (error, data) => {
+      if (error) { response.writeHead(404); response.end(); return; }
+      response.writeHead(200, { 'Content-Type': name.endsWith('.html') ? 'text/html' : 'text/javascript' });
+      response.end(data);
+    });
+  });
+  await new Promise((resolve) => server.listen(0, '127.0.0.1', resolve));
+  const fileUrl = 'file://' + path.join(root, 'web', 'index.html');
+  const httpUrl = `http://127.0.0.1:${server.address().port}/index.html`;
+  const pageRuns = [['ppo_cartpole', '1', fileUrl], ['ppo_cartpole', '3', httpUrl], ['ppo_pendulum', '2', fileUrl]];
+  for (const [program, seed, pageUrl] of pageRuns) {
     await page.goto(`${pageUrl}?program=${program}&seed=${seed}&run=1`);
     await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 60000 });
     // Frames drawn while the worker trains: the main thread is free.
@@ -74,7 +86,7 @@ async function browserTests() {
     const state = await page.evaluate(() => document.body.dataset.state);
     const shown = (await page.textContent('#result')).trim();
     const native = resultLine(run(path.join(root, program), ['--seed', seed, '--quiet'], root));
-    const what = `the page, ${program} --seed ${seed}`;
+    const what = `the page (${pageUrl.split(':')[0]}), ${program} --seed ${seed}`;
     check(state === 'done', what + ': trained to the end (exit code 0)', '  state: ' + state);
     check(withoutTimings(shown) === withoutTimings(native), what + ': the native result line',
           `  native: ${withoutTimings(native)}\n  page:   ${withoutTimings(shown)}`);
@@ -93,6 +105,7 @@ async function browserTests() {
     }
   }
   await browser.close();
+  server.close();
 }
 
 browserTests().catch((e) => { failed++; console.log('FAILED  the browser tests: ' + (e && e.stack || e)); }).finally(() => {
