@@ -11,12 +11,13 @@
 # make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
 #                 `console check` block and compare the figures (exit 1 if any differs; timings aside)
 # make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
-# make web       build the page web/index.html runs: both programs compiled to WebAssembly by em++
+# make clean
+# The page (these need Debian's emscripten and node-acorn; test-web and bench-web also chromium, npm):
+# make web        build the page web/index.html runs: both programs compiled to WebAssembly by em++
 #                 (emscripten), web/ppo_cartpole.js and web/ppo_pendulum.js (they run under node too)
 # make test-web   train on the page in headless Chromium, compare its result lines with the native
 #                 programs' and node's, and save web/screenshot.png (needs emscripten, chromium, npm)
 # make bench-web  time to solve, seeds 1-5, in headless Chromium against native (medians)
-# make clean
 CXX      ?= g++
 # -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
 # only: the results are the same without them).
