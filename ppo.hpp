@@ -83,6 +83,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <thread>
@@ -1938,6 +1939,10 @@ struct TrainOptions {
     long long total_steps = 0;       // the budget of environment steps
     bool early_stop = true;          // stop once a periodic evaluation is confidently past the threshold
     bool quiet = false;
+    // Called after each update is logged, with its number: a way to watch training from outside
+    // (--live-replay draws the current policy with it). Whatever it does must leave the agent as it
+    // found it; training goes on exactly as without it.
+    std::function<void(long long update)> after_update;
 };
 
 struct CurvePoint {
@@ -2219,6 +2224,7 @@ public:
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
             if (!options.quiet) log_progress(result);
+            if (options.after_update) options.after_update(update);
             if (options.early_stop && update % Config::eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
                 result.stopped_early = true;
                 break;
@@ -3059,7 +3065,7 @@ struct Options {
     long long steps = -1;  // -1: the configuration's default budget
     int eval_episodes = 100;
     bool render = false, quiet = false, early_stop = true;
-    std::string save_path, load_path, csv_path, plot_path, stats_path, dashboard_path, replay_path, preset;
+    std::string save_path, load_path, csv_path, plot_path, stats_path, dashboard_path, replay_path, live_replay_path, preset;
 };
 
 inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets) {
@@ -3076,6 +3082,8 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --stats PATH        write CleanRL's statistics of every update as CSV\n"
                  "  --dashboard PATH    draw those statistics and the return curve as one SVG\n"
                  "  --replay PATH       write the first evaluation episode as an animated SVG\n"
+                 "  --live-replay PATH  while training, rewrite PATH with one episode of the current\n"
+                 "                      policy as an animated SVG, after update 1 and every few updates\n"
                  "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
                  "  --quiet             print only the final result line\n",
                  program);
@@ -3137,6 +3145,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--stats") o.stats_path = file_name(i);
         else if (flag == "--dashboard") o.dashboard_path = file_name(i);
         else if (flag == "--replay") o.replay_path = file_name(i);  // with --load too: watch a saved agent
+        else if (flag == "--live-replay") o.live_replay_path = file_name(i);
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
         else if (flag == "--preset" && !presets.empty()) {
@@ -3154,13 +3163,15 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.plot_path.empty()) bad("--plot does nothing with --load (there is no training curve)");
         if (!o.stats_path.empty()) bad("--stats does nothing with --load (there are no updates)");
         if (!o.dashboard_path.empty()) bad("--dashboard does nothing with --load (there are no updates)");
+        if (!o.live_replay_path.empty()) bad("--live-replay does nothing with --load (there is no training to watch)");
         if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
     }
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
     // name, or two names of one existing file.
     const std::vector<std::pair<const char*, const std::string*>> files{
         {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
-        {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path}};
+        {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path},
+        {"--live-replay", &o.live_replay_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
         for (std::size_t j = 0; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
@@ -3201,13 +3212,31 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
     return command_line.options;
 }
 
+// --live-replay: after update 1 and every eval_every_updates updates, one greedy episode of the
+// policy as it is now, always from the same start (the final evaluation's first), written over
+// PATH. It uses evaluate(), which neither learns nor touches training's environments or random
+// numbers, so the run's numbers are those of a run without it. A file that cannot be written is
+// reported and training goes on.
+template <class Config>
+void write_live_replay(Agent<Config>& agent, const Options& options, long long update) {
+    using Env = typename Config::Env;
+    if (update != 1 && update % Config::eval_every_updates != 0) return;
+    PlayedEpisode<Env> episode;
+    evaluate<Config>(agent, 1, final_evaluation_seed(options.seed), false, &episode);
+    const std::string error = write_file(options.live_replay_path,
+                                         svg_replay(episode, std::string("PPO on ") + Env::name + ", seed " +
+                                                                 std::to_string(options.seed) + ", after update " + std::to_string(update)));
+    if (!error.empty()) std::fprintf(stderr, "error: --live-replay: %s\n", error.c_str());
+}
+
 // Train (or load), evaluate, save, write the curve, and print the result line. Returns the exit code.
 template <class Config>
 int run(const Options& options) {
     using A = Agent<Config>;
     using Env = typename A::Env;
-    if (!contract::has_svg_drawing<Env>::value && !options.replay_path.empty()) {  // before any training
-        std::fprintf(stderr, "error: --replay: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n", Env::name);
+    if (!contract::has_svg_drawing<Env>::value && (!options.replay_path.empty() || !options.live_replay_path.empty())) {
+        std::fprintf(stderr, "error: --%s: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n",
+                     options.replay_path.empty() ? "live-replay" : "replay", Env::name);  // before any training
         return 2;
     }
     auto agent = std::make_unique<A>(options.seed);  // large (the tape, the buffers): heap, once
@@ -3222,6 +3251,9 @@ int run(const Options& options) {
         train_options.total_steps = options.steps > 0 ? options.steps : Config::total_steps;
         train_options.early_stop = options.early_stop && Config::early_stop;
         train_options.quiet = options.quiet;
+        if constexpr (contract::has_svg_drawing<Env>::value)
+            if (!options.live_replay_path.empty())
+                train_options.after_update = [&](long long update) { write_live_replay<Config>(*agent, options, update); };
         auto trainer = std::make_unique<Trainer<Config>>(*agent, options.seed);
         result = trainer->train(train_options);
         if (!options.quiet)

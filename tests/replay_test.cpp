@@ -262,6 +262,32 @@ protected:
     }
 };
 
+// --live-replay: trained for a whole number of checks (no early stop), the file left after the
+// last update is the greedy episode of the final agent from the final evaluation's first start, and
+// it changes nothing in training: the same run without it saves the same checkpoint, byte for byte.
+TEST_F(Replay, LiveReplayIsTheCurrentPolicysEpisodeAndChangesNothing) {
+    using Config = TinyCartPole;
+    const std::uint64_t seed = 4;
+    ppo::Options options;
+    options.seed = seed;
+    options.quiet = true;
+    options.early_stop = false;
+    options.eval_episodes = 2;
+    options.steps = ppo::Agent<Config>::batch_size * Config::eval_every_updates * 2;  // updates: two checks' worth
+    options.save_path = (dir / "without.ckpt").string();
+    ASSERT_EQ(ppo::run<Config>(options), 0);
+    options.save_path = (dir / "with.ckpt").string();
+    options.live_replay_path = (dir / "live.svg").string();
+    ASSERT_EQ(ppo::run<Config>(options), 0);
+    EXPECT_EQ(read_text((dir / "with.ckpt").string()), read_text((dir / "without.ckpt").string()))
+        << "--live-replay changed the training";
+    ppo::Agent<Config> agent(seed + 1000);
+    ASSERT_EQ(int(ppo::load_agent(agent, options.save_path).status), int(ppo::LoadStatus::Ok));
+    const std::string live = read_text(options.live_replay_path);
+    expect_replay_of(live, play(agent, ppo::final_evaluation_seed(seed)));
+    EXPECT_NE(live.find("after update " + std::to_string(Config::eval_every_updates * 2)), std::string::npos);
+}
+
 TEST_F(Replay, CartPoleFramesAreTheEvaluationEpisodesStates) { expect_run_replays_its_first_evaluation_episode<TinyCartPole>(3); }
 
 TEST_F(Replay, PendulumFramesAreTheEvaluationEpisodesStates) { expect_run_replays_its_first_evaluation_episode<TinyPendulum>(2); }

@@ -796,6 +796,9 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--csv ''", "--csv needs a file name"},
         {"--plot ''", "--plot needs a file name"},
         {"--replay ''", "--replay needs a file name"},
+        {"--live-replay ''", "--live-replay needs a file name"},
+        {"--replay x.svg --live-replay x.svg", "--replay and --live-replay name the same file"},
+        {"--load x.ckpt --live-replay y.svg", "--live-replay does nothing with --load"},
         // Two outputs naming one file would destroy it; so would a file and another's temporary.
         {"--save x.out --csv x.out", "--save and --csv name the same file"},
         {"--save x.out --plot x.out", "--save and --plot name the same file"},
@@ -837,7 +840,7 @@ TEST_F(Cli, HelpExitsZeroAndPrintsUsage) {
     const Outcome o = run("--help");
     EXPECT_EQ(o.status, 0);
     EXPECT_EQ(o.out.rfind("usage:", 0), 0u) << o.out;
-    for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--replay", "--no-early-stop", "--quiet"})
+    for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--replay", "--live-replay", "--no-early-stop", "--quiet"})
         EXPECT_NE(o.out.find(flag), std::string::npos) << flag;
     EXPECT_EQ(o.err, "");
 }

@@ -96,6 +96,8 @@ async function browserTests() {
     const statsRows = await page.evaluate(() => document.getElementById('stats').rows.length - 1);
     const updates = +(/ updates=(\d+)/.exec(native) || [0, -1])[1];
     check(statsRows === updates, what + ': a row of statistics for every update (' + statsRows + ' of ' + updates + ')');
+    const live = await page.evaluate(() => +(document.body.dataset.liveReplays || 0));
+    check(live >= 1, what + ': the current policy was shown while training (--live-replay, ' + live + ' episode(s))');
     const replay = await page.evaluate(() => !!document.querySelector('#agent-box img'));
     check(replay, what + ': the replay of the trained agent is shown');
     if (program === 'ppo_pendulum') {
