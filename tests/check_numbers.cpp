@@ -17,7 +17,8 @@
 // exits non-zero is a mismatch. A block's commands run in their order; blocks run in the order of the
 // files, JOBS at a time (so a command that reads a file another command writes must follow that
 // command in the same block, and name a file no other block writes). An identical command string is
-// run once and its output reused.
+// run once and its output reused; a block that repeats a command another block runs waits for it,
+// which is how a block says that it reads that command's files.
 //
 // How a quoted line is compared with the measured one:
 //  - `result ...` lines key by key: every key of the measured line but the timings must be in the
