@@ -34,9 +34,10 @@ add_executable(ppo_tests ${PPO_TEST_SOURCES})
 target_include_directories(ppo_tests PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(ppo_tests PRIVATE GTest::gtest_main)
 # g++ 12 at -O1 (the sanitizer build) warns, wrongly, inside libstdc++'s <regex>, which the
-# tutorial checker uses: -Wmaybe-uninitialized on std::function in the regex's automaton (GCC bug
-# 105562). The warning is in the library's header, not in the test's code.
-set_source_files_properties(${CMAKE_SOURCE_DIR}/tests/tutorial_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+# tutorial checker and check-numbers use: -Wmaybe-uninitialized on std::function in the regex's
+# automaton (GCC bug 105562). The warning is in the library's header, not in the tests' code.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/tests/tutorial_test.cpp ${CMAKE_SOURCE_DIR}/tests/check_numbers.cpp
+                            PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 target_compile_definitions(ppo_tests PRIVATE
   PPO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PPO_VECTORS_DIR="${CMAKE_SOURCE_DIR}/tests/vectors"
