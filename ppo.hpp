@@ -3212,6 +3212,11 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
     return command_line.options;
 }
 
+// The title of every figure a run writes: "PPO on CartPole-v1, seed 1".
+inline std::string run_title(const char* env_name, std::uint64_t seed) {
+    return std::string("PPO on ") + env_name + ", seed " + std::to_string(seed);
+}
+
 // --live-replay: after update 1 and every eval_every_updates updates, one greedy episode of the
 // policy as it is now, always from the same start (the final evaluation's first), written over
 // PATH. It uses evaluate(), which neither learns nor touches training's environments or random
@@ -3224,8 +3229,7 @@ void write_live_replay(Agent<Config>& agent, const Options& options, long long u
     PlayedEpisode<Env> episode;
     evaluate<Config>(agent, 1, final_evaluation_seed(options.seed), false, &episode);
     const std::string error = write_file(options.live_replay_path,
-                                         svg_replay(episode, std::string("PPO on ") + Env::name + ", seed " +
-                                                                 std::to_string(options.seed) + ", after update " + std::to_string(update)));
+                                         svg_replay(episode, run_title(Env::name, options.seed) + ", after update " + std::to_string(update)));
     if (!error.empty()) std::fprintf(stderr, "error: --live-replay: %s\n", error.c_str());
 }
 
@@ -3268,10 +3272,10 @@ int run(const Options& options) {
     if (!options.stats_path.empty()) ok = report(write_file(options.stats_path, stats_csv_text(result.update_log))) && ok;
     if (!options.dashboard_path.empty())
         ok = report(write_file(options.dashboard_path, svg_dashboard(result, Env::solved_return, !A::Policy::discrete,
-                                                                     std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;
+                                                                     run_title(Env::name, options.seed)))) && ok;
     if (!options.plot_path.empty())
         ok = report(write_file(options.plot_path, svg_plot(result, Env::solved_return,
-                                                           std::string("PPO on ") + Env::name + ", seed " + std::to_string(options.seed)))) && ok;
+                                                           run_title(Env::name, options.seed)))) && ok;
 
     // Fresh episodes: seeds that training and the periodic evaluations never used (a large prime
     // times seed + 1 lies far above both). The first one is kept for --replay.
@@ -3280,8 +3284,7 @@ int run(const Options& options) {
                                              options.replay_path.empty() ? nullptr : &first);
     if constexpr (contract::has_svg_drawing<Env>::value)
         if (!options.replay_path.empty())
-            ok = report(write_file(options.replay_path, svg_replay(first, std::string("PPO on ") + Env::name + ", seed " +
-                                                                             std::to_string(options.seed)))) && ok;
+            ok = report(write_file(options.replay_path, svg_replay(first, run_title(Env::name, options.seed)))) && ok;
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
     std::printf("result env=%s seed=%llu env_steps=%lld updates=%lld train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
