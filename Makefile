@@ -31,27 +31,51 @@ SEEDS    ?= 1 2 3 4 5
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
-# The header, precompiled once: g++ then reads ppo.hpp.gch instead of parsing ppo.hpp and the
-# standard headers again for every program (it checks that the flags match, and parses the header
-# as usual if they do not; other compilers ignore the file). Changing a constant in a program and
-# running `make run` then recompiles only that program.
-ppo.hpp.gch: ppo.hpp
-	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -x c++-header -o $@ ppo.hpp
+# A program is three kinds of object, so that changing a constant of ppo_cartpole.cpp recompiles
+# that file alone, and that compiles almost nothing:
+#  - build/ppo_tools.o: the plain functions of ppo.hpp (PPO_TOOL: the command line, checkpoints,
+#    CSV and SVG), the same for every configuration, compiled once from the header itself;
+#  - build/prebuilt/*.o (examples/prebuilt/): the trainer of each program's shape (its networks,
+#    environment and rollout size; every other constant is read at run time), and the presets,
+#    which never depend on a program's configuration; each compiled once;
+#  - the program's own file, with -DPPO_SEPARATE_TOOLS: its configuration, which it checks and
+#    hands to the prebuilt trainer of its shape (or, if its shape is a new one, compiles its own).
+# The header is also precompiled (ppo.hpp.gch, which g++ reads instead of parsing ppo.hpp and the
+# standard headers again; it checks that the flags match, and parses the header as usual if not).
+PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I.
+TOOLS_CXXFLAGS ?= -std=c++17 -O1 -Wall -Wextra -Wpedantic
+PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp
 
-ppo_cartpole: ppo_cartpole.cpp ppo.hpp ppo.hpp.gch
-	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_cartpole.cpp
+ppo.hpp.gch: ppo.hpp
+	$(CXX) $(PROGRAM_FLAGS) -x c++-header -o $@ ppo.hpp
+
+build/ppo_tools.o: ppo.hpp
+	@mkdir -p build
+	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_IMPLEMENTATION -x c++ -c -o $@ ppo.hpp
+
+build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp ppo.hpp.gch
+	@mkdir -p build/prebuilt
+	$(CXX) $(PROGRAM_FLAGS) -c -o $@ $<
+
+# The tools last: where an inline function exists in several objects, the linker keeps the first.
+CARTPOLE_OBJECTS = build/prebuilt/cartpole.o build/prebuilt/cartpole_cleanrl.o build/ppo_tools.o
+PENDULUM_OBJECTS = build/prebuilt/pendulum.o build/prebuilt/pendulum_rltools.o build/prebuilt/pendulum_cleanrl.o build/ppo_tools.o
+ACROBOT_OBJECTS = build/prebuilt/acrobot.o build/ppo_tools.o
+
+ppo_cartpole: ppo_cartpole.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(CARTPOLE_OBJECTS)
+	$(CXX) $(PROGRAM_FLAGS) -o $@ ppo_cartpole.cpp $(CARTPOLE_OBJECTS)
 
 run: ppo_cartpole
 	./ppo_cartpole
 
-ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch
-	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -o $@ ppo_pendulum.cpp
+ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(PENDULUM_OBJECTS)
+	$(CXX) $(PROGRAM_FLAGS) -o $@ ppo_pendulum.cpp $(PENDULUM_OBJECTS)
 
 run-pendulum: ppo_pendulum
 	./ppo_pendulum
 
-ppo_acrobot: examples/ppo_acrobot.cpp ppo.hpp ppo.hpp.gch
-	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/ppo_acrobot.cpp
+ppo_acrobot: examples/ppo_acrobot.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(ACROBOT_OBJECTS)
+	$(CXX) $(PROGRAM_FLAGS) -o $@ examples/ppo_acrobot.cpp $(ACROBOT_OBJECTS)
 
 run-acrobot: ppo_acrobot
 	./ppo_acrobot

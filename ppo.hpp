@@ -96,6 +96,24 @@
 #define PPO_HAVE_POSIX 1
 #endif
 
+// PPO_TOOL marks the plain functions that are the same for every configuration: the command line,
+// the checkpoint's bytes, the files and pictures a run writes. Included as it is, this header
+// defines them inline, like everything else: one file is a whole program. The Makefile instead
+// compiles them once, into build/ppo_tools.o (g++ -DPPO_IMPLEMENTATION -x c++ ppo.hpp), and builds
+// the programs with -DPPO_SEPARATE_TOOLS, which leaves only their declarations: a program then
+// compiles nothing but its own configuration's training, and a rebuild after a change of one
+// constant takes a fraction of the time.
+#if defined(PPO_IMPLEMENTATION)
+#define PPO_TOOL
+#define PPO_DEFINE_TOOLS 1
+#elif defined(PPO_SEPARATE_TOOLS)
+#define PPO_TOOL
+#define PPO_DEFINE_TOOLS 0
+#else
+#define PPO_TOOL inline
+#define PPO_DEFINE_TOOLS 1
+#endif
+
 namespace ppo {
 
 constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C++
@@ -1933,6 +1951,80 @@ struct RewardScaler {
 // resetting as they end), computes advantages, then updates for several epochs of shuffled
 // minibatches. A configuration is a struct of constants (see ppo_cartpole.cpp), checked here at
 // compile time, so a setting that cannot work is a compile error that says why.
+//
+// ---- the defaults: every constant, its meaning and where its value comes from --------------------
+// A configuration derives from one of these two and lists only what it changes, then names its
+// environment, its policy and its two networks (the model is put together from those three):
+//
+//     struct CartPoleConfig : ppo::Defaults {
+//         using Env = ppo::CartPole;
+//         using Policy = ppo::Categorical<2>;
+//         using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 128>;
+//         using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 128>;
+//         static constexpr double learning_rate_actor = 1e-3;  // what it changes, and why
+//     };
+//
+// ppo::Defaults are CleanRL's ppo.py (its Args, for CartPole-v1), ppo::ContinuousDefaults its
+// ppo_continuous_action.py (for MuJoCo); "ours" marks what CleanRL does not have. Both are fixed:
+// a preset derives from them, never from a program's configuration, so it stays the recipe it
+// names whatever a learner edits.
+struct Defaults {
+    // ---- the rollout
+    static constexpr long long total_steps = 500000;  // budget of environment steps, rounded up to whole rollouts
+    static constexpr int num_envs = 4;                 // environments played side by side
+    static constexpr int num_steps = 128;              // steps per environment per rollout (batch: num_envs x num_steps)
+    static constexpr double gamma = 0.99;              // discount: how far ahead rewards count
+    static constexpr double gae_lambda = 0.95;         // GAE's bias/variance knob (1: the tutorial's returns)
+    static constexpr bool bootstrap_truncated = true;  // ours: a time limit bootstraps from V(where it cut);
+                                                       // false: that step's advantage is 0 (RLtools). CleanRL: neither,
+                                                       // it treats the cut as a termination
+    // ---- the update
+    static constexpr int update_epochs = 4;             // passes over each rollout
+    static constexpr int num_minibatches = 4;           // minibatches per pass (they must divide the batch)
+    static constexpr double clip_range = 0.2;           // epsilon: how far the ratio may move from 1
+    static constexpr double entropy_coef = 0.01;        // weight of the entropy bonus (exploration)
+    static constexpr double value_coef = 0.5;           // weight of the critic's loss
+    static constexpr bool clip_value_loss = true;       // the critic's loss clipped around the old values
+    static constexpr bool normalize_advantages = true;  // per minibatch: mean 0, std 1
+    static constexpr bool advantage_std_unbiased = true;  // that std over n - 1, as torch.std (false: over n, RLtools)
+    static constexpr double max_grad_norm = 0.5;        // global gradient-norm clip (0: off)
+    static constexpr double target_kl = 0.0;            // stop an update's epochs past this KL (0: off, CleanRL's None)
+    // ---- the optimizer: Adam
+    static constexpr double learning_rate_actor = 2.5e-4;   // Adam's step for the actor (and its log std)
+    static constexpr double learning_rate_critic = 2.5e-4;  // and for the critic (CleanRL: one rate for both)
+    static constexpr bool anneal_lr = true;             // both fall linearly over the budget (never to 0: section 13)
+    static constexpr double adam_eps = 1e-5;            // Adam's epsilon (PyTorch's default: 1e-8)
+    static constexpr double adam_eps_sqrt = 0.0;        // ours: a floor under Adam's sqrt (RLtools: 1e-8; 0: none, PyTorch)
+    // ---- initialization
+    static constexpr bool orthogonal_init = true;          // CleanRL's orthogonal init, gain sqrt(2) (false: PyTorch's uniform)
+    static constexpr double actor_last_layer_scale = 0.01; // the actor's output layer gain (a near-uniform first policy)
+    static constexpr double critic_last_layer_scale = 1.0; // the critic's output layer gain
+    // ---- normalization (CleanRL's ppo.py has none; its continuous version has both)
+    static constexpr bool normalize_observations = false;  // running mean/std of observations (frozen at evaluation)
+    static constexpr int obs_stats_warmup_rollouts = 0;    // ours: >0 freezes the statistics after that many rollouts (RLtools)
+    static constexpr double obs_clip = 10.0;               // bound of a normalized observation
+    static constexpr bool normalize_rewards = false;       // rewards divided by the std of the discounted return
+    static constexpr double reward_clip = 10.0;            // bound of a scaled reward
+    // ---- stopping and logging (ours: CleanRL trains the whole budget and logs to TensorBoard)
+    static constexpr bool early_stop = false;          // stop once a periodic evaluation passes the threshold
+    static constexpr int eval_every_updates = 5;       // how often that deterministic evaluation runs
+    static constexpr int periodic_eval_episodes = 20;  // its episodes
+    static constexpr int log_every_episodes = 50;      // a progress line every that many episodes (the tutorial's 50)
+};
+
+// CleanRL's ppo_continuous_action.py: what it sets otherwise, and the Gaussian policy's own two.
+struct ContinuousDefaults : Defaults {
+    static constexpr long long total_steps = 1000000;
+    static constexpr int num_envs = 1, num_steps = 2048;
+    static constexpr int update_epochs = 10, num_minibatches = 32;
+    static constexpr double entropy_coef = 0.0;
+    static constexpr double learning_rate_actor = 3e-4, learning_rate_critic = 3e-4;
+    static constexpr double actor_last_layer_scale = 0.01;
+    static constexpr bool normalize_observations = true, normalize_rewards = true;  // its wrappers
+    static constexpr double initial_log_std = 0.0;     // the Gaussian's log std at the start (learned, one per dimension)
+    static constexpr bool scale_actions = false;       // false: actions clipped to the bounds (ClipAction);
+                                                       // ours: true acts in [-1, 1], stretched to the bounds (RLtools)
+};
 
 struct TrainOptions {
     std::uint64_t seed = 1;
@@ -2092,12 +2184,65 @@ struct Check {
 };
 }  // namespace contract
 
+// The model a configuration trains, put together from its policy and its two networks: there is
+// no separate Model to name, so none can disagree with them.
+template <class Config, class = void> struct names_a_model : std::false_type {};
+template <class Config> struct names_a_model<Config, std::void_t<typename Config::Model>> : std::true_type {};
+template <class Config, class = void> struct has_gaussian_constants : std::false_type {};
 template <class Config>
-struct Agent {
-    using Model = typename Config::Model;
+struct has_gaussian_constants<Config, std::void_t<decltype(Config::initial_log_std), decltype(Config::scale_actions)>> : std::true_type {};
+template <class Config>
+using ModelOf = ActorCritic<typename Config::Policy, typename Config::Actor, typename Config::Critic>;
+
+// What the trainer is compiled for: the model, the environment and the rollout's size, which set
+// the sizes of every array. Everything else a configuration says is a number or a switch, read at
+// run time from Hyperparameters: one compiled trainer serves every configuration of one shape, so
+// a changed learning rate recompiles nothing but the few lines that read it (the Makefile compiles
+// the programs' shapes once: examples/prebuilt/).
+template <class ModelT, class EnvT, int NumEnvs, int NumSteps>
+struct Shape {
+    using Model = ModelT;
+    using Env = EnvT;
+    static constexpr int num_envs = NumEnvs, num_steps = NumSteps;
+};
+template <class Config>
+using ShapeOf = Shape<ModelOf<Config>, typename Config::Env, Config::num_envs, Config::num_steps>;
+
+// A configuration's constants as values, one field for each constant of ppo::Defaults (and the
+// Gaussian's two), with the same names and meanings.
+struct Hyperparameters {
+    long long total_steps;
+    double gamma, gae_lambda;
+    bool bootstrap_truncated;
+    int update_epochs, num_minibatches;
+    double clip_range, entropy_coef, value_coef;
+    bool clip_value_loss, normalize_advantages, advantage_std_unbiased;
+    double max_grad_norm, target_kl;
+    double learning_rate_actor, learning_rate_critic;
+    bool anneal_lr;
+    double adam_eps, adam_eps_sqrt;
+    bool orthogonal_init;
+    double actor_last_layer_scale, critic_last_layer_scale;
+    bool normalize_observations;
+    int obs_stats_warmup_rollouts;
+    double obs_clip;
+    bool normalize_rewards;
+    double reward_clip;
+    bool early_stop;
+    int eval_every_updates, periodic_eval_episodes, log_every_episodes;
+    double initial_log_std;  // a Gaussian policy's (0 for a categorical one)
+    bool scale_actions;      // the same
+};
+
+// Every check of a configuration, at compile time: a setting that cannot work is a compile error
+// that says why (tests/bad_config.cpp tries each).
+template <class Config>
+struct CheckedConfig {
+    static_assert(!names_a_model<Config>::value,
+                  "a configuration names Policy, Actor and Critic, not a Model: the trainer puts the model together from them");
+    using Model = ModelOf<Config>;
     using Env = typename Config::Env;
     using Policy = typename Model::Policy;
-    static constexpr int obs_dim = Model::obs_dim;
     static constexpr int batch_size = Config::num_envs * Config::num_steps;
     static constexpr int minibatch_size = Config::num_minibatches >= 1 ? batch_size / Config::num_minibatches : 0;
 
@@ -2121,67 +2266,138 @@ struct Agent {
     static_assert(Config::obs_stats_warmup_rollouts >= 0, "obs_stats_warmup_rollouts must be at least 0 (0: no warm-up)");
     static_assert(Config::obs_stats_warmup_rollouts == 0 || Config::normalize_observations,
                   "a warm-up of the observation statistics needs normalize_observations");
+    static_assert(Policy::discrete || has_gaussian_constants<Config>::value,
+                  "a Gaussian policy needs initial_log_std and scale_actions: derive its configuration from ppo::ContinuousDefaults");
+    static_assert(!Policy::discrete || !has_gaussian_constants<Config>::value,
+                  "a categorical policy has no initial_log_std or scale_actions: derive its configuration from ppo::Defaults");
 
+    static constexpr Hyperparameters hyperparameters() {
+        Hyperparameters h{};
+        h.total_steps = Config::total_steps;
+        h.gamma = Config::gamma;
+        h.gae_lambda = Config::gae_lambda;
+        h.bootstrap_truncated = Config::bootstrap_truncated;
+        h.update_epochs = Config::update_epochs;
+        h.num_minibatches = Config::num_minibatches;
+        h.clip_range = Config::clip_range;
+        h.entropy_coef = Config::entropy_coef;
+        h.value_coef = Config::value_coef;
+        h.clip_value_loss = Config::clip_value_loss;
+        h.normalize_advantages = Config::normalize_advantages;
+        h.advantage_std_unbiased = Config::advantage_std_unbiased;
+        h.max_grad_norm = Config::max_grad_norm;
+        h.target_kl = Config::target_kl;
+        h.learning_rate_actor = Config::learning_rate_actor;
+        h.learning_rate_critic = Config::learning_rate_critic;
+        h.anneal_lr = Config::anneal_lr;
+        h.adam_eps = Config::adam_eps;
+        h.adam_eps_sqrt = Config::adam_eps_sqrt;
+        h.orthogonal_init = Config::orthogonal_init;
+        h.actor_last_layer_scale = Config::actor_last_layer_scale;
+        h.critic_last_layer_scale = Config::critic_last_layer_scale;
+        h.normalize_observations = Config::normalize_observations;
+        h.obs_stats_warmup_rollouts = Config::obs_stats_warmup_rollouts;
+        h.obs_clip = Config::obs_clip;
+        h.normalize_rewards = Config::normalize_rewards;
+        h.reward_clip = Config::reward_clip;
+        h.early_stop = Config::early_stop;
+        h.eval_every_updates = Config::eval_every_updates;
+        h.periodic_eval_episodes = Config::periodic_eval_episodes;
+        h.log_every_episodes = Config::log_every_episodes;
+        if constexpr (has_gaussian_constants<Config>::value) {
+            h.initial_log_std = Config::initial_log_std;
+            h.scale_actions = Config::scale_actions;
+        }
+        return h;
+    }
+};
+
+// The agent of one shape: the model, the observation statistics, and the hyperparameters it was
+// made with (the trainer reads them from here).
+template <class S>
+struct AgentOf {
+    using Model = typename S::Model;
+    using Env = typename S::Env;
+    using Policy = typename Model::Policy;
+    static constexpr int obs_dim = Model::obs_dim;
+    static constexpr int batch_size = S::num_envs * S::num_steps;
+
+    Hyperparameters hyper;
     Model model;
     RunningMeanStd<obs_dim> obs_stats;
     bool stats_frozen = false;
 
-    Agent() = default;
-    explicit Agent(std::uint64_t seed) {
+    explicit AgentOf(const Hyperparameters& h) : hyper(h) {}
+    AgentOf(const Hyperparameters& h, std::uint64_t seed) : hyper(h) {
         Rng rng(seed);
-        model.initialize(rng, Config::actor_last_layer_scale, Config::critic_last_layer_scale, Config::initial_log_std, Config::orthogonal_init);
+        model.initialize(rng, h.actor_last_layer_scale, h.critic_last_layer_scale, h.initial_log_std, h.orthogonal_init);
     }
 
     // What the networks see: the observation, normalized if the configuration says so.
     std::array<double, obs_dim> prepare(const std::array<double, obs_dim>& raw, bool update) {
-        if (!Config::normalize_observations) return raw;
+        if (!hyper.normalize_observations) return raw;
         if (update && !stats_frozen) obs_stats.update(raw.data());
         std::array<double, obs_dim> out{};
         for (int i = 0; i < obs_dim; ++i) {
             const double z = (raw[i] - obs_stats.mean[i]) / std::sqrt(obs_stats.var[i] + 1e-8);
-            out[i] = std::clamp(z, -Config::obs_clip, Config::obs_clip);
+            out[i] = std::clamp(z, -hyper.obs_clip, hyper.obs_clip);
+        }
+        return out;
+    }
+
+    // The action the environment gets. A discrete index goes as it is. A continuous action is
+    // clipped to the environment's bounds; with `scale_actions` the policy acts in [-1, 1]
+    // instead, clipped there and stretched to the bounds (RLtools' convention, and SB3's advice:
+    // the initial std then means the same fraction of the range in every environment). Memory
+    // keeps the sampled, unclipped action, since that is what its log-probability was computed for.
+    std::array<double, Model::action_size> env_action(const double* action) const {
+        std::array<double, Model::action_size> out{};
+        for (int j = 0; j < Model::action_size; ++j) {
+            if constexpr (Policy::discrete) {
+                out[j] = action[j];
+            } else if (hyper.scale_actions) {
+                const double unit = std::clamp(action[j], -1.0, 1.0);
+                out[j] = Env::action_low + (unit + 1.0) * 0.5 * (Env::action_high - Env::action_low);
+            } else {
+                out[j] = std::clamp(action[j], Env::action_low, Env::action_high);
+            }
         }
         return out;
     }
 };
 
-// The action the environment gets. A discrete index goes as it is. A continuous action is clipped
-// to the environment's bounds; with `scale_actions` the policy acts in [-1, 1] instead, clipped
-// there and stretched to the bounds (RLtools' convention, and SB3's advice: the initial std then
-// means the same fraction of the range in every environment). Memory keeps the sampled, unclipped
-// action, since that is what its log-probability was computed for.
+// The agent of a configuration: its checks, its shape's agent, its constants. Agent<Config>(seed)
+// is initialized from the seed; Agent<Config>() leaves the weights at 0 (for load_agent).
 template <class Config>
-std::array<double, Config::Model::action_size> env_action(const double* action) {
-    using Env = typename Config::Env;
-    std::array<double, Config::Model::action_size> out{};
-    for (int j = 0; j < Config::Model::action_size; ++j) {
-        if constexpr (Config::Model::Policy::discrete) {
-            out[j] = action[j];
-        } else if constexpr (Config::scale_actions) {
-            const double unit = std::clamp(action[j], -1.0, 1.0);
-            out[j] = Env::action_low + (unit + 1.0) * 0.5 * (Env::action_high - Env::action_low);
-        } else {
-            out[j] = std::clamp(action[j], Env::action_low, Env::action_high);
-        }
-    }
-    return out;
-}
+struct Agent : CheckedConfig<Config>, AgentOf<ShapeOf<Config>> {
+    using Base = AgentOf<ShapeOf<Config>>;
+    using typename Base::Model;
+    using typename Base::Env;
+    using typename Base::Policy;
+    using Base::obs_dim;
+    using Base::batch_size;
+    using CheckedConfig<Config>::minibatch_size;
+    Agent() : Base(CheckedConfig<Config>::hyperparameters()) {}
+    explicit Agent(std::uint64_t seed) : Base(CheckedConfig<Config>::hyperparameters(), seed) {}
+};
 
-template <class Config>
-EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render = false,
-                    PlayedEpisode<typename Config::Env>* first = nullptr);
+template <class S>
+EvalResult evaluate(AgentOf<S>& agent, int episodes, std::uint64_t seed, bool render = false,
+                    PlayedEpisode<typename S::Env>* first = nullptr);
 
-template <class Config>
-class Trainer {
+template <class S>
+class TrainerOf {
 public:
-    using A = Agent<Config>;
+    using A = AgentOf<S>;
     using Model = typename A::Model;
     using Env = typename A::Env;
     using Policy = typename A::Policy;
-    static constexpr int N = Config::num_envs, T = Config::num_steps;
+    static constexpr int N = S::num_envs, T = S::num_steps;
     static constexpr int obs_dim = A::obs_dim, action_size = Model::action_size;
 
     A& agent;
+    const Hyperparameters& h;  // the agent's
+    const int minibatch_size;  // batch_size / h.num_minibatches
     Memory<Model, N, T> memory;
     Adam<Model::num_params> adam;
     std::array<Env, N> envs;
@@ -2196,15 +2412,17 @@ public:
     // no two streams coincide: the trainer's generator (sampling, shuffling) from seed times an odd
     // 64-bit constant (a multiplier of Marsaglia's xorshift* generator: any odd one would do), and
     // environment e's episodes from seed * 1000 + e (distinct for up to 1000 environments).
-    explicit Trainer(A& agent_, std::uint64_t seed) : agent(agent_), rng(seed * 0x2545F4914F6CDD1DULL + 7) {
-        adam.eps = Config::adam_eps;
-        adam.eps_sqrt = Config::adam_eps_sqrt;
-        agent.model.reserve_minibatch(A::minibatch_size);
+    explicit TrainerOf(A& agent_, std::uint64_t seed)
+        : agent(agent_), h(agent_.hyper), minibatch_size(A::batch_size / agent_.hyper.num_minibatches),
+          rng(seed * 0x2545F4914F6CDD1DULL + 7) {
+        adam.eps = h.adam_eps;
+        adam.eps_sqrt = h.adam_eps_sqrt;
+        agent.model.reserve_minibatch(minibatch_size);
         std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
         for (int e = 0; e < N; ++e) {
             const auto first = envs[e].reset(seed * 1000 + std::uint64_t(e));
             // A warm-up (below) plays on the raw observations; otherwise they are normalized now.
-            obs[e] = Config::obs_stats_warmup_rollouts > 0 ? first : agent.prepare(first, true);
+            obs[e] = h.obs_stats_warmup_rollouts > 0 ? first : agent.prepare(first, true);
         }
     }
 
@@ -2220,12 +2438,12 @@ public:
             collect_rollout(result);
             const Clock::time_point update_start = Clock::now();
             compute_rollout_advantages();
-            const UpdateOutcome outcome = update_epochs(learning_rate_fraction(Config::anneal_lr, update, num_updates));
+            const UpdateOutcome outcome = update_epochs(learning_rate_fraction(h.anneal_lr, update, num_updates));
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
             if (!options.quiet) log_progress(result);
             if (options.after_update) options.after_update(update);
-            if (options.early_stop && update % Config::eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
+            if (options.early_stop && update % h.eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
                 result.stopped_early = true;
                 break;
             }
@@ -2252,11 +2470,11 @@ private:
     // One point per finished episode, reserved up front for a million episodes (24 MB at most, and
     // only what is used is touched), so training does not reallocate; a longer run grows it now
     // and then. The same for the updates and the evaluations.
-    static void reserve_logs(TrainResult& result, long long num_updates) {
+    void reserve_logs(TrainResult& result, long long num_updates) const {
         const long long most = 1 << 20;
         result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, most)));
         result.update_log.reserve(std::size_t(std::min<long long>(num_updates, most)));
-        result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / Config::eval_every_updates + 1, most)));
+        result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / h.eval_every_updates + 1, most)));
     }
 
     // ---- RLtools' observation warm-up (obs_stats_warmup_rollouts > 0) ------------------------
@@ -2266,14 +2484,14 @@ private:
     // learned from these steps and they are not counted in env_steps. With 0 there is no warm-up:
     // the statistics follow every observation of training (Gymnasium's NormalizeObservation).
     void warm_up_observation_statistics() {
-        if constexpr (Config::obs_stats_warmup_rollouts > 0) {
-            for (int r = 0; r < Config::obs_stats_warmup_rollouts; ++r) {
+        if (h.obs_stats_warmup_rollouts > 0) {
+            for (int r = 0; r < h.obs_stats_warmup_rollouts; ++r) {
                 for (int t = 0; t < T; ++t) {
                     for (int e = 0; e < N; ++e) {
                         agent.obs_stats.update(obs[e].data());
                         std::array<double, action_size> action{};
                         select_action(agent.model, obs[e].data(), rng, action.data());
-                        const StepResult<obs_dim> step = envs[e].step(env_action<Config>(action.data()).data());
+                        const StepResult<obs_dim> step = envs[e].step(agent.env_action(action.data()).data());
                         obs[e] = (step.terminated || step.truncated) ? envs[e].reset() : step.observation;
                     }
                 }
@@ -2295,11 +2513,11 @@ private:
                 memory.log_probs[slot] = choice.log_prob;
                 memory.values[slot] = choice.value;
 
-                const auto to_env = env_action<Config>(action);
+                const auto to_env = agent.env_action(action);
                 const StepResult<obs_dim> step = envs[e].step(to_env.data());
                 episode_return[e] += step.reward;
-                memory.rewards[slot] = Config::normalize_rewards
-                    ? reward_scaler.scale(e, step.reward, step.terminated, Config::gamma, Config::reward_clip)
+                memory.rewards[slot] = h.normalize_rewards
+                    ? reward_scaler.scale(e, step.reward, step.terminated, h.gamma, h.reward_clip)
                     : step.reward;
                 memory.terminated[slot] = step.terminated;
                 memory.truncated[slot] = step.truncated && !step.terminated;
@@ -2308,7 +2526,7 @@ private:
                 if (!(step.terminated || step.truncated)) continue;
 
                 // The episode ended. A time limit bootstraps from the value of where it was cut.
-                if (memory.truncated[slot] && Config::bootstrap_truncated)
+                if (memory.truncated[slot] && h.bootstrap_truncated)
                     memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
                 ++result.episodes;
                 result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[e]});
@@ -2330,8 +2548,8 @@ private:
             const int s = memory.slot(e, 0);
             compute_advantages(T, &memory.rewards[s], &memory.values[s], &memory.terminated[s],
                                &memory.truncated[s], &memory.bootstrap_values[s],
-                               memory.last_values[e], Config::gamma, Config::gae_lambda,
-                               &memory.advantages[s], &memory.returns[s], Config::bootstrap_truncated);
+                               memory.last_values[e], h.gamma, h.gae_lambda,
+                               &memory.advantages[s], &memory.returns[s], h.bootstrap_truncated);
         }
     }
 
@@ -2341,16 +2559,16 @@ private:
     UpdateOutcome update_epochs(double lr_fraction) {
         UpdateOutcome outcome;
         int minibatches = 0;
-        outcome.learning_rate_actor = lr_fraction * Config::learning_rate_actor;
-        outcome.learning_rate_critic = lr_fraction * Config::learning_rate_critic;
+        outcome.learning_rate_actor = lr_fraction * h.learning_rate_actor;
+        outcome.learning_rate_critic = lr_fraction * h.learning_rate_critic;
         const LossSettings settings = loss_settings();
         for (int i = 0; i < A::batch_size; ++i) indices[i] = i;
-        for (int epoch = 0; epoch < Config::update_epochs; ++epoch) {
+        for (int epoch = 0; epoch < h.update_epochs; ++epoch) {
             for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
-            for (int start = 0; start < A::batch_size; start += A::minibatch_size) {
+            for (int start = 0; start < A::batch_size; start += minibatch_size) {
                 outcome.last = loss_and_gradients(agent.model, minibatch(start), settings);
-                outcome.samples += A::minibatch_size;
-                const double norm = clip_gradients(agent.model.grads(), Model::num_params, Config::max_grad_norm);
+                outcome.samples += minibatch_size;
+                const double norm = clip_gradients(agent.model.grads(), Model::num_params, h.max_grad_norm);
                 add_to_mean(outcome, norm, ++minibatches);
                 if (!std::isfinite(outcome.last.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
                 if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
@@ -2360,7 +2578,7 @@ private:
                 // Checked after every step, so that a blow-up on an update's last step is caught too.
                 if (!all_finite(agent.model.params(), Model::num_params)) { outcome.diverged = true; outcome.what = "parameters"; return outcome; }
             }
-            if (Config::target_kl > 0.0 && outcome.last.approx_kl > Config::target_kl) break;
+            if (h.target_kl > 0.0 && outcome.last.approx_kl > h.target_kl) break;
         }
         return outcome;
     }
@@ -2415,7 +2633,7 @@ private:
 
     // ---- progress, as the tutorial prints it: every log_every_episodes episodes ----------------
     void log_progress(const TrainResult& result) {
-        if (result.episodes < episodes_logged + Config::log_every_episodes) return;
+        if (result.episodes < episodes_logged + h.log_every_episodes) return;
         episodes_logged = result.episodes;
         const int window = std::min<int>(result.episodes, int(recent.size()));
         // Steps per second of training alone: rollouts and updates, not the periodic evaluations.
@@ -2433,10 +2651,10 @@ private:
         const long long update = result.updates;
         // Fresh starts for each evaluation, never those of training: seed and update mixed by two
         // primes (7919, 104729: the 1000th and 10000th), so no two evaluations share a start.
-        const EvalResult check = evaluate<Config>(agent, Config::periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
+        const EvalResult check = evaluate(agent, h.periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
         result.evaluations.push_back({result.env_steps, update, check.mean, check.std});
-        if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, Config::periodic_eval_episodes, check.mean);
-        return passes_threshold(check, Config::periodic_eval_episodes, Env::solved_return);
+        if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, h.periodic_eval_episodes, check.mean);
+        return passes_threshold(check, h.periodic_eval_episodes, Env::solved_return);
     }
 
     // How much of the returns' variance the critic explains: 1 is perfect, 0 no better than a
@@ -2459,15 +2677,19 @@ private:
         return var_r == 0 ? 0.0 : 1.0 - var_d / var_r;
     }
 
-    static LossSettings loss_settings() {
-        return LossSettings{Config::clip_range, Config::value_coef, Config::entropy_coef, Config::clip_value_loss,
-                            Config::normalize_advantages, Config::advantage_std_unbiased};
+    LossSettings loss_settings() const {
+        return LossSettings{h.clip_range, h.value_coef, h.entropy_coef, h.clip_value_loss,
+                            h.normalize_advantages, h.advantage_std_unbiased};
     }
     Minibatch minibatch(int start) const {
-        return Minibatch{A::minibatch_size, &indices[start], memory.observations.data(), memory.actions.data(),
+        return Minibatch{minibatch_size, &indices[start], memory.observations.data(), memory.actions.data(),
                          memory.log_probs.data(), memory.advantages.data(), memory.returns.data(), memory.values.data()};
     }
 };
+
+// The trainer of a configuration is its shape's: everything else it needs is in the agent.
+template <class Config>
+using Trainer = TrainerOf<ShapeOf<Config>>;
 
 // =================================================================================================
 // 14. Evaluation and rendering
@@ -2479,7 +2701,9 @@ private:
 
 // On a terminal, each frame replaces the last (clear the screen, cursor home) at about 50 frames a
 // second; into a file or a pipe, the frames follow one another, without escape codes or waiting.
-inline void draw_frame(const std::string& picture, double total) {
+PPO_TOOL void draw_frame(const std::string& picture, double total);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL void draw_frame(const std::string& picture, double total) {
 #ifdef PPO_HAVE_POSIX
     static const bool terminal = isatty(fileno(stdout)) != 0;
 #else
@@ -2490,10 +2714,11 @@ inline void draw_frame(const std::string& picture, double total) {
     std::fflush(stdout);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
 }
+#endif
 
-template <class Config>
-EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool render, PlayedEpisode<typename Config::Env>* first) {
-    using A = Agent<Config>;
+template <class S>
+EvalResult evaluate(AgentOf<S>& agent, int episodes, std::uint64_t seed, bool render, PlayedEpisode<typename S::Env>* first) {
+    using A = AgentOf<S>;
     typename A::Env env;
     const bool was_frozen = agent.stats_frozen;
     agent.stats_frozen = true;
@@ -2504,7 +2729,7 @@ EvalResult evaluate(Agent<Config>& agent, int episodes, std::uint64_t seed, bool
         for (;;) {
             std::array<double, A::Model::action_size> action{};
             deterministic_action(agent.model, obs.data(), action.data());
-            const auto to_env = env_action<Config>(action.data());
+            const auto to_env = agent.env_action(action.data());
             const auto step = env.step(to_env.data());
             total += step.reward;
             obs = agent.prepare(step.observation, false);
@@ -2567,9 +2792,8 @@ void describe_net(std::vector<std::uint32_t>& shape) {
     shape.push_back(std::uint32_t(Net::activation));
 }
 
-template <class Config>
+template <class Model>
 std::vector<std::uint32_t> checkpoint_shape() {
-    using Model = typename Agent<Config>::Model;
     std::vector<std::uint32_t> shape{std::uint32_t(Model::Policy::discrete ? 0 : 1), std::uint32_t(Model::obs_dim),
                                      std::uint32_t(Model::action_size), std::uint32_t(Model::num_params)};
     describe_net<typename Model::Actor>(shape);
@@ -2666,31 +2890,52 @@ inline std::string write_file(const std::string& path, const std::string& text) 
     return write_file(path, text.data(), text.size());
 }
 
+// What a checkpoint holds, as plain numbers: the same for every configuration, so that the code
+// that writes and reads the bytes is plain functions (compiled once, see PPO_TOOL at the top).
+struct CheckpointContents {
+    std::vector<std::uint32_t> shape;  // checkpoint_shape<Model>()
+    std::vector<double> params;        // num_params
+    std::vector<double> obs_mean, obs_var;  // obs_dim each
+    double obs_count = 0;
+};
+
 // Returns an empty string on success, else what went wrong.
-template <class Config>
-std::string save_agent(const Agent<Config>& agent, const std::string& path) {
-    using Model = typename Agent<Config>::Model;
-    const std::vector<std::uint32_t> shape = checkpoint_shape<Config>();
+PPO_TOOL std::string save_checkpoint(const std::string& path, const CheckpointContents& contents);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL std::string save_checkpoint(const std::string& path, const CheckpointContents& c) {
     std::vector<unsigned char> bytes;
-    bytes.reserve(checkpoint_bytes(shape.size(), Model::num_params, Model::obs_dim));
+    bytes.reserve(checkpoint_bytes(c.shape.size(), c.params.size(), c.obs_mean.size()));
     append_bytes(bytes, checkpoint_magic, 8);
     append_bytes(bytes, &checkpoint_version, 1);
-    const std::uint32_t count = std::uint32_t(shape.size());
+    const std::uint32_t count = std::uint32_t(c.shape.size());
     append_bytes(bytes, &count, 1);
-    append_bytes(bytes, shape.data(), shape.size());
-    append_bytes(bytes, agent.model.params(), Model::num_params);
-    append_bytes(bytes, agent.obs_stats.mean.data(), Model::obs_dim);
-    append_bytes(bytes, agent.obs_stats.var.data(), Model::obs_dim);
-    append_bytes(bytes, &agent.obs_stats.count, 1);
+    append_bytes(bytes, c.shape.data(), c.shape.size());
+    append_bytes(bytes, c.params.data(), c.params.size());
+    append_bytes(bytes, c.obs_mean.data(), c.obs_mean.size());
+    append_bytes(bytes, c.obs_var.data(), c.obs_var.size());
+    append_bytes(bytes, &c.obs_count, 1);
     const std::uint64_t checksum = fnv1a(bytes.data(), bytes.size());
     append_bytes(bytes, &checksum, 1);
     return write_file(path, bytes.data(), bytes.size());
 }
+#endif
 
-// Loads into `agent` only if every check passes; on failure the agent is untouched.
-template <class Config>
-LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
-    using Model = typename Agent<Config>::Model;
+template <class S>
+std::string save_agent(const AgentOf<S>& agent, const std::string& path) {
+    using Model = typename S::Model;
+    CheckpointContents contents{checkpoint_shape<Model>(), std::vector<double>(agent.model.params(), agent.model.params() + Model::num_params),
+                                std::vector<double>(agent.obs_stats.mean.begin(), agent.obs_stats.mean.end()),
+                                std::vector<double>(agent.obs_stats.var.begin(), agent.obs_stats.var.end()), agent.obs_stats.count};
+    return save_checkpoint(path, contents);
+}
+
+// Reads PATH into `out` if it is a checkpoint of the shape `mine` (with that many parameters and
+// observations); `out` is written only if every check passes.
+PPO_TOOL LoadResult load_checkpoint(const std::string& path, const std::vector<std::uint32_t>& mine, std::size_t own_params,
+                                    std::size_t own_obs_dim, CheckpointContents& out);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL LoadResult load_checkpoint(const std::string& path, const std::vector<std::uint32_t>& mine, std::size_t own_params,
+                                    std::size_t own_obs_dim, CheckpointContents& out) {
     auto fail = [&](LoadStatus status, const std::string& why) { return LoadResult{status, path + ": " + why}; };
     // Only a regular file of a plausible size is read: a device (/dev/zero) could be endless, a pipe
     // would block, and a huge file would fill the memory.
@@ -2704,8 +2949,7 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
     if (error) return fail(LoadStatus::Missing, "cannot read the checkpoint's size: " + error.message());
     // Never more than this build's own checkpoint is read: a larger file is refused from its first
     // bytes (other sizes, or bytes too many), without holding all of it.
-    const std::vector<std::uint32_t> mine = checkpoint_shape<Config>();
-    const std::size_t own_size = checkpoint_bytes(mine.size(), Model::num_params, Model::obs_dim);
+    const std::size_t own_size = checkpoint_bytes(mine.size(), own_params, own_obs_dim);
     std::FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(LoadStatus::Missing, std::string("cannot open the checkpoint (missing or unreadable): ") + std::strerror(errno));
     // One byte more than we would accept, to see a file that is too long (or grew since its size).
@@ -2753,24 +2997,39 @@ LoadResult load_agent(Agent<Config>& agent, const std::string& path) {
         return fail(LoadStatus::OtherSizes, "made for other sizes (kind, obs, action, params, actor layers/widths/activation, critic ...): file has [" +
                                                 shape_text(shape) + "], this program has [" + shape_text(mine) + "]");
     // Read into copies, check that every number can be used, and only then take them.
-    std::vector<double> params(static_cast<std::size_t>(Model::num_params));
-    RunningMeanStd<Model::obs_dim> stats;
+    CheckpointContents stats{shape, std::vector<double>(own_params), std::vector<double>(own_obs_dim), std::vector<double>(own_obs_dim), 0.0};
+    std::vector<double>& params = stats.params;
     read(params.data(), 8 * params.size());
-    read(stats.mean.data(), 8 * std::size_t(Model::obs_dim));
-    read(stats.var.data(), 8 * std::size_t(Model::obs_dim));
-    read(&stats.count, 8);
+    read(stats.obs_mean.data(), 8 * own_obs_dim);
+    read(stats.obs_var.data(), 8 * own_obs_dim);
+    read(&stats.obs_count, 8);
     for (std::size_t i = 0; i < params.size(); ++i)
         if (!std::isfinite(params[i])) return fail(LoadStatus::Corrupted, "corrupted: parameter " + std::to_string(i) + " is not finite");
-    for (int i = 0; i < Model::obs_dim; ++i) {
-        if (!std::isfinite(stats.mean[i])) return fail(LoadStatus::Corrupted, "corrupted: observation mean " + std::to_string(i) + " is not finite");
-        if (!(stats.var[i] >= 0.0) || !std::isfinite(stats.var[i]))
+    for (std::size_t i = 0; i < own_obs_dim; ++i) {
+        if (!std::isfinite(stats.obs_mean[i])) return fail(LoadStatus::Corrupted, "corrupted: observation mean " + std::to_string(i) + " is not finite");
+        if (!(stats.obs_var[i] >= 0.0) || !std::isfinite(stats.obs_var[i]))
             return fail(LoadStatus::Corrupted, "corrupted: observation variance " + std::to_string(i) + " is negative or not finite");
     }
-    if (!(stats.count > 0.0) || !std::isfinite(stats.count)) return fail(LoadStatus::Corrupted, "corrupted: the observation count is not a positive number");
-    std::copy(params.begin(), params.end(), agent.model.params());
-    agent.obs_stats = stats;
+    if (!(stats.obs_count > 0.0) || !std::isfinite(stats.obs_count)) return fail(LoadStatus::Corrupted, "corrupted: the observation count is not a positive number");
+    out = std::move(stats);
     return {};
 }
+#endif
+
+// Loads into `agent` only if every check passes; on failure the agent is untouched.
+template <class S>
+LoadResult load_agent(AgentOf<S>& agent, const std::string& path) {
+    using Model = typename S::Model;
+    CheckpointContents contents;
+    const LoadResult result = load_checkpoint(path, checkpoint_shape<Model>(), Model::num_params, Model::obs_dim, contents);
+    if (result.status != LoadStatus::Ok) return result;
+    std::copy(contents.params.begin(), contents.params.end(), agent.model.params());
+    std::copy(contents.obs_mean.begin(), contents.obs_mean.end(), agent.obs_stats.mean.begin());
+    std::copy(contents.obs_var.begin(), contents.obs_var.end(), agent.obs_stats.var.begin());
+    agent.obs_stats.count = contents.obs_count;
+    return result;
+}
+
 
 // =================================================================================================
 // 16. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
@@ -2994,12 +3253,27 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
 // that moves each part in the current state. The step counter and the return are text lines, one
 // per step, stacked in a strip that the same kind of animation slides past a small window.
 
-template <class Env>
-std::string svg_replay(const PlayedEpisode<Env>& episode, const std::string& title) {
-    const SvgScene scene = Env::svg_scene();
-    const std::size_t frames = episode.after_step.size();  // evaluate plays at least one step
+// The episode as plain numbers: each step's pose and return so far (what svg_replay draws).
+struct ReplayFrames {
+    SvgScene scene;
+    double seconds_per_step = 0;
     std::vector<std::vector<double>> poses;
-    for (const Env& env : episode.after_step) poses.push_back(env.svg_pose());
+    std::vector<double> returns;
+};
+
+template <class Env>
+ReplayFrames replay_frames(const PlayedEpisode<Env>& episode) {
+    ReplayFrames frames{Env::svg_scene(), Env::seconds_per_step, {}, episode.returns};
+    for (const Env& env : episode.after_step) frames.poses.push_back(env.svg_pose());
+    return frames;
+}
+
+PPO_TOOL std::string svg_replay(const ReplayFrames& episode, const std::string& title);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL std::string svg_replay(const ReplayFrames& episode, const std::string& title) {
+    const SvgScene& scene = episode.scene;
+    const std::size_t frames = episode.poses.size();  // evaluate plays at least one step
+    const std::vector<std::vector<double>>& poses = episode.poses;
     char buf[256];
     // Every animation has the same moments: frame i starts at i / frames of the duration.
     std::string key_times;
@@ -3007,7 +3281,7 @@ std::string svg_replay(const PlayedEpisode<Env>& episode, const std::string& tit
         std::snprintf(buf, sizeof buf, "%s%.6g", i ? ";" : "", double(i) / double(frames));
         key_times += buf;
     }
-    std::snprintf(buf, sizeof buf, "%.6g", double(frames) * Env::seconds_per_step);
+    std::snprintf(buf, sizeof buf, "%.6g", double(frames) * episode.seconds_per_step);
     const std::string timing = std::string(" dur='") + buf + "s' repeatCount='indefinite' calcMode='discrete' keyTimes='" + key_times + "'";
     // A group whose transform is values[0] (what a viewer without SMIL shows), animated through all.
     auto moving_group = [&](const std::string& id, const std::string& type, const std::vector<std::string>& values) {
@@ -3053,6 +3327,7 @@ std::string svg_replay(const PlayedEpisode<Env>& episode, const std::string& tit
     }
     return s + "</g></g>\n</svg>\n";
 }
+#endif
 
 // =================================================================================================
 // 17. The command line
@@ -3201,7 +3476,9 @@ inline CommandLine read_command_line(int argc, char** argv, const std::vector<st
 }
 
 // Parses argv; on a bad flag prints what was wrong and the usage, and exits with code 2.
-inline Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {}) {
+PPO_TOOL Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {});
+#if PPO_DEFINE_TOOLS
+PPO_TOOL Options parse_options(int argc, char** argv, const std::vector<std::string>& presets) {
     const CommandLine command_line = read_command_line(argc, argv, presets);
     if (command_line.help) { print_usage(stdout, argv[0], presets); std::exit(0); }
     if (!command_line.error.empty()) {
@@ -3211,39 +3488,71 @@ inline Options parse_options(int argc, char** argv, const std::vector<std::strin
     }
     return command_line.options;
 }
+#endif
 
 // The title of every figure a run writes: "PPO on CartPole-v1, seed 1".
 inline std::string run_title(const char* env_name, std::uint64_t seed) {
     return std::string("PPO on ") + env_name + ", seed " + std::to_string(seed);
 }
 
+// Prints an error, if there is one; returns whether there was none.
+inline bool report_error(const std::string& error) {
+    if (!error.empty()) std::fprintf(stderr, "error: %s\n", error.c_str());
+    return error.empty();
+}
+
+// --csv, --stats, --dashboard and --plot: whichever were asked for. Returns whether all were written.
+PPO_TOOL bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
+                                     const std::string& title);
+PPO_TOOL std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title);
+PPO_TOOL void write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
+                                     const std::string& title) {
+    bool ok = true;
+    if (!options.csv_path.empty()) ok = report_error(write_file(options.csv_path, csv_text(result.curve))) && ok;
+    if (!options.stats_path.empty()) ok = report_error(write_file(options.stats_path, stats_csv_text(result.update_log))) && ok;
+    if (!options.dashboard_path.empty())
+        ok = report_error(write_file(options.dashboard_path, svg_dashboard(result, solved_return, gaussian, title))) && ok;
+    if (!options.plot_path.empty()) ok = report_error(write_file(options.plot_path, svg_plot(result, solved_return, title))) && ok;
+    return ok;
+}
+PPO_TOOL std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title) {
+    return write_file(path, svg_replay(episode, title));
+}
+PPO_TOOL void write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title) {
+    const std::string error = write_replay(options.live_replay_path, episode, title);
+    if (!error.empty()) std::fprintf(stderr, "error: --live-replay: %s\n", error.c_str());
+}
+#endif
+
 // --live-replay: after update 1 and every eval_every_updates updates, one greedy episode of the
 // policy as it is now, always from the same start (the final evaluation's first), written over
 // PATH. It uses evaluate(), which neither learns nor touches training's environments or random
 // numbers, so the run's numbers are those of a run without it. A file that cannot be written is
 // reported and training goes on.
-template <class Config>
-void write_live_replay(Agent<Config>& agent, const Options& options, long long update) {
-    using Env = typename Config::Env;
-    if (update != 1 && update % Config::eval_every_updates != 0) return;
+template <class S>
+void write_live_replay(AgentOf<S>& agent, const Options& options, long long update) {
+    using Env = typename S::Env;
+    if (update != 1 && update % agent.hyper.eval_every_updates != 0) return;
     PlayedEpisode<Env> episode;
-    evaluate<Config>(agent, 1, final_evaluation_seed(options.seed), false, &episode);
-    const std::string error = write_file(options.live_replay_path,
-                                         svg_replay(episode, run_title(Env::name, options.seed) + ", after update " + std::to_string(update)));
-    if (!error.empty()) std::fprintf(stderr, "error: --live-replay: %s\n", error.c_str());
+    evaluate(agent, 1, final_evaluation_seed(options.seed), false, &episode);
+    write_live_replay(options, replay_frames(episode), run_title(Env::name, options.seed) + ", after update " + std::to_string(update));
 }
 
 // Train (or load), evaluate, save, write the curve, and print the result line. Returns the exit code.
-template <class Config>
-int run(const Options& options) {
-    using A = Agent<Config>;
+// Compiled once per shape (the programs' shapes once for all, examples/prebuilt/); `run` below is
+// what a program calls.
+template <class S>
+int run_shape(const Hyperparameters& hyper, const Options& options) {
+    using A = AgentOf<S>;
     using Env = typename A::Env;
     if (!contract::has_svg_drawing<Env>::value && (!options.replay_path.empty() || !options.live_replay_path.empty())) {
         std::fprintf(stderr, "error: --%s: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n",
                      options.replay_path.empty() ? "live-replay" : "replay", Env::name);  // before any training
         return 2;
     }
-    auto agent = std::make_unique<A>(options.seed);  // large (the tape, the buffers): heap, once
+    auto agent = std::make_unique<A>(hyper, options.seed);  // large (the tape, the buffers): heap, once
     TrainResult result;
     if (!options.load_path.empty()) {
         const LoadResult loaded = load_agent(*agent, options.load_path);
@@ -3252,39 +3561,31 @@ int run(const Options& options) {
     } else {
         TrainOptions train_options;
         train_options.seed = options.seed;
-        train_options.total_steps = options.steps > 0 ? options.steps : Config::total_steps;
-        train_options.early_stop = options.early_stop && Config::early_stop;
+        train_options.total_steps = options.steps > 0 ? options.steps : hyper.total_steps;
+        train_options.early_stop = options.early_stop && hyper.early_stop;
         train_options.quiet = options.quiet;
         if constexpr (contract::has_svg_drawing<Env>::value)
             if (!options.live_replay_path.empty())
-                train_options.after_update = [&](long long update) { write_live_replay<Config>(*agent, options, update); };
-        auto trainer = std::make_unique<Trainer<Config>>(*agent, options.seed);
+                train_options.after_update = [&](long long update) { write_live_replay(*agent, options, update); };
+        auto trainer = std::make_unique<TrainerOf<S>>(*agent, options.seed);
         result = trainer->train(train_options);
         if (!options.quiet)
             std::printf("trained %lld steps in %lld updates, %.2f s (rollout %.2f s, update %.2f s)%s\n", result.env_steps,
                         result.updates, result.train_seconds, result.rollout_seconds, result.update_seconds,
                         result.stopped_early ? ", stopped early: an evaluation passed the threshold by two standard errors" : "");
     }
-    auto report = [](const std::string& error) { if (!error.empty()) std::fprintf(stderr, "error: %s\n", error.c_str()); return error.empty(); };
     bool ok = true;
-    if (!options.save_path.empty()) ok = report(save_agent(*agent, options.save_path)) && ok;
-    if (!options.csv_path.empty()) ok = report(write_file(options.csv_path, csv_text(result.curve))) && ok;
-    if (!options.stats_path.empty()) ok = report(write_file(options.stats_path, stats_csv_text(result.update_log))) && ok;
-    if (!options.dashboard_path.empty())
-        ok = report(write_file(options.dashboard_path, svg_dashboard(result, Env::solved_return, !A::Policy::discrete,
-                                                                     run_title(Env::name, options.seed)))) && ok;
-    if (!options.plot_path.empty())
-        ok = report(write_file(options.plot_path, svg_plot(result, Env::solved_return,
-                                                           run_title(Env::name, options.seed)))) && ok;
+    if (!options.save_path.empty()) ok = report_error(save_agent(*agent, options.save_path)) && ok;
+    ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, run_title(Env::name, options.seed)) && ok;
 
     // Fresh episodes: seeds that training and the periodic evaluations never used (a large prime
     // times seed + 1 lies far above both). The first one is kept for --replay.
     PlayedEpisode<Env> first;
-    const EvalResult eval = evaluate<Config>(*agent, options.eval_episodes, final_evaluation_seed(options.seed), options.render,
+    const EvalResult eval = evaluate(*agent, options.eval_episodes, final_evaluation_seed(options.seed), options.render,
                                              options.replay_path.empty() ? nullptr : &first);
     if constexpr (contract::has_svg_drawing<Env>::value)
         if (!options.replay_path.empty())
-            ok = report(write_file(options.replay_path, svg_replay(first, run_title(Env::name, options.seed)))) && ok;
+            ok = report_error(write_replay(options.replay_path, replay_frames(first), run_title(Env::name, options.seed))) && ok;
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
     std::printf("result env=%s seed=%llu env_steps=%lld updates=%lld train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"
@@ -3299,6 +3600,12 @@ int run(const Options& options) {
     }
     if (result.diverged) return 1;
     return ok ? 0 : 1;
+}
+
+// A configuration's run: its checks, then its shape's run with its constants.
+template <class Config>
+int run(const Options& options) {
+    return run_shape<ShapeOf<Config>>(CheckedConfig<Config>::hyperparameters(), options);
 }
 
 }  // namespace ppo

@@ -1,0 +1,5 @@
+// examples/prebuilt/acrobot.cpp: the trainer of the shape prebuilt::AcrobotShape, compiled once (prebuilt.hpp).
+#include "ppo.hpp"
+#include "examples/prebuilt/prebuilt.hpp"
+
+template int ppo::run_shape<prebuilt::AcrobotShape>(const ppo::Hyperparameters&, const ppo::Options&);
