@@ -18,14 +18,17 @@ add_compile_options(-fno-math-errno)
 # The same numbers on every machine: never fuse a multiply and an add into one rounding (FMA).
 add_compile_options(-ffp-contract=off)
 
+# The programs, as the Makefile builds them but with the header's tools inline in every file: the
+# trainers of the programs' shapes and the presets (examples/prebuilt/) in one library.
+file(GLOB PPO_PREBUILT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/examples/prebuilt/*.cpp)
+add_library(ppo_prebuilt STATIC ${PPO_PREBUILT_SOURCES})
+target_include_directories(ppo_prebuilt PUBLIC ${CMAKE_SOURCE_DIR})
 add_executable(ppo_cartpole ppo_cartpole.cpp)
-if(EXISTS ${CMAKE_SOURCE_DIR}/ppo_pendulum.cpp)
-  add_executable(ppo_pendulum ppo_pendulum.cpp)
-endif()
-if(EXISTS ${CMAKE_SOURCE_DIR}/examples/ppo_acrobot.cpp)
-  add_executable(ppo_acrobot examples/ppo_acrobot.cpp)
-  target_include_directories(ppo_acrobot PRIVATE ${CMAKE_SOURCE_DIR})
-endif()
+add_executable(ppo_pendulum ppo_pendulum.cpp)
+add_executable(ppo_acrobot examples/ppo_acrobot.cpp)
+foreach(program ppo_cartpole ppo_pendulum ppo_acrobot)
+  target_link_libraries(${program} PRIVATE ppo_prebuilt)
+endforeach()
 
 enable_testing()
 find_package(GTest REQUIRED)
@@ -42,15 +45,9 @@ target_compile_definitions(ppo_tests PRIVATE
   PPO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PPO_VECTORS_DIR="${CMAKE_SOURCE_DIR}/tests/vectors"
   PPO_CARTPOLE_BIN="$<TARGET_FILE:ppo_cartpole>")
-if(TARGET ppo_pendulum)
-  target_compile_definitions(ppo_tests PRIVATE PPO_PENDULUM_BIN="$<TARGET_FILE:ppo_pendulum>")
-  add_dependencies(ppo_tests ppo_pendulum)
-endif()
-if(TARGET ppo_acrobot)
-  target_compile_definitions(ppo_tests PRIVATE PPO_ACROBOT_BIN="$<TARGET_FILE:ppo_acrobot>")
-  add_dependencies(ppo_tests ppo_acrobot)
-endif()
-add_dependencies(ppo_tests ppo_cartpole)
+target_compile_definitions(ppo_tests PRIVATE PPO_PENDULUM_BIN="$<TARGET_FILE:ppo_pendulum>"
+  PPO_ACROBOT_BIN="$<TARGET_FILE:ppo_acrobot>")
+add_dependencies(ppo_tests ppo_cartpole ppo_pendulum ppo_acrobot)
 
 # The gradient checks a learner runs (make gradcheck): every op, a layer, the networks, the
 # policies and the PPO loss against central differences; it exits 1 if any fails.
@@ -114,7 +111,7 @@ endforeach()
 # saved agents (tests/same_numbers.sh; about 40 s on 2 cores).
 # (.ci/run turns it off for the sanitizer build, which would only repeat it, two minutes more.)
 option(PPO_SAME_NUMBERS_TEST "build the programs several ways and compare their results" ON)
-if(TARGET ppo_pendulum AND PPO_SAME_NUMBERS_TEST)
+if(PPO_SAME_NUMBERS_TEST)
   add_test(NAME SameNumbers.EveryBuildAndCompiler
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/same_numbers.sh ${CMAKE_SOURCE_DIR}
             $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)

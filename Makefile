@@ -27,7 +27,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wal
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all web test-web bench-web run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean
+.PHONY: all experiment-build web test-web bench-web run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -73,6 +73,14 @@ ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(PENDULUM
 
 run-pendulum: ppo_pendulum
 	./ppo_pendulum
+
+# tutorial/experiment.sh's changed copy of a program, built as the program is: EXPERIMENT_PROGRAM
+# (ppo_cartpole, ppo_pendulum or ppo_acrobot) says whose objects it links.
+OBJECTS_ppo_cartpole = $(CARTPOLE_OBJECTS)
+OBJECTS_ppo_pendulum = $(PENDULUM_OBJECTS)
+OBJECTS_ppo_acrobot = $(ACROBOT_OBJECTS)
+experiment-build: ppo.hpp.gch $(PREBUILT_HEADER) $(OBJECTS_$(EXPERIMENT_PROGRAM))
+	$(CXX) $(PROGRAM_FLAGS) -o $(EXPERIMENT_OUTPUT) $(EXPERIMENT_SOURCE) $(OBJECTS_$(EXPERIMENT_PROGRAM))
 
 ppo_acrobot: examples/ppo_acrobot.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(ACROBOT_OBJECTS)
 	$(CXX) $(PROGRAM_FLAGS) -o $@ examples/ppo_acrobot.cpp $(ACROBOT_OBJECTS)

@@ -2191,8 +2191,26 @@ template <class Config> struct names_a_model<Config, std::void_t<typename Config
 template <class Config, class = void> struct has_gaussian_constants : std::false_type {};
 template <class Config>
 struct has_gaussian_constants<Config, std::void_t<decltype(Config::initial_log_std), decltype(Config::scale_actions)>> : std::true_type {};
+template <class Config, class = void> struct has_model_parts : std::false_type {};
 template <class Config>
-using ModelOf = ActorCritic<typename Config::Policy, typename Config::Actor, typename Config::Critic>;
+struct has_model_parts<Config, std::void_t<typename Config::Policy, typename Config::Actor, typename Config::Critic>> : std::true_type {};
+template <class Config>
+struct ModelCheck {
+    static_assert(!names_a_model<Config>::value,
+                  "a configuration names Policy, Actor and Critic, not a Model: the trainer puts the model together from them");
+    static_assert(has_model_parts<Config>::value,
+                  "a configuration needs `using Policy` (ppo::Categorical<K> or ppo::Gaussian<D>), `using Actor` and `using Critic` (ppo::Mlp)");
+};
+template <class Config, bool = has_model_parts<Config>::value>
+struct ModelParts : ModelCheck<Config> {
+    using type = ActorCritic<typename Config::Policy, typename Config::Actor, typename Config::Critic>;
+};
+template <class Config>
+struct ModelParts<Config, false> : ModelCheck<Config> {  // a stand-in, so that the message above is the only error
+    using type = ActorCritic<Categorical<2>, Mlp<1, 2, Activation::Relu, 1>, Mlp<1, 1, Activation::Relu, 1>>;
+};
+template <class Config>
+using ModelOf = typename ModelParts<Config>::type;
 
 // What the trainer is compiled for: the model, the environment and the rollout's size, which set
 // the sizes of every array. Everything else a configuration says is a number or a switch, read at
@@ -2238,8 +2256,6 @@ struct Hyperparameters {
 // that says why (tests/bad_config.cpp tries each).
 template <class Config>
 struct CheckedConfig {
-    static_assert(!names_a_model<Config>::value,
-                  "a configuration names Policy, Actor and Critic, not a Model: the trainer puts the model together from them");
     using Model = ModelOf<Config>;
     using Env = typename Config::Env;
     using Policy = typename Model::Policy;

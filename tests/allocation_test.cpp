@@ -49,30 +49,22 @@ namespace {
 using ppo::Activation;
 
 template <bool Normalize>
-struct Config {
+struct Config : ppo::ContinuousDefaults {
     using Env = ppo::Pendulum;
     using Actor = ppo::Mlp<3, 1, Activation::Tanh, 16, 16>;
     using Critic = ppo::Mlp<3, 1, Activation::Tanh, 16>;
-    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    using Policy = ppo::Gaussian<1>;
     static constexpr bool scale_actions = true;
-    static constexpr double initial_log_std = 0.0;
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr double actor_last_layer_scale = 1.0;
     static constexpr bool orthogonal_init = false;
     static constexpr long long total_steps = 1024;
     static constexpr int num_envs = 2, num_steps = 256;
-    static constexpr double gamma = 0.9, gae_lambda = 0.95;
+    static constexpr double gamma = 0.9;
     static constexpr int update_epochs = 2, num_minibatches = 4;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.01, value_coef = 0.5;
-    static constexpr bool clip_value_loss = true, normalize_advantages = true;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
-    static constexpr double max_grad_norm = 0.5;
+    static constexpr double entropy_coef = 0.01;
     static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 3e-3;
-    static constexpr bool anneal_lr = true;
-    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
-    static constexpr int obs_stats_warmup_rollouts = 0;
+    static constexpr double adam_eps = 1e-8;
     static constexpr bool normalize_observations = Normalize, normalize_rewards = Normalize;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
     static constexpr bool early_stop = true;  // the periodic evaluations run too
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 2, log_every_episodes = 10;
 };

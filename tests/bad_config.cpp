@@ -2,28 +2,21 @@
 // this file once per case (BAD_CASE = 1, 2, ...) and requires the static_assert's message.
 #include "ppo.hpp"
 
-struct Base {
+struct Base : ppo::Defaults {
     using Env = ppo::CartPole;
     using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 8>;
     using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
-    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+    using Policy = ppo::Categorical<2>;
     static constexpr long long total_steps = 1000;
     static constexpr int num_envs = 2, num_steps = 16;
-    static constexpr double gamma = 0.99, gae_lambda = 0.95;
     static constexpr int update_epochs = 1, num_minibatches = 2;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
-    static constexpr bool clip_value_loss = false, normalize_advantages = true;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
+    static constexpr double entropy_coef = 0.0;
+    static constexpr bool clip_value_loss = false;
     static constexpr double max_grad_norm = 0.0, learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
     static constexpr bool anneal_lr = false;
-    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
+    static constexpr double adam_eps = 1e-8;
+    static constexpr double actor_last_layer_scale = 1.0;
     static constexpr bool orthogonal_init = false;
-    static constexpr bool scale_actions = false, normalize_observations = false, normalize_rewards = false;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-    static constexpr bool early_stop = false;
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 10;
 };
 
@@ -87,7 +80,6 @@ struct Bad : Base { static constexpr double clip_range = 1.5; };
 struct Bad : Base {  // the actor reads 3 numbers, CartPole gives 4
     using Actor = ppo::Mlp<3, 2, ppo::Activation::Relu, 8>;
     using Critic = ppo::Mlp<3, 1, ppo::Activation::Relu, 8>;
-    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
 };
 #elif BAD_CASE == 4
 struct Bad : Base { static constexpr int num_minibatches = 0; };
@@ -107,7 +99,7 @@ struct Bad : Base { using Env = Toy; };
 struct Bad : Base {
     using Env = ToyContinuous;
     using Actor = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
-    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    using Policy = ppo::Gaussian<1>;
 };
 #endif
 

@@ -126,31 +126,13 @@ TEST(OrthogonalInit, MlpGivesHiddenLayersSqrt2AndTheLastItsGain) {
 
 // ppo_pendulum.cpp's cleanrl preset's shapes, through a configuration: Agent<Config> must use
 // the configured switch and gains (0.01 for the actor, 1 for the critic) and leave log_std alone.
-struct OrthogonalConfig {
+struct OrthogonalConfig : ppo::ContinuousDefaults {
     using Env = ppo::Pendulum;
     using Actor = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
     using Critic = ppo::Mlp<3, 1, Activation::Tanh, 64, 64>;
-    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
-    static constexpr bool scale_actions = false;
+    using Policy = ppo::Gaussian<1>;
     static constexpr double initial_log_std = -0.5;
-    static constexpr bool orthogonal_init = true;
-    static constexpr double actor_last_layer_scale = 0.01, critic_last_layer_scale = 1.0;
     static constexpr long long total_steps = 2048;
-    static constexpr int num_envs = 1, num_steps = 2048;
-    static constexpr double gamma = 0.99, gae_lambda = 0.95;
-    static constexpr int update_epochs = 10, num_minibatches = 32;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
-    static constexpr bool clip_value_loss = true, normalize_advantages = true;
-    static constexpr double max_grad_norm = 0.5;
-    static constexpr double learning_rate_actor = 3e-4, learning_rate_critic = 3e-4;
-    static constexpr bool anneal_lr = true;
-    static constexpr double adam_eps = 1e-5, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
-    static constexpr bool normalize_observations = true, normalize_rewards = true;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-    static constexpr bool early_stop = false;
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;
 };
 
@@ -159,7 +141,7 @@ struct UniformConfig : OrthogonalConfig {
 };
 
 TEST(OrthogonalInit, AgentUsesTheConfiguredSwitchAndGains) {
-    using Model = OrthogonalConfig::Model;
+    using Model = ppo::ModelOf<OrthogonalConfig>;
     auto agent = std::make_unique<ppo::Agent<OrthogonalConfig>>(9);
     const double* p = agent->model.params();
     expect_orthogonal_layers<Model::Actor>(p + Model::actor_offset, 0.01, "actor");

@@ -12,31 +12,24 @@ namespace {
 using ppo::Activation;
 
 // A small, quick Pendulum configuration: the shape of ppo_pendulum.cpp's, scaled down.
-struct SmallPendulum {
+struct SmallPendulum : ppo::ContinuousDefaults {
     using Env = ppo::Pendulum;
     using Actor = ppo::Mlp<3, 1, Activation::Relu, 32, 32>;
     using Critic = ppo::Mlp<3, 1, Activation::Relu, 32, 32>;
-    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    using Policy = ppo::Gaussian<1>;
     static constexpr bool scale_actions = true;
     static constexpr double initial_log_std = 0.69314718055994531;
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0;
+    static constexpr double actor_last_layer_scale = 1.0;
     static constexpr bool orthogonal_init = false;
     static constexpr long long total_steps = 40960;
     static constexpr int num_envs = 4, num_steps = 512;
-    static constexpr double gamma = 0.9, gae_lambda = 0.95;
+    static constexpr double gamma = 0.9;
     static constexpr int update_epochs = 4, num_minibatches = 8;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
-    static constexpr bool clip_value_loss = false, normalize_advantages = true;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
+    static constexpr bool clip_value_loss = false;
     static constexpr double max_grad_norm = 0.0;
     static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
     static constexpr bool anneal_lr = false;
-    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr bool normalize_observations = true, normalize_rewards = true;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-    static constexpr bool early_stop = false;
+    static constexpr double adam_eps = 1e-8;
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;
 };
 
@@ -126,7 +119,7 @@ TEST(Normalization, RewardScalingMatchesGymnasiumsRule) {
 TEST(Actions, ScaledContinuousActionsAreClippedThenStretchedToTheBounds) {
     const double cases[][2] = {{0.0, 0.0}, {0.5, 1.0}, {-1.0, -2.0}, {3.7, 2.0}, {-12.0, -2.0}};
     for (const auto& c : cases) {
-        const auto out = ppo::env_action<SmallPendulum>(&c[0]);
+        const auto out = ppo::Agent<SmallPendulum>().env_action(&c[0]);
         EXPECT_DOUBLE_EQ(out[0], c[1]) << "policy action " << c[0];
     }
 }
@@ -171,7 +164,7 @@ TEST(PendulumTraining, ShortRunBeatsARandomPolicy) {
     TrainedPendulum run = train_small(1);
     EXPECT_EQ(run.result.env_steps, SmallPendulum::total_steps);
     EXPECT_FALSE(run.result.diverged);
-    const ppo::EvalResult eval = ppo::evaluate<SmallPendulum>(*run.agent, 50, 777);
+    const ppo::EvalResult eval = ppo::evaluate(*run.agent, 50, 777);
     // A random policy scores about -1200; 40k steps of PPO do not solve Pendulum but score -200
     // to -480 (seeds 1 to 6, measured), far better than chance.
     EXPECT_GT(eval.mean, random_mean + 500.0) << "random " << random_mean << ", trained " << eval.mean;
@@ -189,7 +182,7 @@ TEST(PendulumTraining, StatisticsGiveThePolicysStd) {
 
 TEST(PendulumTraining, SameSeedSameRun) {
     TrainedPendulum a = train_small(2), b = train_small(2);
-    using Model = SmallPendulum::Model;
+    using Model = ppo::ModelOf<SmallPendulum>;
     for (int i = 0; i < Model::num_params; ++i) ASSERT_EQ(a.agent->model.params()[i], b.agent->model.params()[i]) << "parameter " << i;
     EXPECT_EQ(a.agent->obs_stats.mean, b.agent->obs_stats.mean);
     EXPECT_EQ(a.agent->obs_stats.var, b.agent->obs_stats.var);
@@ -207,8 +200,8 @@ TEST(PendulumTraining, SavedAndLoadedAgentEvaluatesIdentically) {
     EXPECT_EQ(loaded.obs_stats.mean, run.agent->obs_stats.mean);
     EXPECT_EQ(loaded.obs_stats.var, run.agent->obs_stats.var);
     EXPECT_EQ(loaded.obs_stats.count, run.agent->obs_stats.count);
-    const ppo::EvalResult original = ppo::evaluate<SmallPendulum>(*run.agent, 10, 31);
-    const ppo::EvalResult reloaded = ppo::evaluate<SmallPendulum>(loaded, 10, 31);
+    const ppo::EvalResult original = ppo::evaluate(*run.agent, 10, 31);
+    const ppo::EvalResult reloaded = ppo::evaluate(loaded, 10, 31);
     EXPECT_EQ(original.mean, reloaded.mean);
     EXPECT_EQ(original.std, reloaded.std);
     std::remove(path.c_str());
@@ -251,7 +244,7 @@ TEST(RLtoolsSettings, ObservationStatisticsComeFromTheWarmUpAndStayFrozen) {
 // advantage_std_unbiased = false divides the advantages' spread by n, not n - 1: with the ratio at 1
 // and no value or entropy term, every actor gradient grows by exactly sqrt(n / (n - 1)).
 TEST(RLtoolsSettings, AdvantageSpreadOverNScalesThePolicyGradient) {
-    using Model = SmallPendulum::Model;
+    using Model = ppo::ModelOf<SmallPendulum>;
     auto model = std::make_unique<Model>();
     ppo::Rng rng(11);
     model->initialize(rng, 1.0, 1.0, 0.0);
@@ -356,7 +349,7 @@ TEST(PendulumTraining, ATimeLimitIsATruncationNotATermination) {
         for (int e = 0; e < C::num_envs; ++e) {
             const int slot = memory.slot(e, t);
             auto& env = envs[std::size_t(e)];
-            const auto action = ppo::env_action<C>(&memory.actions[std::size_t(slot)]);
+            const auto action = agent->env_action(&memory.actions[std::size_t(slot)]);
             const ppo::StepResult<3> step = env.step(action.data());
             raw_reward[std::size_t(slot)] = step.reward;
             EXPECT_EQ(memory.terminated[std::size_t(slot)], 0) << "env " << e << " step " << t << ": a time limit is not a termination";

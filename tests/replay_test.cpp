@@ -25,54 +25,36 @@ namespace {
 namespace fs = std::filesystem;
 using ppo::Activation;
 
-struct TinyCartPole {
+struct TinyCartPole : ppo::Defaults {
     using Env = ppo::CartPole;
     using Actor = ppo::Mlp<4, 2, Activation::Tanh, 32>;
     using Critic = ppo::Mlp<4, 1, Activation::Tanh, 32>;
-    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+    using Policy = ppo::Categorical<2>;
     static constexpr long long total_steps = 4096;
-    static constexpr int num_envs = 4, num_steps = 64;
-    static constexpr double gamma = 0.99, gae_lambda = 0.95;
-    static constexpr int update_epochs = 4, num_minibatches = 4;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.01, value_coef = 0.5;
-    static constexpr bool clip_value_loss = true, normalize_advantages = true;
-    static constexpr double max_grad_norm = 0.5, learning_rate_actor = 2.5e-3, learning_rate_critic = 2.5e-3;
-    static constexpr bool anneal_lr = true;
-    static constexpr double adam_eps = 1e-5, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
+    static constexpr int num_steps = 64;
+    static constexpr double learning_rate_actor = 2.5e-3, learning_rate_critic = 2.5e-3;
     static constexpr bool orthogonal_init = false;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
-    static constexpr bool scale_actions = false, normalize_observations = false, normalize_rewards = false;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-    static constexpr bool early_stop = false;
-    static constexpr int eval_every_updates = 5, periodic_eval_episodes = 5, log_every_episodes = 50;
+    static constexpr double actor_last_layer_scale = 1.0;
+    static constexpr int periodic_eval_episodes = 5;
 };
 
 // Gaussian, normalized observations: the checkpoint's statistics take part in the actions.
-struct TinyPendulum {
+struct TinyPendulum : ppo::ContinuousDefaults {
     using Env = ppo::Pendulum;
     using Actor = ppo::Mlp<3, 1, Activation::Relu, 16>;
     using Critic = ppo::Mlp<3, 1, Activation::Relu, 16>;
-    using Model = ppo::ActorCritic<ppo::Gaussian<1>, Actor, Critic>;
+    using Policy = ppo::Gaussian<1>;
     static constexpr long long total_steps = 2048;
     static constexpr int num_envs = 2, num_steps = 512;
-    static constexpr double gamma = 0.9, gae_lambda = 0.95;
+    static constexpr double gamma = 0.9;
     static constexpr int update_epochs = 2, num_minibatches = 4;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
-    static constexpr bool clip_value_loss = false, normalize_advantages = true;
+    static constexpr bool clip_value_loss = false;
     static constexpr double max_grad_norm = 0.0, learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
     static constexpr bool anneal_lr = false;
-    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
+    static constexpr double adam_eps = 1e-8;
     static constexpr bool orthogonal_init = false;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
-    static constexpr bool scale_actions = true, normalize_observations = true, normalize_rewards = true;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-    static constexpr bool early_stop = false;
+    static constexpr double actor_last_layer_scale = 1.0;
+    static constexpr bool scale_actions = true;
     static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 100;
 };
 
@@ -98,7 +80,7 @@ ppo::PlayedEpisode<typename Config::Env> play(ppo::Agent<Config>& agent, std::ui
     for (;;) {
         std::array<double, A::Model::action_size> action{};
         ppo::deterministic_action(agent.model, obs.data(), action.data());
-        const auto to_env = ppo::env_action<Config>(action.data());
+        const auto to_env = agent.env_action(action.data());
         const auto step = env.step(to_env.data());
         total += step.reward;
         played.after_step.push_back(env);
@@ -297,11 +279,11 @@ TEST_F(Replay, PendulumFramesAreTheEvaluationEpisodesStates) { expect_run_replay
 TEST_F(Replay, AShortEpisodeGivesAShortAnimation) {
     ppo::Agent<TinyCartPole> agent(5);
     ppo::PlayedEpisode<ppo::CartPole> recorded;
-    ppo::evaluate<TinyCartPole>(agent, 2, 77, false, &recorded);
+    ppo::evaluate(agent, 2, 77, false, &recorded);
     const auto played = play(agent, 77);
     ASSERT_LT(played.after_step.size(), 100u) << "an untrained agent should drop the pole soon";
     EXPECT_EQ(recorded.after_step.size(), played.after_step.size()) << "only the first episode is kept";
-    expect_replay_of(ppo::svg_replay(recorded, "test"), played);
+    expect_replay_of(ppo::svg_replay(ppo::replay_frames(recorded), "test"), played);
 }
 
 // An environment without the drawing members keeps the rest of the contract: --replay is refused

@@ -35,49 +35,20 @@ std::vector<std::string> lines_of(const std::string& text);  // (with the comman
 using ppo::Activation;
 
 // The shape of CartPoleConfig in ppo_cartpole.cpp, small enough to learn in a fraction of a second.
-struct TinyCartPole {
+struct TinyCartPole : ppo::Defaults {
     using Env = ppo::CartPole;
     using Actor = ppo::Mlp<4, 2, Activation::Tanh, 32>;
     using Critic = ppo::Mlp<4, 1, Activation::Tanh, 32>;
-    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+    using Policy = ppo::Categorical<2>;
 
     static constexpr long long total_steps = 40960;
-    static constexpr int num_envs = 4;
     static constexpr int num_steps = 64;
-    static constexpr double gamma = 0.99;
-    static constexpr double gae_lambda = 0.95;
 
-    static constexpr int update_epochs = 4;
-    static constexpr int num_minibatches = 4;
-    static constexpr double clip_range = 0.2;
-    static constexpr double entropy_coef = 0.01;
-    static constexpr double value_coef = 0.5;
-    static constexpr bool clip_value_loss = true;
-    static constexpr bool normalize_advantages = true;
-    static constexpr bool advantage_std_unbiased = true;
-    static constexpr bool bootstrap_truncated = true;
-    static constexpr double max_grad_norm = 0.5;
     static constexpr double learning_rate_actor = 2.5e-3;
     static constexpr double learning_rate_critic = 2.5e-3;
-    static constexpr bool anneal_lr = true;
-    static constexpr double adam_eps = 1e-5;
-    static constexpr double adam_eps_sqrt = 0.0;
-    static constexpr double target_kl = 0.0;
 
     static constexpr bool orthogonal_init = false;
     static constexpr double actor_last_layer_scale = 1.0;
-    static constexpr double critic_last_layer_scale = 1.0;
-    static constexpr double initial_log_std = 0.0;
-    static constexpr bool scale_actions = false;
-    static constexpr bool normalize_observations = false;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr bool normalize_rewards = false;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-
-    static constexpr bool early_stop = false;
-    static constexpr int eval_every_updates = 5;
-    static constexpr int periodic_eval_episodes = 20;
-    static constexpr int log_every_episodes = 50;
 };
 
 // The same with observation normalization, so that a checkpoint's statistics matter.
@@ -89,7 +60,7 @@ struct TinyNormalized : TinyCartPole {
 struct OtherSizes : TinyCartPole {
     using Actor = ppo::Mlp<4, 2, Activation::Tanh, 16, 16>;
     using Critic = ppo::Mlp<4, 1, Activation::Tanh, 16>;
-    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
+    using Policy = ppo::Categorical<2>;
 };
 
 template <class Config>
@@ -156,13 +127,13 @@ TEST_P(TrainingLearns, TrainedPolicyBeatsRandomPolicy) {
     const std::uint64_t seed = GetParam();
     const double random_mean = random_policy_mean(50, seed);
     ppo::Agent<TinyCartPole> untrained(seed);
-    const double untrained_mean = ppo::evaluate<TinyCartPole>(untrained, 20, 555 + seed).mean;
+    const double untrained_mean = ppo::evaluate(untrained, 20, 555 + seed).mean;
 
     const TrainedRun<TinyCartPole> run = train<TinyCartPole>(seed, TinyCartPole::total_steps);
     const ppo::TrainResult& r = run.result;
     EXPECT_FALSE(r.diverged);
     EXPECT_FALSE(r.stopped_early);
-    const ppo::EvalResult trained = ppo::evaluate<TinyCartPole>(*run.agent, 20, 555 + seed);
+    const ppo::EvalResult trained = ppo::evaluate(*run.agent, 20, 555 + seed);
     RecordProperty("random_mean", std::to_string(random_mean));
     RecordProperty("trained_mean", std::to_string(trained.mean));
     std::printf("seed %llu: random policy %.1f, untrained agent %.1f, trained agent %.1f (std %.1f)\n",
@@ -227,8 +198,8 @@ TEST(Training, SameSeedIsBitIdentical) {
     }
     EXPECT_EQ(a.result.episodes, b.result.episodes);
     EXPECT_EQ(a.result.updates, b.result.updates);
-    const ppo::EvalResult ea = ppo::evaluate<TinyCartPole>(*a.agent, 5, 99);
-    const ppo::EvalResult eb = ppo::evaluate<TinyCartPole>(*b.agent, 5, 99);
+    const ppo::EvalResult ea = ppo::evaluate(*a.agent, 5, 99);
+    const ppo::EvalResult eb = ppo::evaluate(*b.agent, 5, 99);
     EXPECT_EQ(ea.mean, eb.mean);
     EXPECT_EQ(ea.std, eb.std);
 }
@@ -571,8 +542,8 @@ TEST_F(Checkpoint, RoundTripIsExact) {
     EXPECT_EQ(r.message, "");
     EXPECT_TRUE(same_agent(loaded, *trained));
     // It plays exactly the same, normalization included.
-    const ppo::EvalResult a = ppo::evaluate<TinyNormalized>(*trained, 5, 2024);
-    const ppo::EvalResult b = ppo::evaluate<TinyNormalized>(loaded, 5, 2024);
+    const ppo::EvalResult a = ppo::evaluate(*trained, 5, 2024);
+    const ppo::EvalResult b = ppo::evaluate(loaded, 5, 2024);
     EXPECT_EQ(a.mean, b.mean);
     EXPECT_EQ(a.std, b.std);
     // Saving the loaded agent writes the same bytes.
@@ -583,7 +554,7 @@ TEST_F(Checkpoint, RoundTripIsExact) {
     std::uint32_t version = 0;
     std::memcpy(&version, good_bytes.data() + 8, 4);
     EXPECT_EQ(version, ppo::checkpoint_version);
-    EXPECT_EQ(good_bytes.size(), payload_start() + 8 * std::size_t(TinyNormalized::Model::num_params + 2 * 4 + 1) + 8);
+    EXPECT_EQ(good_bytes.size(), payload_start() + 8 * std::size_t(ppo::ModelOf<TinyNormalized>::num_params + 2 * 4 + 1) + 8);
 }
 
 TEST_F(Checkpoint, SaveLeavesNoTemporaryAndReplacesAnOldFile) {

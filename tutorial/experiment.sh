@@ -8,9 +8,15 @@
 #   VERBOSE=1 tutorial/experiment.sh ppo_cartpole.cpp     (also every seed's result line)
 #   CSV_DIR=/tmp/runs tutorial/experiment.sh ppo_cartpole.cpp   (also every seed's curve, seed_N.csv)
 #
-# Each NAME=VALUE replaces the value of `static constexpr ... NAME = ...;` in the program's first
-# configuration struct (the defaults). Flags after -- go to every run. Nothing in the project
-# changes: the copy lives in a temporary folder. With no NAME=VALUE it measures the defaults.
+# Each NAME=VALUE sets the constant NAME of the program's first configuration struct (the one
+# the program trains by default): the value of its `static constexpr ... NAME = ...;` line, or, for a
+# constant the struct does not list (it inherits ppo::Defaults'), a new line at the end of the
+# struct. NAME must be a constant of ppo::Defaults or ppo::ContinuousDefaults (or `activation`, which
+# ppo_cartpole.cpp lists), and VALUE is taken literally: a number, true, false, an arithmetic
+# expression of numbers, or ppo::Activation::Relu / Tanh. Flags after -- go to every run. Nothing
+# in the project changes: the copy lives in a temporary folder, and is built as `make` builds the
+# program (the Makefile's experiment-build: the same flags, the prebuilt trainers and presets), so
+# a change costs a rebuild of that one file. With no NAME=VALUE it measures the defaults.
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
 program=$1; shift
@@ -19,24 +25,55 @@ while [ $# -gt 0 ]; do
   if [ "$1" = "--" ]; then shift; flags=("$@"); break; fi
   changes+=("$1"); shift
 done
+case "$program" in
+  ppo_cartpole.cpp|ppo_pendulum.cpp|examples/ppo_acrobot.cpp) ;;
+  *) echo "experiment.sh: '$program' is none of ppo_cartpole.cpp, ppo_pendulum.cpp, examples/ppo_acrobot.cpp" >&2; exit 2 ;;
+esac
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cp "$here/$program" "$work/program.cpp"
 for change in ${changes[@]+"${changes[@]}"}; do
+  case "$change" in *=*) ;; *) echo "experiment.sh: '$change' is not NAME=VALUE" >&2; exit 2 ;; esac
   name=${change%%=*}; value=${change#*=}
-  # Only inside the first config struct: from the top to the first line that is `};`.
-  line=$(sed -n '0,/^};/p' "$work/program.cpp" | grep -E "static constexpr [a-z: ]+ $name = " || true)
-  if [ -z "$line" ]; then
-    echo "experiment.sh: no constant '$name' in the first configuration of $program" >&2; exit 2
+  if ! [[ "$name" =~ ^[a-z][a-z0-9_]*$ ]]; then
+    echo "experiment.sh: '$name' is not the name of a constant" >&2; exit 2
   fi
-  if echo "$line" | grep -Eq ', *[a-z_]+ = '; then
-    echo "experiment.sh: '$name' shares its line with another constant in $program; edit it there" >&2; exit 2
+  if ! [[ "$value" =~ ^([-+*/().0-9eE\ ]+|true|false|ppo::Activation::(Relu|Tanh|Identity))$ ]]; then
+    echo "experiment.sh: '$value' (for $name) is not a value experiment.sh takes: a number, true, false or ppo::Activation::..." >&2; exit 2
   fi
-  sed -E -i "0,/^};/ s/(static constexpr [a-z: ]+ $name = )[^;]*;/\1$value;/" "$work/program.cpp"
+  # The constant's type, from the program's first struct or else from the defaults in ppo.hpp.
+  type=$(awk -v name="$name" '
+    /^};/ { exit }
+    { for (i = 1; i < NF; i++) if ($i == "constexpr" && $(i + 2) == name && $(i + 3) == "=") { print $(i + 1); exit } }' "$work/program.cpp")
+  listed=yes
+  if [ -z "$type" ]; then
+    listed=""
+    type=$(awk -v name="$name" '
+      /^struct (Defaults|ContinuousDefaults)/ { inside = 1 }
+      inside && /^};/ { inside = 0 }
+      inside { for (i = 1; i < NF; i++) if ($i == "constexpr" && $(i + 2) == name && $(i + 3) == "=") { print $(i + 1); exit } }' "$here/ppo.hpp")
+  fi
+  if [ -z "$type" ]; then
+    if grep -Eq "constexpr [a-z: ]+ .*[ ,]$name = " <(sed -n '0,/^};/p' "$work/program.cpp"); then
+      echo "experiment.sh: '$name' shares its line with another constant in $program; edit it there" >&2; exit 2
+    fi
+    echo "experiment.sh: no constant '$name' in the first configuration of $program or in ppo::Defaults" >&2; exit 2
+  fi
+  # Replaced (or added) by plain string operations: the value is never read as a pattern.
+  awk -v name="$name" -v value="$value" -v type="$type" -v listed="$listed" '
+    done { print; next }
+    listed && $0 ~ ("static constexpr " type " " name " = [^;]*;") {
+      start = index($0, " " name " = ") + length(name) + 4; rest = substr($0, start); end = index(rest, ";")
+      print substr($0, 1, start - 1) value substr(rest, end); done = 1; next }
+    !listed && /^};/ { print "    static constexpr " type " " name " = " value ";  // tutorial/experiment.sh"; print; done = 1; next }
+    { print }
+    END { if (!done) exit 3 }' "$work/program.cpp" > "$work/changed.cpp" || {
+    echo "experiment.sh: could not change '$name' in $program" >&2; exit 2; }
+  mv "$work/changed.cpp" "$work/program.cpp"
 done
-# The Makefile's flags, -ffp-contract=off included: without it g++ fuses multiply-adds on this CPU and
-# the copy trains differently from the program `make` builds (measured: ppo_acrobot seed 3 solved in
-# 92,160 steps built by make, stopped at 40,960 and missed the threshold built without it).
-${CXX:-g++} -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -ffp-contract=off -I"$here" -o "$work/program" "$work/program.cpp"
+# The Makefile's build of the program (its flags, -ffp-contract=off included: without it g++ fuses
+# multiply-adds on this CPU and the copy trains differently from the program `make` builds).
+make -s -j 2 -C "$here" experiment-build EXPERIMENT_PROGRAM="$(basename "$program" .cpp)" \
+  EXPERIMENT_SOURCE="$work/program.cpp" EXPERIMENT_OUTPUT="$work/program"
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
 "$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 5; fi

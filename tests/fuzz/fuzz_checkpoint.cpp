@@ -18,29 +18,11 @@
 
 namespace {
 
-struct FuzzConfig {  // ppo_cartpole.cpp's network sizes; the training constants do not matter here
+struct FuzzConfig : ppo::Defaults {  // ppo_cartpole.cpp's network sizes; the training constants do not matter here
     using Env = ppo::CartPole;
+    using Policy = ppo::Categorical<2>;
     using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 128>;
     using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 128>;
-    using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
-    static constexpr long long total_steps = 512;
-    static constexpr int num_envs = 4, num_steps = 128;
-    static constexpr double gamma = 0.99, gae_lambda = 0.95;
-    static constexpr int update_epochs = 1, num_minibatches = 4;
-    static constexpr double clip_range = 0.2, entropy_coef = 0.0, value_coef = 0.5;
-    static constexpr bool clip_value_loss = false, normalize_advantages = true;
-    static constexpr bool advantage_std_unbiased = true, bootstrap_truncated = true;
-    static constexpr double max_grad_norm = 0.0, learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
-    static constexpr bool anneal_lr = false;
-    static constexpr double adam_eps = 1e-8, target_kl = 0.0;
-    static constexpr double adam_eps_sqrt = 0.0;
-    static constexpr int obs_stats_warmup_rollouts = 0;
-    static constexpr double actor_last_layer_scale = 1.0, critic_last_layer_scale = 1.0, initial_log_std = 0.0;
-    static constexpr bool orthogonal_init = false;
-    static constexpr bool scale_actions = false, normalize_observations = false, normalize_rewards = false;
-    static constexpr double obs_clip = 10.0, reward_clip = 10.0;
-    static constexpr bool early_stop = false;
-    static constexpr int eval_every_updates = 1, periodic_eval_episodes = 1, log_every_episodes = 10;
 };
 
 const std::string& scratch_file() {
@@ -60,7 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto agent = std::make_unique<ppo::Agent<FuzzConfig>>(1);
     const ppo::LoadResult result = ppo::load_agent(*agent, path);
     if (result.status == ppo::LoadStatus::Ok) {
-        for (int i = 0; i < FuzzConfig::Model::num_params; ++i)
+        for (int i = 0; i < ppo::Agent<FuzzConfig>::Model::num_params; ++i)
             if (!std::isfinite(agent->model.params()[i])) std::abort();  // the loader must have refused it
         std::array<double, 1> action{};
         ppo::deterministic_action(agent->model, std::array<double, 4>{0.01, -0.02, 0.03, 0.0}.data(), action.data());
