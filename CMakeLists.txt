@@ -95,7 +95,11 @@ set(PPO_BAD_CONFIGS
   "16|the environment needs `ppo::StepResult<obs_dim> step"
   "17|the environment needs `std::string render\\(\\) const`"
   "18|a Gaussian policy needs an environment with `static constexpr double action_low, action_high`"
-  "19|the environment's action_low must be below its action_high")
+  "19|the environment's action_low must be below its action_high"
+  "20|a configuration names Policy, Actor and Critic, not a Model"
+  "21|a categorical policy has no initial_log_std or scale_actions"
+  "22|a Gaussian policy needs initial_log_std and scale_actions"
+  "23|a configuration needs `using Policy`")
 foreach(bad IN LISTS PPO_BAD_CONFIGS)
   string(REPLACE "|" ";" parts "${bad}")
   list(GET parts 0 number)
@@ -116,6 +120,14 @@ if(PPO_SAME_NUMBERS_TEST)
     COMMAND bash ${CMAKE_SOURCE_DIR}/tests/same_numbers.sh ${CMAKE_SOURCE_DIR}
             $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
   set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES TIMEOUT 600)
+endif()
+
+# A preset is the recipe it names, whatever the programs' configurations say (tests/presets_test.sh:
+# both programs changed as tutorial/experiment.sh changes them; every preset's result line and
+# checkpoint must stay the same). It builds with make, as experiment.sh does; about 25 s.
+if(PPO_SAME_NUMBERS_TEST)
+  add_test(NAME Presets.TheSameWhateverTheProgramsSay COMMAND bash ${CMAKE_SOURCE_DIR}/tests/presets_test.sh ${CMAKE_SOURCE_DIR})
+  set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES TIMEOUT 600)
 endif()
 
 include(GoogleTest)

@@ -2188,9 +2188,14 @@ struct Check {
 // no separate Model to name, so none can disagree with them.
 template <class Config, class = void> struct names_a_model : std::false_type {};
 template <class Config> struct names_a_model<Config, std::void_t<typename Config::Model>> : std::true_type {};
-template <class Config, class = void> struct has_gaussian_constants : std::false_type {};
+template <class Config, class = void> struct has_initial_log_std : std::false_type {};
+template <class Config> struct has_initial_log_std<Config, std::void_t<decltype(Config::initial_log_std)>> : std::true_type {};
+template <class Config, class = void> struct has_scale_actions : std::false_type {};
+template <class Config> struct has_scale_actions<Config, std::void_t<decltype(Config::scale_actions)>> : std::true_type {};
 template <class Config>
-struct has_gaussian_constants<Config, std::void_t<decltype(Config::initial_log_std), decltype(Config::scale_actions)>> : std::true_type {};
+struct has_gaussian_constants : std::bool_constant<has_initial_log_std<Config>::value && has_scale_actions<Config>::value> {};
+template <class Config>
+struct has_a_gaussian_constant : std::bool_constant<has_initial_log_std<Config>::value || has_scale_actions<Config>::value> {};
 template <class Config, class = void> struct has_model_parts : std::false_type {};
 template <class Config>
 struct has_model_parts<Config, std::void_t<typename Config::Policy, typename Config::Actor, typename Config::Critic>> : std::true_type {};
@@ -2284,8 +2289,8 @@ struct CheckedConfig {
                   "a warm-up of the observation statistics needs normalize_observations");
     static_assert(Policy::discrete || has_gaussian_constants<Config>::value,
                   "a Gaussian policy needs initial_log_std and scale_actions: derive its configuration from ppo::ContinuousDefaults");
-    static_assert(!Policy::discrete || !has_gaussian_constants<Config>::value,
-                  "a categorical policy has no initial_log_std or scale_actions: derive its configuration from ppo::Defaults");
+    static_assert(!Policy::discrete || !has_a_gaussian_constant<Config>::value,
+                  "a categorical policy has no initial_log_std or scale_actions (a Gaussian policy's: ppo::ContinuousDefaults)");
 
     static constexpr Hyperparameters hyperparameters() {
         Hyperparameters h{};
@@ -3585,6 +3590,9 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
                 train_options.after_update = [&](long long update) { write_live_replay(*agent, options, update); };
         auto trainer = std::make_unique<TrainerOf<S>>(*agent, options.seed);
         result = trainer->train(train_options);
+        if (!options.quiet && result.env_steps > train_options.total_steps)
+            std::printf("the budget of %lld steps was rounded up to whole rollouts (%d environments x %d steps): %lld steps\n",
+                        train_options.total_steps, S::num_envs, S::num_steps, result.env_steps);
         if (!options.quiet)
             std::printf("trained %lld steps in %lld updates, %.2f s (rollout %.2f s, update %.2f s)%s\n", result.env_steps,
                         result.updates, result.train_seconds, result.rollout_seconds, result.update_seconds,

@@ -95,11 +95,32 @@ struct Bad : Base { static constexpr long long total_steps = 1LL << 62; };  // w
 struct Bad : Base { static constexpr int num_steps = 1 << 22; };  // was bad_alloc
 #elif BAD_CASE >= 10 && BAD_CASE <= 17
 struct Bad : Base { using Env = Toy; };
-#elif BAD_CASE >= 18
+#elif BAD_CASE == 18 || BAD_CASE == 19
 struct Bad : Base {
     using Env = ToyContinuous;
     using Actor = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
     using Policy = ppo::Gaussian<1>;
+    static constexpr double initial_log_std = 0.0;
+    static constexpr bool scale_actions = false;
+};
+#elif BAD_CASE == 20
+struct Bad : Base {  // names a Model of its own, which could disagree with Actor and Critic
+    using Actor = ppo::Mlp<4, 2, ppo::Activation::Tanh, 64, 64>;
+    using Model = ppo::ActorCritic<ppo::Categorical<2>, ppo::Mlp<4, 2, ppo::Activation::Relu, 8>, Critic>;
+};
+#elif BAD_CASE == 21
+struct Bad : Base { static constexpr double initial_log_std = 0.5; };  // a Gaussian's constant, on a categorical policy
+#elif BAD_CASE == 22
+struct Bad : Base {  // a Gaussian policy on the categorical defaults: no initial_log_std, no scale_actions
+    using Env = ToyContinuous;
+    using Actor = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
+    using Policy = ppo::Gaussian<1>;
+};
+#elif BAD_CASE == 23
+struct Bad : ppo::Defaults {  // no Policy
+    using Env = ppo::CartPole;
+    using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 8>;
+    using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
 };
 #endif
 

@@ -351,11 +351,22 @@ std::vector<std::string> check_program_args(const std::string& program, const st
     return problems;
 }
 
-// A `static constexpr ... NAME = ` that tutorial/experiment.sh can change in `program`: it greps
-// the whole file for `static constexpr [a-z: ]+ NAME = ` and then substitutes only from the first
-// line to the first line that is `};` (the first configuration struct), replacing everything up to
-// the `;`. So the constant must be in that range, and alone on its line.
-std::string check_constant(const std::vector<std::string>& source, const std::string& program, const std::string& name) {
+// A constant that tutorial/experiment.sh can change in `program`: one its first configuration
+// struct lists (from the first line to the first line that is `};`), alone on its line, whose value
+// experiment.sh replaces up to the `;`; or one it does not list but inherits, a constant of
+// ppo::Defaults or ppo::ContinuousDefaults (`defaults`: ppo.hpp's lines), which experiment.sh adds.
+bool is_a_default(const std::vector<std::string>& defaults, const std::string& name) {
+    const std::regex declaration("static constexpr [a-z: ]+ (" + name + "|[a-z_]+ = [^,;]+, " + name + ") = ");
+    bool inside = false;
+    for (const std::string& line : defaults) {
+        if (starts_with(line, "struct Defaults") || starts_with(line, "struct ContinuousDefaults")) inside = true;
+        else if (starts_with(line, "};")) inside = false;
+        else if (inside && std::regex_search(line, declaration)) return true;
+    }
+    return false;
+}
+std::string check_constant(const std::vector<std::string>& source, const std::string& program, const std::string& name,
+                           const std::vector<std::string>& defaults) {
     static const std::regex identifier(R"(^[A-Za-z_][A-Za-z0-9_]*$)");
     if (!std::regex_match(name, identifier)) return "'" + name + "' is not a constant's name";
     const std::regex declaration("static constexpr [a-z: ]+ " + name + " = ");
@@ -375,7 +386,8 @@ std::string check_constant(const std::vector<std::string>& source, const std::st
         }
         if (starts_with(source[i], "};")) in_first_struct = false;
     }
-    return "no `static constexpr ... " + name + " = ` in " + program;
+    if (is_a_default(defaults, name)) return "";
+    return "no `static constexpr ... " + name + " = ` in " + program + " or in ppo::Defaults";
 }
 
 std::vector<std::string> check_experiment(const std::vector<std::string>& args, const fs::path& root) {
@@ -385,6 +397,7 @@ std::vector<std::string> check_experiment(const std::vector<std::string>& args, 
     const std::string& program = args[0];
     if (!fs::is_regular_file(root / program)) return {"tutorial/experiment.sh " + program + ": no such file in the project"};
     const std::vector<std::string> source = read_lines(root / program);
+    const std::vector<std::string> defaults = read_lines(root / "ppo.hpp");
     std::vector<std::string> problems;
     std::size_t i = 1;
     for (; i < args.size() && args[i] != "--"; ++i) {
@@ -393,7 +406,7 @@ std::vector<std::string> check_experiment(const std::vector<std::string>& args, 
             problems.push_back("tutorial/experiment.sh takes NAME=VALUE before --, not '" + args[i] + "'");
             continue;
         }
-        const std::string problem = check_constant(source, program, args[i].substr(0, eq));
+        const std::string problem = check_constant(source, program, args[i].substr(0, eq), defaults);
         if (!problem.empty()) problems.push_back(problem);
     }
     if (i < args.size()) {  // flags after --, for every run of the program
@@ -679,10 +692,21 @@ TEST(TutorialChecker, ConstantsExperimentShCannotChangeAreCaught) {
         "struct Preset {\n"
         "    static constexpr int preset_only = 3;\n"
         "};\n");
-    EXPECT_EQ(check_constant(source, "p.cpp", "clip_range"), "");
-    EXPECT_NE(check_constant(source, "p.cpp", "obs_clip").find("shares"), std::string::npos);
-    EXPECT_NE(check_constant(source, "p.cpp", "preset_only").find("after the first configuration struct"), std::string::npos);
-    EXPECT_NE(check_constant(source, "p.cpp", "missing").find("no `static constexpr"), std::string::npos);
+    const std::vector<std::string> defaults = split_lines(
+        "struct Defaults {\n"
+        "    static constexpr double gamma = 0.99;  // discount\n"
+        "    static constexpr int num_envs = 1, num_steps = 2048;\n"
+        "};\n"
+        "struct Other {\n"
+        "    static constexpr int not_a_default = 1;\n"
+        "};\n");
+    EXPECT_EQ(check_constant(source, "p.cpp", "clip_range", defaults), "");
+    EXPECT_EQ(check_constant(source, "p.cpp", "gamma", defaults), "");      // inherited: experiment.sh adds it
+    EXPECT_EQ(check_constant(source, "p.cpp", "num_steps", defaults), "");  // the second on its line
+    EXPECT_NE(check_constant(source, "p.cpp", "obs_clip", defaults).find("shares"), std::string::npos);
+    EXPECT_NE(check_constant(source, "p.cpp", "preset_only", defaults).find("after the first configuration struct"), std::string::npos);
+    EXPECT_NE(check_constant(source, "p.cpp", "missing", defaults).find("no `static constexpr"), std::string::npos);
+    EXPECT_NE(check_constant(source, "p.cpp", "not_a_default", defaults).find("no `static constexpr"), std::string::npos);
 }
 
 }  // namespace

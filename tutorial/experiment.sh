@@ -7,6 +7,7 @@
 #   SEEDS="1 2 3" tutorial/experiment.sh ppo_pendulum.cpp normalize_observations=false
 #   VERBOSE=1 tutorial/experiment.sh ppo_cartpole.cpp     (also every seed's result line)
 #   CSV_DIR=/tmp/runs tutorial/experiment.sh ppo_cartpole.cpp   (also every seed's curve, seed_N.csv)
+#   BUILD_ONLY=/tmp/changed tutorial/experiment.sh ppo_cartpole.cpp gamma=0.9   (build the copy there; run nothing)
 #
 # Each NAME=VALUE sets the constant NAME of the program's first configuration struct (the one
 # the program trains by default): the value of its `static constexpr ... NAME = ...;` line, or, for a
@@ -42,16 +43,17 @@ for change in ${changes[@]+"${changes[@]}"}; do
     echo "experiment.sh: '$value' (for $name) is not a value experiment.sh takes: a number, true, false or ppo::Activation::..." >&2; exit 2
   fi
   # The constant's type, from the program's first struct or else from the defaults in ppo.hpp.
+  # (The name is an identifier, checked above, so it is safe inside these patterns.)
   type=$(awk -v name="$name" '
     /^};/ { exit }
-    { for (i = 1; i < NF; i++) if ($i == "constexpr" && $(i + 2) == name && $(i + 3) == "=") { print $(i + 1); exit } }' "$work/program.cpp")
+    match($0, "static constexpr [a-z: ]+ " name " = ") { t = substr($0, RSTART + 17, RLENGTH - 17 - length(name) - 4); print t; exit }' "$work/program.cpp")
   listed=yes
   if [ -z "$type" ]; then
     listed=""
     type=$(awk -v name="$name" '
       /^struct (Defaults|ContinuousDefaults)/ { inside = 1 }
       inside && /^};/ { inside = 0 }
-      inside { for (i = 1; i < NF; i++) if ($i == "constexpr" && $(i + 2) == name && $(i + 3) == "=") { print $(i + 1); exit } }' "$here/ppo.hpp")
+      inside && match($0, "static constexpr [a-z: ]+ " name " = ") { t = substr($0, RSTART + 17, RLENGTH - 17 - length(name) - 4); print t; exit }' "$here/ppo.hpp")
   fi
   if [ -z "$type" ]; then
     if grep -Eq "constexpr [a-z: ]+ .*[ ,]$name = " <(sed -n '0,/^};/p' "$work/program.cpp"); then
@@ -75,5 +77,6 @@ done
 # multiply-adds on this CPU and the copy trains differently from the program `make` builds).
 make -s -j 2 -C "$here" experiment-build EXPERIMENT_PROGRAM="$(basename "$program" .cpp)" \
   EXPERIMENT_SOURCE="$work/program.cpp" EXPERIMENT_OUTPUT="$work/program"
+if [ -n "${BUILD_ONLY:-}" ]; then cp "$work/program" "$BUILD_ONLY"; exit 0; fi
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
 "$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 5; fi
