@@ -75,6 +75,9 @@ add_executable(fuzz_command_line tests/fuzz/fuzz_command_line.cpp)
 target_include_directories(fuzz_command_line PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME Fuzz.CommandLineCorpusReplays COMMAND fuzz_command_line ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/command_line)
 
+# The "Use" block at the top of ppo.hpp is a whole program: cut out, built as it says, run briefly.
+add_test(NAME UseBlock.ACompleteProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/use_block_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CXX_COMPILER})
+
 # A configuration that cannot work must fail to compile, with a message that says why.
 set(PPO_BAD_CONFIGS
   "1|the minibatches must divide the batch"

@@ -221,11 +221,14 @@ EM_LINK_FLAGS = -fexceptions -sALLOW_MEMORY_GROWTH=1 -sSINGLE_FILE=1 -sEXIT_RUNT
 WEB_DEPS = Makefile ppo.hpp web/program_pre.js web/program_wrap_start.js web/program_wrap_end.js
 web: web/ppo_cartpole.js web/ppo_pendulum.js
 
-web/ppo_cartpole.js: ppo_cartpole.cpp $(WEB_DEPS)
-	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) $(EM_LINK_FLAGS) -o $@ ppo_cartpole.cpp
+# (Each program with its prebuilt trainers and presets, the header's tools inline in every file.)
+WEB_CARTPOLE_SOURCES = ppo_cartpole.cpp examples/prebuilt/cartpole.cpp examples/prebuilt/cartpole_cleanrl.cpp
+WEB_PENDULUM_SOURCES = ppo_pendulum.cpp examples/prebuilt/pendulum.cpp examples/prebuilt/pendulum_rltools.cpp examples/prebuilt/pendulum_cleanrl.cpp
+web/ppo_cartpole.js: $(WEB_CARTPOLE_SOURCES) $(PREBUILT_HEADER) $(WEB_DEPS)
+	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. $(EM_LINK_FLAGS) -o $@ $(WEB_CARTPOLE_SOURCES)
 
-web/ppo_pendulum.js: ppo_pendulum.cpp $(WEB_DEPS)
-	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) $(EM_LINK_FLAGS) -o $@ ppo_pendulum.cpp
+web/ppo_pendulum.js: $(WEB_PENDULUM_SOURCES) $(PREBUILT_HEADER) $(WEB_DEPS)
+	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. $(EM_LINK_FLAGS) -o $@ $(WEB_PENDULUM_SOURCES)
 
 # playwright-core (npm; tests/web/package-lock.json pins it) drives Debian's Chromium, and
 # downloads no browser. It is installed into build/web-test/.

@@ -1,20 +1,24 @@
 // ppo.hpp: Proximal Policy Optimization in one header, C++17, standard library only.
 //
 // ---- Use ----------------------------------------------------------------------------------------
-// The smallest complete program (ppo_cartpole.cpp is this, with every constant explained):
+// The smallest complete program, whole (ppo_cartpole.cpp is this, with what it changes explained):
 //
 //     #include "ppo.hpp"
-//     struct Config {
+//
+//     struct Config : ppo::Defaults {  // CleanRL's settings (section 13); list what you change
 //         using Env = ppo::CartPole;                                  // or your own, see below
+//         using Policy = ppo::Categorical<2>;                         // 2 actions (section 4)
 //         using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 128>;   // obs -> logits
 //         using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 128>;  // obs -> V(s)
-//         using Model = ppo::ActorCritic<ppo::Categorical<2>, Actor, Critic>;
-//         ...  // the constants of ppo_cartpole.cpp: budget, rollout, update, optimizer, ...
+//         static constexpr double learning_rate_actor = 1e-3, learning_rate_critic = 1e-3;
+//         static constexpr bool early_stop = true;
 //     };
+//
 //     int main(int argc, char** argv) { return ppo::run<Config>(ppo::parse_options(argc, argv)); }
 //
 // Build with  g++ -std=c++17 -O2 -ffp-contract=off main.cpp  (the flag keeps the numbers the same
 // on every machine, see below). A missing or impossible constant is a compile error saying which.
+// (tests/use_block_test.sh builds and runs this block as it stands here.)
 //
 // An environment is a struct with these members (ppo::CartPole in section 11 is one):
 //     static constexpr const char* name;     shown in the result line
