@@ -18,6 +18,10 @@
 # make test-web   train on the page in headless Chromium, compare its result lines with the native
 #                 programs' and node's, and save web/screenshot.png (needs emscripten, chromium, npm)
 # make bench-web  time to solve, seeds 1-5, in headless Chromium against native (medians)
+# Two jobs at a time unless told otherwise (make -j N): a clean build compiles its objects side by side.
+ifeq ($(filter -j%,$(MAKEFLAGS)),)
+MAKEFLAGS += -j2
+endif
 CXX      ?= g++
 # -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
 # only: the results are the same without them).
@@ -40,20 +44,16 @@ all: ppo_cartpole ppo_pendulum ppo_acrobot
 #    which never depend on a program's configuration; each compiled once;
 #  - the program's own file, with -DPPO_SEPARATE_TOOLS: its configuration, which it checks and
 #    hands to the prebuilt trainer of its shape (or, if its shape is a new one, compiles its own).
-# The header is also precompiled (ppo.hpp.gch, which g++ reads instead of parsing ppo.hpp and the
-# standard headers again; it checks that the flags match, and parses the header as usual if not).
 PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I.
-TOOLS_CXXFLAGS ?= -std=c++17 -O1 -Wall -Wextra -Wpedantic
+# The tools do no arithmetic that takes time (they format text and bytes): -O0 compiles them fastest.
+TOOLS_CXXFLAGS ?= -std=c++17 -O0 -Wall -Wextra -Wpedantic
 PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp
-
-ppo.hpp.gch: ppo.hpp
-	$(CXX) $(PROGRAM_FLAGS) -x c++-header -o $@ ppo.hpp
 
 build/ppo_tools.o: ppo.hpp
 	@mkdir -p build
 	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_IMPLEMENTATION -x c++ -c -o $@ ppo.hpp
 
-build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp ppo.hpp.gch
+build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp
 	@mkdir -p build/prebuilt
 	$(CXX) $(PROGRAM_FLAGS) -c -o $@ $<
 
@@ -62,14 +62,20 @@ CARTPOLE_OBJECTS = build/prebuilt/cartpole.o build/prebuilt/cartpole_cleanrl.o b
 PENDULUM_OBJECTS = build/prebuilt/pendulum.o build/prebuilt/pendulum_rltools.o build/prebuilt/pendulum_cleanrl.o build/ppo_tools.o
 ACROBOT_OBJECTS = build/prebuilt/acrobot.o build/ppo_tools.o
 
-ppo_cartpole: ppo_cartpole.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(CARTPOLE_OBJECTS)
-	$(CXX) $(PROGRAM_FLAGS) -o $@ ppo_cartpole.cpp $(CARTPOLE_OBJECTS)
+# A program's own file is compiled apart from the link, so that a clean build compiles it beside
+# the prebuilt objects (make runs two jobs at a time, below).
+build/%.o: %.cpp ppo.hpp $(PREBUILT_HEADER)
+	@mkdir -p $(dir $@)
+	$(CXX) $(PROGRAM_FLAGS) -c -o $@ $<
+
+ppo_cartpole: build/ppo_cartpole.o $(CARTPOLE_OBJECTS)
+	$(CXX) $(PROGRAM_FLAGS) -o $@ $^
 
 run: ppo_cartpole
 	./ppo_cartpole
 
-ppo_pendulum: ppo_pendulum.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(PENDULUM_OBJECTS)
-	$(CXX) $(PROGRAM_FLAGS) -o $@ ppo_pendulum.cpp $(PENDULUM_OBJECTS)
+ppo_pendulum: build/ppo_pendulum.o $(PENDULUM_OBJECTS)
+	$(CXX) $(PROGRAM_FLAGS) -o $@ $^
 
 run-pendulum: ppo_pendulum
 	./ppo_pendulum
@@ -79,11 +85,11 @@ run-pendulum: ppo_pendulum
 OBJECTS_ppo_cartpole = $(CARTPOLE_OBJECTS)
 OBJECTS_ppo_pendulum = $(PENDULUM_OBJECTS)
 OBJECTS_ppo_acrobot = $(ACROBOT_OBJECTS)
-experiment-build: ppo.hpp.gch $(PREBUILT_HEADER) $(OBJECTS_$(EXPERIMENT_PROGRAM))
+experiment-build: $(PREBUILT_HEADER) $(OBJECTS_$(EXPERIMENT_PROGRAM))
 	$(CXX) $(PROGRAM_FLAGS) -o $(EXPERIMENT_OUTPUT) $(EXPERIMENT_SOURCE) $(OBJECTS_$(EXPERIMENT_PROGRAM))
 
-ppo_acrobot: examples/ppo_acrobot.cpp ppo.hpp ppo.hpp.gch $(PREBUILT_HEADER) $(ACROBOT_OBJECTS)
-	$(CXX) $(PROGRAM_FLAGS) -o $@ examples/ppo_acrobot.cpp $(ACROBOT_OBJECTS)
+ppo_acrobot: build/examples/ppo_acrobot.o $(ACROBOT_OBJECTS)
+	$(CXX) $(PROGRAM_FLAGS) -o $@ $^
 
 run-acrobot: ppo_acrobot
 	./ppo_acrobot
@@ -244,4 +250,4 @@ bench-web: web ppo_cartpole ppo_pendulum build/web-test/node_modules/playwright-
 	NODE_PATH=build/web-test/node_modules node tests/web/bench_web.js $(SEEDS)
 
 clean:
-	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band tests/check_numbers
+	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot examples/gradcheck examples/seed_band tests/check_numbers

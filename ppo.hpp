@@ -77,29 +77,6 @@
 #ifndef PPO_HPP
 #define PPO_HPP
 
-#include <algorithm>
-#include <array>
-#include <chrono>
-#include <cerrno>
-#include <cmath>
-#include <cstdint>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <filesystem>
-#include <functional>
-#include <limits>
-#include <memory>
-#include <thread>
-#include <string>
-#include <type_traits>
-#include <utility>
-#include <vector>
-#if __has_include(<unistd.h>)
-#include <unistd.h>  // fsync and isatty (POSIX), the only functions here that are not standard C++
-#define PPO_HAVE_POSIX 1
-#endif
-
 // PPO_TOOL marks the plain functions that are the same for every configuration: the command line,
 // the checkpoint's bytes, the files and pictures a run writes. Included as it is, this header
 // defines them inline, like everything else: one file is a whole program. The Makefile instead
@@ -117,6 +94,31 @@
 #define PPO_TOOL inline
 #define PPO_DEFINE_TOOLS 1
 #endif
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+#if PPO_DEFINE_TOOLS
+#include <filesystem>  // the tools only: files, the command line's checks
+#include <thread>      // the tools only: --render's frame rate
+#endif
+#if __has_include(<unistd.h>)
+#include <unistd.h>  // fsync and isatty (POSIX), the only functions here that are not standard C++
+#define PPO_HAVE_POSIX 1
+#endif
+
 
 namespace ppo {
 
@@ -2035,10 +2037,13 @@ struct TrainOptions {
     long long total_steps = 0;       // the budget of environment steps
     bool early_stop = true;          // stop once a periodic evaluation is confidently past the threshold
     bool quiet = false;
-    // Called after each update is logged, with its number: a way to watch training from outside
-    // (--live-replay draws the current policy with it). Whatever it does must leave the agent as it
-    // found it; training goes on exactly as without it.
-    std::function<void(long long update)> after_update;
+    // Called after each update is logged, with its number and `after_update_context`: a way to
+    // watch training from outside (--live-replay draws the current policy with it). Whatever it does
+    // must leave the agent as it found it; training goes on exactly as without it. (A plain function
+    // and a pointer, not std::function: <functional> alone costs every file that includes this
+    // header a third of a second to compile.)
+    void (*after_update)(long long update, void* context) = nullptr;
+    void* after_update_context = nullptr;
 };
 
 struct CurvePoint {
@@ -2467,7 +2472,7 @@ public:
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
             if (!options.quiet) log_progress(result);
-            if (options.after_update) options.after_update(update);
+            if (options.after_update) options.after_update(update, options.after_update_context);
             if (options.early_stop && update % h.eval_every_updates == 0 && periodic_evaluation_passes(result, options)) {
                 result.stopped_early = true;
                 break;
@@ -2838,6 +2843,7 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
     out.insert(out.end(), p, p + sizeof(T) * count);
 }
 
+#if PPO_DEFINE_TOOLS  // the files a run writes: plain functions (PPO_TOOL, at the top)
 // The temporary is PATH.tmp-<16 hex digits>, a name of this write's own, created exclusively ("x":
 // it fails rather than open anything already there, a link included), so two runs saving to one
 // path, or a link planted at the name, cannot make it write anywhere else.
@@ -2914,6 +2920,7 @@ inline std::string write_file(const std::string& path, const void* data, std::si
 inline std::string write_file(const std::string& path, const std::string& text) {
     return write_file(path, text.data(), text.size());
 }
+#endif
 
 // What a checkpoint holds, as plain numbers: the same for every configuration, so that the code
 // that writes and reads the bytes is plain functions (compiled once, see PPO_TOOL at the top).
@@ -3407,6 +3414,7 @@ struct RefusedFlag {
     std::string why;
 };
 
+#if PPO_DEFINE_TOOLS  // the command line's checks: plain functions (PPO_TOOL, at the top)
 // Reads every flag into `o`; returns true for --help; throws RefusedFlag on the first bad one.
 inline bool read_flags(int argc, char** argv, const std::vector<std::string>& presets, Options& o) {
     auto bad = [](const std::string& why) { throw RefusedFlag{why}; };
@@ -3499,6 +3507,7 @@ inline CommandLine read_command_line(int argc, char** argv, const std::vector<st
     }
     return result;
 }
+#endif
 
 // Parses argv; on a bad flag prints what was wrong and the usage, and exits with code 2.
 PPO_TOOL Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {});
@@ -3589,9 +3598,16 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
         train_options.total_steps = options.steps > 0 ? options.steps : hyper.total_steps;
         train_options.early_stop = options.early_stop && hyper.early_stop;
         train_options.quiet = options.quiet;
+        struct LiveReplay { A* agent; const Options* options; };
+        [[maybe_unused]] LiveReplay live{agent.get(), &options};  // what --live-replay's function is given
         if constexpr (contract::has_svg_drawing<Env>::value)
-            if (!options.live_replay_path.empty())
-                train_options.after_update = [&](long long update) { write_live_replay(*agent, options, update); };
+            if (!options.live_replay_path.empty()) {
+                train_options.after_update = [](long long update, void* context) {
+                    const LiveReplay& l = *static_cast<LiveReplay*>(context);
+                    write_live_replay(*l.agent, *l.options, update);
+                };
+                train_options.after_update_context = &live;
+            }
         auto trainer = std::make_unique<TrainerOf<S>>(*agent, options.seed);
         result = trainer->train(train_options);
         if (!options.quiet && result.env_steps > train_options.total_steps)
