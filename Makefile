@@ -44,14 +44,14 @@ all: ppo_cartpole ppo_pendulum ppo_acrobot
 #    which never depend on a program's configuration; each compiled once;
 #  - the program's own file, with -DPPO_SEPARATE_TOOLS: its configuration, which it checks and
 #    hands to the prebuilt trainer of its shape (or, if its shape is a new one, compiles its own).
-PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I.
+PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I. -pipe
 # The tools do no arithmetic that takes time (they format text and bytes): -O0 compiles them fastest.
 TOOLS_CXXFLAGS ?= -std=c++17 -O0 -Wall -Wextra -Wpedantic
 PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp
 
 build/ppo_tools.o: ppo.hpp
 	@mkdir -p build
-	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_IMPLEMENTATION -x c++ -c -o $@ ppo.hpp
+	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_IMPLEMENTATION -pipe -x c++ -c -o $@ ppo.hpp
 
 build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp
 	@mkdir -p build/prebuilt

@@ -920,7 +920,10 @@ inline const char* activation_name(Activation a) {
 // Sums in source order, and of <cmath> only sqrt (correctly rounded by IEEE 754): the same matrix
 // on every machine. The normals are Rng::normal's, drawn row after row of W as torch fills it
 // (the numbers differ from torch's all the same, since the generator does).
-inline void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w) {
+// (Run once, before training: a plain function, compiled once with the tools; see PPO_TOOL at the top.)
+PPO_TOOL void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w) {
     const bool tall = rows >= cols;
     const int m = tall ? rows : cols, n = tall ? cols : rows;  // A is m x n, m >= n
     std::vector<double> a(std::size_t(m) * std::size_t(n));    // column-major: column j at a[j * m]
@@ -950,6 +953,7 @@ inline void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double*
         for (int c = 0; c < cols; ++c)
             w[r * cols + c] = gain * (tall ? a[std::size_t(c) * m + r] : a[std::size_t(r) * m + c]);
 }
+#endif
 
 // CleanRL's gain for the hidden layers, sqrt(2) (torch's recommended gain for relu; CleanRL keeps
 // it for tanh too). The output layers' gains are the configuration's last-layer scales.
@@ -3525,9 +3529,12 @@ PPO_TOOL Options parse_options(int argc, char** argv, const std::vector<std::str
 #endif
 
 // The title of every figure a run writes: "PPO on CartPole-v1, seed 1".
-inline std::string run_title(const char* env_name, std::uint64_t seed) {
+PPO_TOOL std::string run_title(const char* env_name, std::uint64_t seed);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL std::string run_title(const char* env_name, std::uint64_t seed) {
     return std::string("PPO on ") + env_name + ", seed " + std::to_string(seed);
 }
+#endif
 
 // Prints an error, if there is one; returns whether there was none.
 inline bool report_error(const std::string& error) {
