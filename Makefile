@@ -25,7 +25,8 @@ endif
 CXX      ?= g++
 # -fno-trapping-math and -fno-math-errno let g++ vectorize the activations and Adam's sqrt (speed
 # only: the results are the same without them).
-CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
+WARNINGS ?= -Wall -Wextra -Wpedantic
+CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno $(WARNINGS)
 # What the results' sameness needs, whatever CXXFLAGS a user gives: never fuse a multiply and an
 # add into one rounding (FMA), which compilers do or not depending on the CPU and the flags.
 PPO_REQUIRED_FLAGS = -ffp-contract=off
@@ -46,7 +47,7 @@ all: ppo_cartpole ppo_pendulum ppo_acrobot
 #    hands to the prebuilt trainer of its shape (or, if its shape is a new one, compiles its own).
 PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I. -pipe
 # The tools do no arithmetic that takes time (they format text and bytes): -O0 compiles them fastest.
-TOOLS_CXXFLAGS ?= -std=c++17 -O0 -Wall -Wextra -Wpedantic
+TOOLS_CXXFLAGS ?= -std=c++17 -O0 $(WARNINGS)
 PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp
 
 build/ppo_tools.o: ppo.hpp
@@ -97,11 +98,11 @@ run-acrobot: ppo_acrobot
 test:
 	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 	cmake --build build -j 2
-	cd build && ctest --output-on-failure
+	cd build && ctest -j 2 --output-on-failure
 
-# The gradient checks, a program to read as much as to run. At -O1 and without the precompiled
-# header (made for CXXFLAGS) it builds in a few seconds; the required flags still apply.
-GRADCHECK_CXXFLAGS ?= -std=c++17 -O1 -Wall -Wextra -Wpedantic
+# The gradient checks, a program to read as much as to run. At -O1 it builds in a few seconds; the
+# required flags still apply.
+GRADCHECK_CXXFLAGS ?= -std=c++17 -O1 $(WARNINGS)
 examples/gradcheck: examples/gradcheck.cpp ppo.hpp tests/gradcheck.hpp
 	$(CXX) $(GRADCHECK_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/gradcheck.cpp
 

@@ -75,7 +75,8 @@ for change in ${changes[@]+"${changes[@]}"}; do
 done
 # The Makefile's build of the program (its flags, -ffp-contract=off included: without it g++ fuses
 # multiply-adds on this CPU and the copy trains differently from the program `make` builds).
-make -s -j 2 -C "$here" experiment-build EXPERIMENT_PROGRAM="$(basename "$program" .cpp)" \
+# (A make of its own, two jobs at a time, whatever make runs this script: MAKEFLAGS unset.)
+env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -C "$here" experiment-build EXPERIMENT_PROGRAM="$(basename "$program" .cpp)" \
   EXPERIMENT_SOURCE="$work/program.cpp" EXPERIMENT_OUTPUT="$work/program"
 if [ -n "${BUILD_ONLY:-}" ]; then cp "$work/program" "$BUILD_ONLY"; exit 0; fi
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"

@@ -23,4 +23,6 @@ sed -i -e "$expression" "$work/ppo.hpp"
 if cmp -s "$here/ppo.hpp" "$work/ppo.hpp"; then
   echo "patched-experiment.sh: '$expression' changed nothing in ppo.hpp" >&2; exit 2
 fi
-"$work/tutorial/experiment.sh" "$program" "$@"
+# A patch may leave a parameter or a variable unused: the compiler's warnings about it are not the
+# experiment's (WARNINGS=-w: the Makefile's flags without them).
+WARNINGS=-w "$work/tutorial/experiment.sh" "$program" "$@"
