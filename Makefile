@@ -251,4 +251,4 @@ bench-web: web ppo_cartpole ppo_pendulum build/web-test/node_modules/playwright-
 	NODE_PATH=build/web-test/node_modules node tests/web/bench_web.js $(SEEDS)
 
 clean:
-	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot examples/gradcheck examples/seed_band tests/check_numbers
+	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band tests/check_numbers
