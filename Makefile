@@ -45,6 +45,9 @@ all: ppo_cartpole ppo_pendulum ppo_acrobot
 #    which never depend on a program's configuration; each compiled once;
 #  - the program's own file, with -DPPO_SEPARATE_TOOLS: its configuration, which it checks and
 #    hands to the prebuilt trainer of its shape (or, if its shape is a new one, compiles its own).
+# An earlier version of this Makefile precompiled the header into ppo.hpp.gch. g++ reads such a
+# file instead of ppo.hpp whenever the flags match, even after ppo.hpp has changed: remove it.
+$(shell rm -f ppo.hpp.gch)
 PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I. -pipe
 # The tools do no arithmetic that takes time (they format text and bytes): -O0 compiles them fastest.
 TOOLS_CXXFLAGS ?= -std=c++17 -O0 $(WARNINGS)
