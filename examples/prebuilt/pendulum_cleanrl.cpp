@@ -4,7 +4,7 @@
 // hidden layers of 64 tanh units, orthogonal init (gains sqrt(2), 0.01 for the actor, 1 for the
 // critic), a state-independent log std starting at 0 (as the defaults), one environment of 2048
 // steps, 10 epochs of 32 minibatches, gamma 0.99, lambda 0.95, clip 0.2, no entropy bonus, value
-// coefficient 0.5 with the clipped value loss, one Adam (lr 3e-4 annealed to 0, eps 1e-5),
+// coefficient 0.5 with the clipped value loss, one Adam (lr 3e-4 annealed linearly, eps 1e-5),
 // gradients clipped to norm 0.5, and its wrappers: ClipAction (actions clipped to [-2, 2], not
 // scaled), NormalizeObservation with observations clipped to +-10, NormalizeReward (gamma 0.99)
 // with rewards clipped to +-10. Where this is not exactly CleanRL:
