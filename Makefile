@@ -100,7 +100,7 @@ run-acrobot: ppo_acrobot
 
 test:
 	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
-	cmake --build build -j 2
+	+cmake --build build
 	cd build && ctest -j 2 --output-on-failure
 
 # The gradient checks, a program to read as much as to run. At -O1 it builds in a few seconds; the
