@@ -159,14 +159,22 @@ template <std::size_t N>
 inline double estrin(const std::array<double, N>& c, double x) {
     static_assert(N >= 2 && N <= 16, "estrin: 2 to 16 coefficients");
     std::array<double, (N + 1) / 2> level{};
+#pragma GCC unroll 16
     for (std::size_t k = 0; k < N / 2; ++k) level[k] = c[2 * k] + c[2 * k + 1] * x;
     if (N % 2) level[N / 2] = c[N - 1];
     double power = x * x;  // the step between neighbours at this level: x^2, x^4, x^8
-    std::size_t count = (N + 1) / 2;
-    while (count > 1) {
+    // The number of terms at each level, known at compile time: the loops below have fixed trip
+    // counts, so the compiler unrolls them completely and a loop of calls (tanh over a layer)
+    // vectorizes. The sums are the same, in the same order.
+    constexpr std::array<std::size_t, 4> counts{(N + 1) / 2, ((N + 1) / 2 + 1) / 2, (((N + 1) / 2 + 1) / 2 + 1) / 2,
+                                                ((((N + 1) / 2 + 1) / 2 + 1) / 2 + 1) / 2};
+    constexpr std::size_t levels = (counts[0] > 1) + (counts[1] > 1) + (counts[2] > 1) + (counts[3] > 1);
+#pragma GCC unroll 4
+    for (std::size_t l = 0; l < levels; ++l) {
+        const std::size_t count = counts[l];
+#pragma GCC unroll 16
         for (std::size_t k = 0; k < count / 2; ++k) level[k] = level[2 * k] + level[2 * k + 1] * power;
         if (count % 2) level[count / 2] = level[count - 1];
-        count = (count + 1) / 2;
         power *= power;
     }
     return level[0];
@@ -174,7 +182,7 @@ inline double estrin(const std::array<double, N>& c, double x) {
 
 // e^r - 1 - r for |r| <= ln2/2: the Taylor series r^2/2! + ... + r^13/13! (the first term left
 // out is under 5e-18 relative). Kept apart from r so that callers add the small part last.
-inline double expm1_tail(double r) {
+[[gnu::always_inline]] inline double expm1_tail(double r) {
     constexpr std::array<double, 12> inverse_factorial = [] {  // 1/2!, 1/3!, ..., 1/13!
         std::array<double, 12> c{};
         double f = 2.0;
@@ -199,7 +207,7 @@ inline double exp(double x) {
 // e^t - 1 for |t| <= 40, branch-free so that a loop of them vectorizes (tanh, below).
 // e^t - 1 = (2^k - 1) + 2^k r + 2^k (e^r - 1 - r), added in that order: the first two are nearly
 // exact, and the small third part is added last.
-inline double expm1_bounded(double t) {
+[[gnu::always_inline]] inline double expm1_bounded(double t) {
     const double k = round_to_integer(t * 1.4426950408889634);
     const double r = (t - k * ln2_hi) - k * ln2_lo;
     const double two_k = two_to(std::int64_t(k));
@@ -209,8 +217,10 @@ inline double expm1_bounded(double t) {
 // tanh(x), odd, so computed for a = |x| and given x's sign. Below a = 0.55 its Taylor series
 // a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from tanh' = 1 - tanh^2). Above, from
 // m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit. Both branches are
-// plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing).
-inline double tanh(double x) {
+// plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing). For that
+// g++ must see the whole of it inside the loop: always_inline here and in the two functions it
+// calls, and every inner loop with a fixed trip count, unrolled (the pragmas here and in estrin).
+[[gnu::always_inline]] inline double tanh(double x) {
     constexpr int terms = 20;
     constexpr std::array<double, terms> series = [] {
         std::array<double, terms> c{};  // tanh a = sum c[n] a^(2n+1)
@@ -226,6 +236,7 @@ inline double tanh(double x) {
     a = a > 20.0 ? 20.0 : a;  // a NaN stays NaN
     const double z = a * a;
     double p = series[terms - 1];
+#pragma GCC unroll 32
     for (int n = terms - 2; n >= 1; --n) p = p * z + series[n];
     const double small = a + a * z * p;
     const double m = expm1_bounded(2.0 * a);
