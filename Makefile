@@ -5,7 +5,8 @@
 # make test       configure CMake in build/, build the tests, run them with CTest
 # make gradcheck  build and run examples/gradcheck.cpp: every autograd op, a layer, the networks, the
 #                 policies and the PPO loss against central differences, printed (exit 1 if any fails)
-# make bench      time CartPole: per rollout step, per update sample, and time to solve (seeds 1-5)
+# make bench      time the activations over a layer (ns per value), then CartPole: per rollout step, per
+#                 update sample, and time to solve (seeds 1-5)
 # make bench-acrobot  the same for ppo_acrobot
 # make figures    redraw the training curves, dashboards and replays of tutorial/figures/ (and the README's)
 # make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
@@ -112,7 +113,12 @@ examples/gradcheck: examples/gradcheck.cpp ppo.hpp tests/gradcheck.hpp
 gradcheck: examples/gradcheck
 	./examples/gradcheck
 
-bench: ppo_cartpole
+build/bench_activate: tests/bench_activate.cpp ppo.hpp
+	@mkdir -p build
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_activate.cpp
+
+bench: ppo_cartpole build/bench_activate
+	./build/bench_activate
 	./tests/bench.sh ./ppo_cartpole $(SEEDS)
 
 bench-pendulum: ppo_pendulum
