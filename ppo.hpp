@@ -367,7 +367,9 @@ struct Rng {
 //    it is small and stays in cache.
 //
 // 2.1 is the tape itself, 2.2 the ops (each one's backward rule and its forward side by side), and
-// 2.3 the one op that does nearly all the arithmetic, a whole layer of neurons, made fast.
+// 2.3 the one op that does nearly all the arithmetic, a whole layer of neurons, made fast. (The
+// update goes one step further, section 3: the layers of a whole minibatch at once, outside the
+// tape, which keeps each sample's loss.)
 
 // ---- 2.1 Nodes, the tape and backward ------------------------------------------------------------
 
@@ -388,7 +390,6 @@ struct Node {
     std::int32_t a = -1, b = -1, c = -1;  // the tape indices of its inputs (each op says which)
     std::int32_t count = 0;           // dot, logsumexp: the length of their input ranges; layer: inputs
     std::int32_t span = 1;            // consecutive nodes the record covers (a layer: its outputs)
-    std::int32_t slot = -1;           // layer: where it keeps this sample's rows in a minibatch (2.3)
     Activation activation = Activation::Identity;  // dot, layer: applied after the sum
     bool input_gradient = true;       // layer: false when its inputs need none (the observation)
 };
@@ -439,15 +440,6 @@ private:
     std::size_t size_ = 0;
 };
 
-// What a layer keeps of each sample of a minibatch: its inputs and the gradient at its sums, one
-// row per sample, so that its weight gradient is one matrix product at the end (2.3).
-struct LayerRows {
-    int weights = 0, inputs = 0, outputs = 0;
-    void (*sum_weight_gradient)(const LayerRows& rows, int count, double* grad_weights) = nullptr;
-    AlignedDoubles x;   // [sample][inputs]
-    AlignedDoubles dz;  // [sample][outputs]
-};
-
 class Tape {
 public:
     explicit Tape(int capacity)
@@ -484,38 +476,10 @@ public:
 
     // Everything pushed before the mark (the parameters) stays; `rewind` comes back to it.
     void set_mark() { mark_ = size_; }
-    void rewind() { size_ = mark_; layers_made_ = 0; }
+    void rewind() { size_ = mark_; }
     int mark() const { return mark_; }
 
     void backward(Var root, double seed = 1.0);
-
-    // A minibatch of `samples` graphs, one after the other: begin_sample(k) rewinds for sample k,
-    // and each layer keeps its rows (2.3) until end_minibatch adds up their weight gradients. The
-    // first minibatch allocates the rows; later ones of no greater size reuse them.
-    void begin_minibatch(int samples) { samples_ = samples; }
-    void begin_sample(int k) { rewind(); sample_ = k; }
-    void end_minibatch() {
-        for (const LayerRows& rows : rows_) rows.sum_weight_gradient(rows, samples_, grads() + rows.weights);
-        samples_ = 0;
-        rewind();
-    }
-    void abandon_minibatch() { samples_ = 0; rewind(); }
-    // The rows of the next layer of this sample, or -1 outside a minibatch.
-    int layer_slot(int weights, int inputs, int outputs, void (*sum)(const LayerRows&, int, double*)) {
-        if (samples_ == 0) return -1;
-        const int slot = layers_made_++;
-        if (slot == int(rows_.size())) rows_.push_back(LayerRows{weights, inputs, outputs, sum, {}, {}});
-        LayerRows& rows = rows_[std::size_t(slot)];
-        if (rows.weights != weights || rows.inputs != inputs || rows.outputs != outputs) {
-            std::fprintf(stderr, "ppo: every sample of a minibatch must make the same layers in the same order\n");
-            std::abort();
-        }
-        rows.x.grow(std::size_t(samples_) * std::size_t(inputs));
-        rows.dz.grow(std::size_t(samples_) * std::size_t(outputs));
-        return slot;
-    }
-    double* layer_x(int slot) { LayerRows& r = rows_[std::size_t(slot)]; return r.x.data() + sample_ * r.inputs; }
-    double* layer_dz(int slot) { LayerRows& r = rows_[std::size_t(slot)]; return r.dz.data() + sample_ * r.outputs; }
 
 private:
     // Out of line, so that reserve() and push() stay small enough to be inlined everywhere.
@@ -525,8 +489,6 @@ private:
     int mark_ = 0;
     AlignedDoubles value_, grad_;
     std::vector<Node> node_;
-    std::vector<LayerRows> rows_;
-    int samples_ = 0, sample_ = 0, layers_made_ = 0;
 };
 
 inline void Tape::overflow(int capacity) {
@@ -659,7 +621,7 @@ inline Var dot(Tape& t, int w, int x, int count, int bias = -1, Activation activ
     double v = bias >= 0 ? t.value(bias) : 0.0;
     for (int i = 0; i < count; ++i) v += t.value(w + i) * t.value(x + i);
     activate(activation, &v, 1);
-    return t.push({backward_dot, w, x, bias, count, 1, -1, activation}, v);
+    return t.push({backward_dot, w, x, bias, count, 1, activation}, v);
 }
 
 // y = log(sum_i exp(x[i])) over `count` consecutive nodes, computed as m + log(sum exp(x - m))
@@ -690,11 +652,9 @@ inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
 //  - one record for the layer, at its last output, so backward takes one step for all of it;
 //  - the weights are stored W[in][out] (PyTorch's nn.Linear stores W[out][in]), so the outputs are
 //    consecutive in memory and computed side by side in the CPU's vector lanes;
-//  - no gradient for inputs that need none (the observation, an input to no parameter);
-//  - inside a minibatch, the weight gradient is not added sample by sample (a read and a write of
-//    all of W per sample): each sample's inputs x and sum gradients dz are kept as rows, and
-//    end_minibatch adds dW = sum over samples of x dz^T as one matrix product (llm.c's
-//    matmul_backward), whose running sums stay in registers.
+//  - no gradient for inputs that need none (the observation, an input to no parameter).
+// The kernels below serve this op and also the networks' minibatch passes (section 3), which add
+// the weight gradient of a whole minibatch as one matrix product (sum_weight_gradient).
 // Every sum is added in an order fixed by the source and the layer's sizes, never by the vector
 // width, so the results are the same bits on every machine (see the top of the file).
 
@@ -796,15 +756,16 @@ void weight_gradient_rows(const double* x, const double* dz, int samples, double
     for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO>(x, dz + o, samples, In, Out, grad_w + o);
     if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO>(x, dz + whole, samples, In, Out, grad_w + whole);
 }
+// x is [samples][In], dz [samples][Out].
 template <int In, int Out>
-void sum_weight_gradient(const LayerRows& rows, int samples, double* grad_w) {
+void sum_weight_gradient(const double* x_rows, const double* dz_rows, int samples, double* grad_w) {
     constexpr int chunk = 32;
     constexpr int NI = Out >= 8 ? std::min(In, 2) : std::min(In, std::max(1, 8 * vector_lanes / Out));
     constexpr int whole_i = In - In % NI;
     for (int s = 0; s < samples; s += chunk) {
         const int n = std::min(chunk, samples - s);
-        const double* x = rows.x.data() + s * In;
-        const double* dz = rows.dz.data() + s * Out;
+        const double* x = x_rows + s * In;
+        const double* dz = dz_rows + s * Out;
         for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, n, grad_w + i * Out);
         if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, n, grad_w + whole_i * Out);
     }
@@ -823,8 +784,9 @@ inline void add_input_gradient_plain(const double* w, const double* dz, int in, 
 // cannot be vectorized (a compiler may not reorder a floating-point sum), so each row's is split
 // into eight partial sums (product k goes to sum k mod 8), one vector, added in a fixed tree at the
 // end; and eight rows are done at a time, so that eight vectors of sums are in flight.
-// (A copy of W transposed would put dx in the lanes as the forward does, with no sums across
-// lanes, but measured slower: the copies double the weights that must stay in cache.) A narrow
+// (A copy of W transposed puts dx in the lanes as the forward does, with no sums across lanes;
+// made for each sample it measured slower, made once per minibatch it is faster: the next
+// kernel.) A narrow
 // layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known
 // at compile time (a narrow layer's few products per input are then unrolled, and the inputs go
 // side by side in the lanes).
@@ -850,45 +812,69 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
     }
 }
 
-// The layer's backward rule. Its record: a = its weights (W, then b), b = its first input,
-// c = its first output, count = In, span = Out. With dz = dy * act'(y), the gradient at the sums:
-// db += dz; dx[i] += sum_o W[i][o] dz[o] (if the inputs need it); dW += x dz^T, now (outside a
-// minibatch) or at end_minibatch (inside one, from the kept rows).
+// The input gradient of a minibatch, for the minibatch pass (section 3), from W transposed
+// (wt[o][i], made once per minibatch): the inputs go side by side in the lanes, as the forward's
+// outputs do, 32 of them at a time (8 partial sums each: 32 vector registers), and no sum is added
+// across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
+// with o = k mod 8, then the same tree): the same bits. dz is [samples][Out], grad_x
+// [samples][In]; for sizes that are multiples of 8, as add_input_gradient's split is.
+template <int In, int Out, int Block>
+void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
+    double acc[8][Block] = {};  // partial sum k of each of Block inputs: 8 x Block / 8 vectors, in registers
+    for (int o = 0; o < Out; o += 8)
+#pragma GCC unroll 8
+        for (int k = 0; k < 8; ++k)
+            for (int j = 0; j < Block; ++j) acc[k][j] += wt[(o + k) * In + j] * dz[o + k];
+    for (int j = 0; j < Block; ++j)
+        grad_x[j] += ((acc[0][j] + acc[4][j]) + (acc[2][j] + acc[6][j])) + ((acc[1][j] + acc[5][j]) + (acc[3][j] + acc[7][j]));
+}
 template <int In, int Out>
-void backward_layer(Tape& t, const Node& n, double, double) {
-    const double* y = &t.value(n.c);
-    const double* grad_y = &t.grad(n.c);
-    std::array<double, Out> dz;
-    if (n.activation == Activation::Relu)
+void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows) {
+    static_assert(In % 8 == 0 && Out % 8 == 0, "the split into eight partial sums needs multiples of 8");
+    constexpr int block = 32, whole = In - In % block;  // inputs at a time, then 8 at a time
+    for (int s = 0; s < samples; ++s) {
+        const double* dz = dz_rows + s * Out;
+        double* grad_x = grad_x_rows + s * In;
+        for (int i = 0; i < whole; i += block) input_gradient_block<In, Out, block>(wt + i, dz, grad_x + i);
+        for (int i = whole; i < In; i += 8) input_gradient_block<In, Out, 8>(wt + i, dz, grad_x + i);
+    }
+}
+
+// The gradient at a layer's sums from the gradient at its outputs: dz = dy * act'(y).
+template <int Out>
+void sum_gradient(Activation activation, const double* y, const double* grad_y, double* dz) {
+    if (activation == Activation::Relu)
         for (int o = 0; o < Out; ++o) dz[o] = y[o] > 0.0 ? grad_y[o] : 0.0;
-    else if (n.activation == Activation::Tanh)
+    else if (activation == Activation::Tanh)
         for (int o = 0; o < Out; ++o) dz[o] = grad_y[o] * (1.0 - y[o] * y[o]);
     else
         for (int o = 0; o < Out; ++o) dz[o] = grad_y[o];
+}
+
+// The layer's backward rule. Its record: a = its weights (W, then b), b = its first input,
+// c = its first output, count = In, span = Out. With dz = dy * act'(y), the gradient at the sums:
+// db += dz; dx[i] += sum_o W[i][o] dz[o] (if the inputs need it); dW += x dz^T.
+template <int In, int Out>
+void backward_layer(Tape& t, const Node& n, double, double) {
+    std::array<double, Out> dz;
+    sum_gradient<Out>(n.activation, &t.value(n.c), &t.grad(n.c), dz.data());
     const double* w = &t.value(n.a);
     double* grad_w = &t.grad(n.a);
     double* grad_b = grad_w + In * Out;
     for (int o = 0; o < Out; ++o) grad_b[o] += dz[o];
     if (n.input_gradient) add_input_gradient<In, Out>(w, dz.data(), &t.grad(n.b));
-    if (n.slot >= 0) std::copy(dz.begin(), dz.end(), t.layer_dz(n.slot));
-    else add_outer_product(grad_w, &t.value(n.b), dz.data(), In, Out);
+    add_outer_product(grad_w, &t.value(n.b), dz.data(), In, Out);
 }
 
 // The layer's forward: Out nodes for y = act(b + W x), from the weights at `weights` and the In
-// consecutive nodes at `x`. Inside a minibatch it also keeps this sample's row of inputs (and a
-// zero row of dz, which backward overwrites if the loss reaches the layer). Returns the first output.
+// consecutive nodes at `x`. Returns the first output.
 template <int In, int Out>
 int layer(Tape& t, int weights, int x, Activation activation, bool input_gradient) {
     const int first = t.reserve(Out);
     const double* w = &t.value(weights);
     layer_forward<In, Out>(w, w + In * Out, &t.value(x), &t.value(first));
     activate(activation, &t.value(first), Out);
-    const int slot = t.layer_slot(weights, In, Out, sum_weight_gradient<In, Out>);
-    if (slot >= 0) {
-        std::copy(&t.value(x), &t.value(x) + In, t.layer_x(slot));
-        std::fill(t.layer_dz(slot), t.layer_dz(slot) + Out, 0.0);
-    }
-    t.record(first + Out - 1) = Node{backward_layer<In, Out>, weights, x, first, In, Out, slot, activation, input_gradient};
+    t.record(first + Out - 1) = Node{backward_layer<In, Out>, weights, x, first, In, Out, activation, input_gradient};
     return first;
 }
 
@@ -1063,6 +1049,64 @@ struct Mlp {
         const int first = layer<widths[L], widths[L + 1]>(tape, params + offsets[L], x, layer_activation(L), input_gradient);
         if constexpr (L + 1 == num_layers) return first;
         else return forward<L + 1>(tape, params, first, true);
+    }
+
+    // The minibatch passes, for the update (section 9). The tape's forward above builds one
+    // sample's graph; the update could build every sample's so, and with settings.batched_layers
+    // false it does (the plain version, which the tests compare with). But then every weight is
+    // read once per sample. These passes take the whole minibatch through one layer before the
+    // next, so each layer's weights are read from the fastest cache for all its samples, and the
+    // tape keeps of each sample only its loss, whose leaves are the networks' outputs. Every number
+    // comes from the same kernels in the same order as on the tape: the same bits.
+    struct Rows {  // y[l]: the values entering layer l ([sample][widths[l]]); y[num_layers]: the outputs
+        std::array<AlignedDoubles, num_layers + 1> y, grad;  // grad: d loss / d y, the same shapes
+        AlignedDoubles transposed{std::size_t(max_width) * std::size_t(max_width)};  // one layer's W^T
+        void reserve(int samples) {
+            for (int l = 0; l <= num_layers; ++l) {
+                y[std::size_t(l)].grow(std::size_t(samples) * std::size_t(widths[l]));
+                grad[std::size_t(l)].grow(std::size_t(samples) * std::size_t(widths[l]));
+            }
+        }
+    };
+    // rows.y[0] holds the inputs; fills every later y.
+    template <int L = 0>
+    static void forward_rows(const double* params, Rows& rows, int samples) {
+        constexpr int in = widths[L], out = widths[L + 1];
+        const double* w = params + offsets[L];
+        const double* x = rows.y[L].data();
+        double* y = rows.y[L + 1].data();
+        for (int s = 0; s < samples; ++s) layer_forward<in, out>(w, w + in * out, x + s * in, y + s * out);
+        activate(layer_activation(L), y, samples * out);
+        if constexpr (L + 1 < num_layers) forward_rows<L + 1>(params, rows, samples);
+    }
+    // rows.grad[num_layers] holds d loss / d output of each sample; adds d loss / d parameter to
+    // `grads`, layer by layer from the last (each grad row becomes the gradient at the sums, dz).
+    template <int L = num_layers - 1>
+    static void backward_rows(const double* params, double* grads, Rows& rows, int samples) {
+        constexpr int in = widths[L], out = widths[L + 1];
+        const double* w = params + offsets[L];
+        double* grad_w = grads + offsets[L];
+        double* grad_b = grad_w + in * out;
+        double* dz = rows.grad[L + 1].data();
+        for (int s = 0; s < samples; ++s) {
+            double* dz_s = dz + s * out;
+            sum_gradient<out>(layer_activation(L), rows.y[L + 1].data() + s * out, dz_s, dz_s);
+            for (int o = 0; o < out; ++o) grad_b[o] += dz_s[o];
+        }
+        if constexpr (L > 0) {  // the first layer's inputs are the observations: no gradient
+            double* grad_x = rows.grad[L].data();
+            std::fill(grad_x, grad_x + samples * in, 0.0);
+            if constexpr (in % 8 == 0 && out % 8 == 0) {
+                double* wt = rows.transposed.data();
+                for (int i = 0; i < in; ++i)
+                    for (int o = 0; o < out; ++o) wt[o * in + i] = w[i * out + o];
+                add_input_gradient_rows<in, out>(wt, dz, samples, grad_x);
+            } else {
+                for (int s = 0; s < samples; ++s) add_input_gradient<in, out>(w, dz + s * out, grad_x + s * in);
+            }
+        }
+        sum_weight_gradient<in, out>(rows.y[L].data(), dz, samples, grad_w);
+        if constexpr (L > 0) backward_rows<L - 1>(params, grads, rows, samples);
     }
 
 private:
@@ -1268,16 +1312,50 @@ struct ActorCritic {
     }
     const double* own_params() const { return params() + own_offset; }
 
-    // Make the rows that the layers keep in a minibatch of `samples` (2.3), before training, so
-    // that training itself allocates nothing: one sample's forward inside a minibatch makes them.
+    // For the update (section 9): both networks' minibatch passes (section 3), and each sample's
+    // outputs on the tape. The rows are made before training so that training allocates nothing
+    // (forward_minibatch asks for them again, and they are there).
+    typename ActorNet::Rows actor_rows;
+    typename CriticNet::Rows critic_rows;
     void reserve_minibatch(int samples) {
-        tape.begin_minibatch(samples);
-        tape.begin_sample(0);
-        const int obs = tape.size();
-        for (int i = 0; i < obs_dim; ++i) tape.constant(0.0);
-        ActorNet::forward(tape, actor_offset, obs, false);
-        CriticNet::forward(tape, critic_offset, obs, false);
-        tape.abandon_minibatch();
+        actor_rows.reserve(samples);
+        critic_rows.reserve(samples);
+    }
+    // Both networks' forward for the observations at rows indices[0..samples) of `observations`.
+    void forward_minibatch(const double* observations, const int* indices, int samples) {
+        reserve_minibatch(samples);
+        for (int k = 0; k < samples; ++k) {
+            const double* o = observations + indices[k] * obs_dim;
+            std::copy(o, o + obs_dim, actor_rows.y[0].data() + k * obs_dim);
+            std::copy(o, o + obs_dim, critic_rows.y[0].data() + k * obs_dim);
+        }
+        ActorNet::forward_rows(params() + actor_offset, actor_rows, samples);
+        CriticNet::forward_rows(params() + critic_offset, critic_rows, samples);
+    }
+    // Sample k's network outputs as tape nodes: {the actor's first output, the value}. After
+    // forward_minibatch, leaves holding its values; in the plain version, both forwards on the
+    // tape, from the observation (which needs no gradient: it is not a parameter).
+    std::pair<int, int> outputs_on_tape(bool from_minibatch, int k, const double* obs) {
+        constexpr int actor_last = ActorNet::num_layers, critic_last = CriticNet::num_layers;
+        if (from_minibatch) {
+            const int actor_out = tape.size();
+            for (int o = 0; o < ActorNet::outputs; ++o) tape.constant(actor_rows.y[actor_last].data()[k * ActorNet::outputs + o]);
+            return {actor_out, tape.constant(critic_rows.y[critic_last].data()[k]).index};
+        }
+        const int first_obs = tape.size();
+        for (int i = 0; i < obs_dim; ++i) tape.constant(obs[i]);
+        return {ActorNet::forward(tape, actor_offset, first_obs, false), CriticNet::forward(tape, critic_offset, first_obs, false)};
+    }
+    // After sample k's backward: keep the gradients at its outputs for backward_minibatch.
+    void keep_output_gradients(int k, int actor_out, int critic_out) {
+        constexpr int actor_last = ActorNet::num_layers, critic_last = CriticNet::num_layers;
+        for (int o = 0; o < ActorNet::outputs; ++o) actor_rows.grad[actor_last].data()[k * ActorNet::outputs + o] = tape.grad(actor_out + o);
+        critic_rows.grad[critic_last].data()[k] = tape.grad(critic_out);
+    }
+    // Both networks' backward for the minibatch: adds to the parameters' gradients.
+    void backward_minibatch(int samples) {
+        ActorNet::backward_rows(params() + actor_offset, grads() + actor_offset, actor_rows, samples);
+        CriticNet::backward_rows(params() + critic_offset, grads() + critic_offset, critic_rows, samples);
     }
 };
 
@@ -1407,7 +1485,9 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
 //
 // Because the loss is a mean of per-sample terms, we build and backpropagate one sample at a time
 // (seeding its gradient with 1/B) and rewind the tape in between: the gradient of the mean is the
-// sum of these. The layers add up their weight gradients once, at the end of the minibatch (2.3).
+// sum of these. The networks run over the whole minibatch first, one layer at a time (section 3),
+// so each sample's graph starts at their outputs; after the last sample, the gradients at the
+// outputs go back through the layers, again for the whole minibatch.
 
 struct LossSettings {
     double clip_range = 0.2;          // epsilon in clamp(ratio, 1 - epsilon, 1 + epsilon)
@@ -1416,7 +1496,7 @@ struct LossSettings {
     bool clip_value_loss = true;      // CleanRL's clipped value loss
     bool normalize_advantages = true; // per minibatch
     bool advantage_std_unbiased = true;  // their std divides by n - 1 (torch.std); false: by n (RLtools)
-    bool batched_weight_gradients = true;  // false: the plain per-sample weight updates (2.3), same bits
+    bool batched_layers = true;  // false: the layers on the tape too, sample by sample (the plain version), same bits
 };
 
 // The statistics CleanRL logs, for one minibatch.
@@ -1457,16 +1537,16 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
 
     const double clip = settings.clip_range;
     const double weight = 1.0 / batch.size;
+    // Both networks for the whole minibatch at once (section 5); each sample's graph starts at their outputs.
+    if (settings.batched_layers) model.forward_minibatch(batch.observations, batch.indices, batch.size);
     LossStats stats;
-    if (settings.batched_weight_gradients) tape.begin_minibatch(batch.size);
     for (int k = 0; k < batch.size; ++k) {
         const int row = batch.indices[k];
-        tape.begin_sample(k);
-        const int obs = tape.size();
-        for (int i = 0; i < Model::obs_dim; ++i) tape.constant(batch.observations[row * Model::obs_dim + i]);
+        tape.rewind();
+        const auto [actor_out, critic_out] =
+            model.outputs_on_tape(settings.batched_layers, k, batch.observations + row * Model::obs_dim);
 
-        // The policy term. The observation needs no gradient (it is not a parameter).
-        const int actor_out = Model::Actor::forward(tape, Model::actor_offset, obs, false);
+        // The policy term.
         const auto [log_prob, entropy] = Model::Policy::log_prob_entropy(
             tape, actor_out, Model::own_offset, batch.actions + row * Model::action_size);
         const Var log_ratio = log_prob - batch.old_log_probs[row];
@@ -1476,7 +1556,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
 
         // The value term. Clipped, the new value may move at most `clip` from the old one before
         // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
-        const Var value = tape.var(Model::Critic::forward(tape, Model::critic_offset, obs, false));
+        const Var value = tape.var(critic_out);
         Var squared_error = square(value - batch.returns[row]);
         if (settings.clip_value_loss) {
             const double old_value = batch.old_values[row];
@@ -1487,6 +1567,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
 
         const Var loss = pg_loss - settings.entropy_coef * entropy + settings.value_coef * v_loss;
         tape.backward(loss, weight);
+        if (settings.batched_layers) model.keep_output_gradients(k, actor_out, critic_out);
 
         const double r = ratio.value();
         stats.pg_loss += weight * pg_loss.value();
@@ -1497,8 +1578,8 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
         stats.old_approx_kl -= weight * log_ratio.value();              // the plain one, -log r
         stats.clipfrac += weight * (std::abs(r - 1.0) > clip ? 1.0 : 0.0);
     }
-    if (settings.batched_weight_gradients) tape.end_minibatch();  // the weight gradients: one matrix product per layer (2.3)
-    else tape.rewind();
+    if (settings.batched_layers) model.backward_minibatch(batch.size);  // from the gradients kept at the outputs
+    tape.rewind();
     return stats;
 }
 

@@ -979,17 +979,26 @@ void check_layer_kernels(std::uint64_t seed) {
         for (int o = 0; o < Out; ++o) magnitude += std::abs(W[i * Out + o] * dz.data()[o]);
         EXPECT_NEAR(gx_fast[std::size_t(i)], gx_plain[std::size_t(i)], 4.0 * Out * 1.2e-16 * magnitude) << In << "x" << Out << " input gradient " << i;
     }
+    // The minibatch input gradient, from W transposed (multiples of 8 only): add_input_gradient's bits.
+    if constexpr (In % 8 == 0 && Out % 8 == 0) {
+        constexpr int rows = 5;
+        std::vector<double> wt(std::size_t(In * Out)), dz_each(std::size_t(rows * Out)), gx_rows(std::size_t(rows * In), 0.0),
+            gx_each(std::size_t(rows * In), 0.0);
+        for (int i = 0; i < In; ++i)
+            for (int o = 0; o < Out; ++o) wt[std::size_t(o * In + i)] = W[i * Out + o];
+        for (double& d : dz_each) d = rng.normal();
+        ppo::add_input_gradient_rows<In, Out>(wt.data(), dz_each.data(), rows, gx_rows.data());
+        for (int s = 0; s < rows; ++s) ppo::add_input_gradient<In, Out>(W, dz_each.data() + s * Out, gx_each.data() + s * In);
+        for (int k = 0; k < rows * In; ++k) EXPECT_EQ(gx_rows[std::size_t(k)], gx_each[std::size_t(k)]) << In << "x" << Out << " input gradient row " << k;
+    }
     // The minibatch weight gradient: 37 samples (not a multiple of anything), fast against plain.
     constexpr int samples = 37;
-    ppo::LayerRows rows;
-    rows.weights = 0; rows.inputs = In; rows.outputs = Out;
-    rows.x.grow(std::size_t(samples * In));
-    rows.dz.grow(std::size_t(samples * Out));
-    for (int k = 0; k < samples * In; ++k) rows.x.data()[k] = rng.normal();
-    for (int k = 0; k < samples * Out; ++k) rows.dz.data()[k] = rng.normal();
+    ppo::AlignedDoubles x_rows(std::size_t(samples * In)), dz_rows(std::size_t(samples * Out));
+    for (int k = 0; k < samples * In; ++k) x_rows.data()[k] = rng.normal();
+    for (int k = 0; k < samples * Out; ++k) dz_rows.data()[k] = rng.normal();
     std::vector<double> gw_fast(std::size_t(In * Out)), gw_plain(std::size_t(In * Out));
-    ppo::sum_weight_gradient<In, Out>(rows, samples, gw_fast.data());
-    for (int s = 0; s < samples; ++s) ppo::add_outer_product(gw_plain.data(), rows.x.data() + s * In, rows.dz.data() + s * Out, In, Out);
+    ppo::sum_weight_gradient<In, Out>(x_rows.data(), dz_rows.data(), samples, gw_fast.data());
+    for (int s = 0; s < samples; ++s) ppo::add_outer_product(gw_plain.data(), x_rows.data() + s * In, dz_rows.data() + s * Out, In, Out);
     for (int k = 0; k < In * Out; ++k) EXPECT_EQ(gw_fast[std::size_t(k)], gw_plain[std::size_t(k)]) << In << "x" << Out << " weight gradient " << k;
 }
 
@@ -1005,6 +1014,8 @@ TEST(FastLayer, KernelsMatchThePlainVersions) {
     check_layer_kernels<5, 3>(57);      // narrow, odd sizes
     check_layer_kernels<9, 13>(58);     // wide, not a multiple of any vector width
     check_layer_kernels<16, 40>(59);    // a block of 32 outputs and a rest of 8
+    check_layer_kernels<40, 16>(64);    // the minibatch input gradient: a block of 32 inputs and a rest of 8
+    check_layer_kernels<128, 64>(65);
     check_layer_kernels<1, 1>(60);
 }
 
@@ -1031,7 +1042,7 @@ void check_batched_equals_plain(std::uint64_t seed, int batch) {
     }
     const ppo::Minibatch mb{batch, indices.data(), obs.data(), actions.data(), old_log_probs.data(), advantages.data(), returns.data(), old_values.data()};
     ppo::LossSettings batched, unbatched;
-    unbatched.batched_weight_gradients = false;
+    unbatched.batched_layers = false;
     fast->reserve_minibatch(batch);
     const ppo::LossStats a = ppo::loss_and_gradients(*fast, mb, batched);
     const ppo::LossStats b = ppo::loss_and_gradients(*plain, mb, unbatched);
