@@ -6,7 +6,8 @@
 # make gradcheck  build and run examples/gradcheck.cpp: every autograd op, a layer, the networks, the
 #                 policies and the PPO loss against central differences, printed (exit 1 if any fails)
 # make bench      time the activations over a layer (ns per value), then CartPole: per rollout step, per
-#                 update sample, and time to solve (seeds 1-5)
+#                 update sample, and time to solve (seeds 1-5); then tanh against relu networks of the
+#                 same widths (CartPole and Pendulum, 64-64)
 # make bench-acrobot  the same for ppo_acrobot
 # make figures    redraw the training curves, dashboards and replays of tutorial/figures/ (and the README's)
 # make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
@@ -117,9 +118,14 @@ build/bench_activate: tests/bench_activate.cpp ppo.hpp
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_activate.cpp
 
-bench: ppo_cartpole build/bench_activate
+build/bench_cartpole_64: tests/bench_cartpole_64.cpp ppo.hpp
+	@mkdir -p build
+	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_cartpole_64.cpp
+
+bench: ppo_cartpole ppo_pendulum build/bench_activate build/bench_cartpole_64
 	./build/bench_activate
 	./tests/bench.sh ./ppo_cartpole $(SEEDS)
+	./tests/bench_tanh_relu.sh ./build/bench_cartpole_64 ./ppo_pendulum $(SEEDS)
 
 bench-pendulum: ppo_pendulum
 	./tests/bench.sh ./ppo_pendulum $(SEEDS)

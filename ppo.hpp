@@ -156,7 +156,7 @@ constexpr double ln2_lo = 0x1.a39ef35793c76p-33; // so k * ln2_hi is exact for |
 // side and the chain is only log2(terms) long. (Measured: exp went from 28 to about 12 ns a call.)
 // A polynomial of degree 1 to 15 in x, coefficients c[0] + c[1] x + ...: pairs, then pairs of pairs.
 template <std::size_t N>
-inline double estrin(const std::array<double, N>& c, double x) {
+[[gnu::always_inline]] inline double estrin(const std::array<double, N>& c, double x) {
     static_assert(N >= 2 && N <= 16, "estrin: 2 to 16 coefficients");
     std::array<double, (N + 1) / 2> level{};
 #pragma GCC unroll 16
@@ -218,8 +218,9 @@ inline double exp(double x) {
 // a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from tanh' = 1 - tanh^2). Above, from
 // m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit. Both branches are
 // plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing). For that
-// g++ must see the whole of it inside the loop: always_inline here and in the two functions it
-// calls, and every inner loop with a fixed trip count, unrolled (the pragmas here and in estrin).
+// g++ must see the whole of it inside the loop: always_inline here and on every function under it
+// (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in some programs and
+// tanh ran 4 times slower), and every inner loop with a fixed trip count, unrolled (the pragmas).
 [[gnu::always_inline]] inline double tanh(double x) {
     constexpr int terms = 20;
     constexpr std::array<double, terms> series = [] {
