@@ -3572,18 +3572,26 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
     }
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
-    // name, or two names of one existing file.
+    // name, two names of one existing file (links), or two spellings of where a file that does
+    // not exist yet will be (a and ./a, a folder's .., absolute and relative, a folder reached
+    // through a link): compared as the system will resolve them, not as they are written.
+    auto where = [](const std::string& name) {
+        std::error_code error;
+        const std::filesystem::path absolute = std::filesystem::absolute(name, error);
+        const std::filesystem::path resolved = std::filesystem::weakly_canonical(absolute, error);
+        return error ? absolute.lexically_normal() : resolved;
+    };
     const std::vector<std::pair<const char*, const std::string*>> files{
         {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
         {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path},
         {"--live-replay", &o.live_replay_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
-        for (std::size_t j = 0; j < files.size(); ++j) {
+        for (std::size_t j = i + 1; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
-            if (i == j || a.empty() || b.empty()) continue;
-            if (i < j && a == b) bad(std::string(files[i].first) + " and " + files[j].first + " name the same file");
+            if (a.empty() || b.empty()) continue;
+            if (a == b) bad(std::string(files[i].first) + " and " + files[j].first + " name the same file");
             std::error_code error;
-            if (i < j && a != b && std::filesystem::equivalent(a, b, error))
+            if (where(a) == where(b) || std::filesystem::equivalent(a, b, error))
                 bad(std::string(files[i].first) + " and " + files[j].first + " name the same file (" + a + ", " + b + ")");
         }
     // Every output must be writable before training starts, not only after it.

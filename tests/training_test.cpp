@@ -856,6 +856,29 @@ TEST_F(Cli, TwoNamesOfOneFileAreRefused) {
     EXPECT_EQ(read_bytes(original), std::vector<char>{'x'});  // untouched
 }
 
+// Two spellings of one file that does not exist yet are one file too (issue 20: --save ck.bin
+// --csv ./ck.bin wrote the CSV over the agent): ./, a folder's .., absolute against relative, a
+// folder reached through a link.
+TEST_F(Cli, TwoSpellingsOfOneNewFileAreRefused) {
+    fs::create_directories(path("dir/sub"));
+    fs::create_directory_symlink(path("dir"), path("link"));
+    const std::string relative = fs::relative(path("dir/ck.bin")).string();
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"--save " + quoted(path("dir/ck.bin")) + " --csv " + quoted(path("dir/./ck.bin")), "--save and --csv"},
+        {"--save " + quoted(path("dir/ck.bin")) + " --plot " + quoted(path("dir/sub/../ck.bin")), "--save and --plot"},
+        {"--save " + quoted(relative) + " --stats " + quoted(path("dir/ck.bin")), "--save and --stats"},
+        {"--csv " + quoted(path("link/ck.bin")) + " --replay " + quoted(path("dir/ck.bin")), "--csv and --replay"},
+        {"--dashboard " + quoted(path("dir//ck.bin")) + " --live-replay " + quoted(path("dir/ck.bin")), "--dashboard and --live-replay"},
+    };
+    for (const auto& [args, flags] : cases) {
+        SCOPED_TRACE(args);
+        const Outcome o = run(args, true);
+        EXPECT_EQ(o.status, 2) << o.out;
+        EXPECT_NE(o.out.find(flags + " name the same file"), std::string::npos) << o.out;
+        EXPECT_FALSE(fs::exists(path("dir/ck.bin")));
+    }
+}
+
 // --render into a file (not a terminal): the frames one after another, without escape codes.
 TEST_F(Cli, RenderIntoAFileWritesPlainFrames) {
     const Outcome o = run("--steps 512 --eval-episodes 1 --render --no-early-stop");
