@@ -686,25 +686,27 @@ constexpr int vector_lanes = 2;
 // on its own previous add at every step). A narrow layer (the logits, the value) has too few
 // outputs to fill the lanes, so each output's sum is split into P = 8/Out partial sums over
 // interleaved inputs. Either way the partial sums are added pairwise at the end, then the bias.
-template <int Block>
-void layer_forward_block(const double* w, const double* b, const double* x, int in, int out, double* z) {
+// (The sizes are template parameters even where a loop bound would do: clang then compiles the
+// kernel for them, as g++ does anyway; given them at run time it kept a slower general loop.)
+template <int Block, int In, int Out>
+void layer_forward_block(const double* w, const double* b, const double* x, double* z) {
     double even[Block] = {}, odd[Block] = {};
     int i = 0;
-    for (; i + 1 < in; i += 2)
+    for (; i + 1 < In; i += 2)
         for (int k = 0; k < Block; ++k) {
-            even[k] += w[i * out + k] * x[i];
-            odd[k] += w[(i + 1) * out + k] * x[i + 1];
+            even[k] += w[i * Out + k] * x[i];
+            odd[k] += w[(i + 1) * Out + k] * x[i + 1];
         }
-    if (i < in)
-        for (int k = 0; k < Block; ++k) even[k] += w[i * out + k] * x[i];
+    if (i < In)
+        for (int k = 0; k < Block; ++k) even[k] += w[i * Out + k] * x[i];
     for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
 }
 template <int In, int Out>
 void layer_forward(const double* w, const double* b, const double* x, double* z) {
     if constexpr (Out >= 8) {
         constexpr int block = 4 * vector_lanes, whole = Out - Out % block;
-        for (int o = 0; o < whole; o += block) layer_forward_block<block>(w + o, b + o, x, In, Out, z + o);
-        if constexpr (Out % block != 0) layer_forward_block<Out % block>(w + whole, b + whole, x, In, Out, z + whole);
+        for (int o = 0; o < whole; o += block) layer_forward_block<block, In, Out>(w + o, b + o, x, z + o);
+        if constexpr (Out % block != 0) layer_forward_block<Out % block, In, Out>(w + whole, b + whole, x, z + whole);
     } else {
         constexpr int P = 8 / Out, whole = In - In % P;
         double sum[P][Out] = {};
@@ -735,27 +737,27 @@ inline void add_outer_product(double* grad_w, const double* x, const double* dz,
 // dz stay in the fastest cache instead of being read again from the slower one for every tile.
 // Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
 // added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
-template <int NI, int NO>
-void weight_gradient_tile(const double* x, const double* dz, int samples, int in, int out, double* grad_w) {
+template <int NI, int NO, int In, int Out>
+void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
     double sum[NI][NO];
     for (int i = 0; i < NI; ++i)
-        for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * out + o];
+        for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * Out + o];
     for (int s = 0; s < samples; ++s) {
-        const double* xs = x + s * in;
-        const double* dzs = dz + s * out;
+        const double* xs = x + s * In;
+        const double* dzs = dz + s * Out;
         for (int i = 0; i < NI; ++i) {
             const double xi = xs[i];
             for (int o = 0; o < NO; ++o) sum[i][o] += xi * dzs[o];
         }
     }
     for (int i = 0; i < NI; ++i)
-        for (int o = 0; o < NO; ++o) grad_w[i * out + o] = sum[i][o];
+        for (int o = 0; o < NO; ++o) grad_w[i * Out + o] = sum[i][o];
 }
 template <int In, int Out, int NI>
 void weight_gradient_rows(const double* x, const double* dz, int samples, double* grad_w) {
     constexpr int NO = std::min(Out, 8 * vector_lanes / NI), whole = Out - Out % NO;
-    for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO>(x, dz + o, samples, In, Out, grad_w + o);
-    if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO>(x, dz + whole, samples, In, Out, grad_w + whole);
+    for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
+    if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO, In, Out>(x, dz + whole, samples, grad_w + whole);
 }
 // x is [samples][In], dz [samples][Out].
 template <int In, int Out>
