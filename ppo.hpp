@@ -503,11 +503,13 @@ inline double Var::grad() const { return tape->grad(index); }
 // Backpropagate from `root`: clear the gradients of this sample's nodes (everything after the
 // mark; the parameters' gradients before it accumulate), seed the root's, then apply every node's
 // rule from the last node made down to the mark. Nodes made after the root get no gradient, so
-// their rules add nothing. A layer's record covers all its outputs: one step of the loop.
+// their rules add nothing. A layer's record, at its last output, covers all its outputs; the
+// others are leaves. (Stepping over them by the record's span would make each step wait for the
+// record to be read before the next could start, and CartPole's update ran slower.)
 inline void Tape::backward(Var root, double seed) {
     std::fill(grads() + mark_, grads() + size_, 0.0);
     grad(root.index) += seed;
-    for (int i = size_ - 1; i >= mark_; i -= node_[std::size_t(i)].span) {
+    for (int i = size_ - 1; i >= mark_; --i) {
         const Node& n = node_[std::size_t(i)];
         if (n.backward == nullptr) continue;  // a leaf
         if (n.span == 1 && grad(i) == 0.0) continue;  // nothing flows from here (an unused branch, a clipped ratio)
@@ -877,6 +879,7 @@ int layer(Tape& t, int weights, int x, Activation activation, bool input_gradien
     const double* w = &t.value(weights);
     layer_forward<In, Out>(w, w + In * Out, &t.value(x), &t.value(first));
     activate(activation, &t.value(first), Out);
+    for (int o = 0; o + 1 < Out; ++o) t.record(first + o) = Node{};  // leaves: the record below covers them
     t.record(first + Out - 1) = Node{backward_layer<In, Out>, weights, x, first, In, Out, activation, input_gradient};
     return first;
 }
