@@ -19,7 +19,7 @@
 #                 (emscripten), web/ppo_cartpole.js and web/ppo_pendulum.js (they run under node too)
 # make test-web   train on the page in headless Chromium, compare its result lines with the native
 #                 programs' and node's, and save web/screenshot.png (needs emscripten, chromium, npm)
-# make bench-web  time to solve, seeds 1-5, in headless Chromium against native (medians)
+# make bench-web  time to solve, seeds 1-5, in headless Chromium against native and 128-bit native (medians)
 # Two jobs at a time unless told otherwise (make -j N): a clean build compiles its objects side by side.
 ifeq ($(filter -j%,$(MAKEFLAGS)),)
 MAKEFLAGS += -j2
@@ -262,7 +262,17 @@ build/web-test/node_modules/playwright-core/package.json: tests/web/package.json
 test-web: web ppo_cartpole ppo_pendulum build/web-test/node_modules/playwright-core/package.json
 	NODE_PATH=build/web-test/node_modules node tests/web/test_web.js
 
-bench-web: web ppo_cartpole ppo_pendulum build/web-test/node_modules/playwright-core/package.json
+# bench-web compares the page also with native programs limited to 128-bit vectors, as
+# WebAssembly's are (x86-64-v2: SSE4.2, two doubles a vector); each built whole, in one command.
+NATIVE_128_FLAGS = -std=c++17 -O3 -march=x86-64-v2 -fno-trapping-math -fno-math-errno $(PPO_REQUIRED_FLAGS) -I.
+build/x86-64-v2/ppo_cartpole: $(WEB_CARTPOLE_SOURCES) $(PREBUILT_HEADER) ppo.hpp
+	@mkdir -p build/x86-64-v2
+	$(CXX) $(NATIVE_128_FLAGS) -o $@ $(WEB_CARTPOLE_SOURCES)
+build/x86-64-v2/ppo_pendulum: $(WEB_PENDULUM_SOURCES) $(PREBUILT_HEADER) ppo.hpp
+	@mkdir -p build/x86-64-v2
+	$(CXX) $(NATIVE_128_FLAGS) -o $@ $(WEB_PENDULUM_SOURCES)
+
+bench-web: web ppo_cartpole ppo_pendulum build/x86-64-v2/ppo_cartpole build/x86-64-v2/ppo_pendulum build/web-test/node_modules/playwright-core/package.json
 	NODE_PATH=build/web-test/node_modules node tests/web/bench_web.js $(SEEDS)
 
 clean:
