@@ -2974,6 +2974,21 @@ inline std::string not_replaceable(const std::string& path) {
     return "";
 }
 
+// Will two names be one file? Two names of one existing file (links), or two spellings of where a
+// file that does not exist yet will be (a and ./a, a folder's .., absolute and relative, a folder
+// reached through a link): compared as the system will resolve them, not as they are written.
+inline bool one_file(const std::string& a, const std::string& b) {
+    namespace fs = std::filesystem;
+    auto where = [](const std::string& name) {
+        std::error_code error;
+        const fs::path absolute = fs::absolute(name, error);
+        const fs::path resolved = fs::weakly_canonical(absolute, error);
+        return error ? absolute.lexically_normal() : resolved;
+    };
+    std::error_code error;
+    return a == b || where(a) == where(b) || fs::equivalent(a, b, error);
+}
+
 // Before training: can PATH be written at all? (A temporary is made in its folder and removed.)
 // Returns an empty string if so, else why not.
 inline std::string check_output(const std::string& path) {
@@ -3577,15 +3592,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
     }
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
-    // name, two names of one existing file (links), or two spellings of where a file that does
-    // not exist yet will be (a and ./a, a folder's .., absolute and relative, a folder reached
-    // through a link): compared as the system will resolve them, not as they are written.
-    auto where = [](const std::string& name) {
-        std::error_code error;
-        const std::filesystem::path absolute = std::filesystem::absolute(name, error);
-        const std::filesystem::path resolved = std::filesystem::weakly_canonical(absolute, error);
-        return error ? absolute.lexically_normal() : resolved;
-    };
+    // name, or any two names that will be one file (one_file).
     const std::vector<std::pair<const char*, const std::string*>> files{
         {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
         {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path},
@@ -3595,8 +3602,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
             const std::string &a = *files[i].second, &b = *files[j].second;
             if (a.empty() || b.empty()) continue;
             if (a == b) bad(std::string(files[i].first) + " and " + files[j].first + " name the same file");
-            std::error_code error;
-            if (where(a) == where(b) || std::filesystem::equivalent(a, b, error))
+            if (one_file(a, b))
                 bad(std::string(files[i].first) + " and " + files[j].first + " name the same file (" + a + ", " + b + ")");
         }
     // Every output must be writable before training starts, not only after it.

@@ -12,11 +12,12 @@
 // and 75th percentiles of those values (linear between order statistics, as numpy's default).
 // For each group it also prints those three numbers at a quarter, half and all of the steps, so
 // that a text can quote the figure and `make check-numbers` can check it.
-#include "ppo.hpp"  // for write_file: the figure is written whole or not at all
+#include "ppo.hpp"  // for write_file (the figure is written whole or not at all) and one_file
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -28,18 +29,42 @@ struct Episode {
     double env_steps, episode_return;
 };
 
-std::vector<Episode> read_curve(const std::string& path) {
+// A run's curve, or an empty one and `error` saying which file and line is wrong. Refused: what is
+// not a regular file (a folder; a FIFO, which would block the read), a line that is not three
+// numbers, a return that is not finite or so large that a mean of 20 could overflow, steps that go
+// backwards (the curve is read in order), and a file without episodes.
+std::vector<Episode> read_curve(const std::string& path, std::string& error) {
+    std::error_code code;
+    const auto status = std::filesystem::status(path, code);
+    if (code || !std::filesystem::exists(status)) { error = path + ": no such file"; return {}; }
+    if (!std::filesystem::is_regular_file(status)) { error = path + ": not a regular file"; return {}; }
     std::ifstream in(path);
+    if (!in) { error = path + ": cannot be read"; return {}; }
     std::vector<Episode> episodes;
     std::string line;
     std::getline(in, line);  // the header
-    while (std::getline(in, line)) {
+    for (int number = 2; std::getline(in, line); ++number) {
+        if (line.empty() || line == "\r") continue;
+        const std::string where = path + ":" + std::to_string(number) + ": ";
         long long steps = 0;
         int episode = 0;
         double episode_return = 0;
-        if (std::sscanf(line.c_str(), "%lld,%d,%lf", &steps, &episode, &episode_return) == 3)
-            episodes.push_back({double(steps), episode_return});
+        char rest = 0;
+        if (std::sscanf(line.c_str(), "%lld,%d,%lf%c", &steps, &episode, &episode_return, &rest) != 3 && rest != '\r') {
+            error = where + "not env_steps,episode,return: '" + line.substr(0, 80) + "'";
+            return {};
+        }
+        if (!std::isfinite(episode_return) || std::fabs(episode_return) > 1e300) {
+            error = where + "the return '" + line.substr(0, 80) + "' is not a finite number of a sensible size";
+            return {};
+        }
+        if (steps < 0 || (!episodes.empty() && double(steps) < episodes.back().env_steps)) {
+            error = where + "env_steps go backwards or below 0";
+            return {};
+        }
+        episodes.push_back({double(steps), episode_return});
     }
+    if (episodes.empty()) error = path + ": no episodes";
     return episodes;
 }
 
@@ -99,7 +124,23 @@ int main(int argc, char** argv) {
     const std::string title = argv[1], out_path = argv[3];
     char* threshold_end = nullptr;
     const double threshold = std::strtod(argv[2], &threshold_end);
-    if (*threshold_end != '\0') { std::fprintf(stderr, "%s: THRESHOLD '%s' is not a number\n", argv[0], argv[2]); return 2; }
+    if (argv[2][0] == '\0' || *threshold_end != '\0' || !std::isfinite(threshold) || std::fabs(threshold) > 1e300) {
+        std::fprintf(stderr, "%s: THRESHOLD '%s' is not a finite number\n", argv[0], argv[2]);
+        return 2;
+    }
+    // The figure is an SVG, and never one of the inputs (with OUT left out, the first run's CSV
+    // would be taken for it and replaced).
+    if (out_path.size() < 5 || out_path.compare(out_path.size() - 4, 4, ".svg") != 0) {
+        std::fprintf(stderr, "%s: OUT.svg must end in .svg, not '%s' (the order is TITLE THRESHOLD OUT.svg RUN.csv ...)\n", argv[0], out_path.c_str());
+        return 2;
+    }
+    for (int a = 4; a < argc; ++a) {
+        if (std::string(argv[a]) == "--group") { ++a; continue; }  // and its label
+        if (ppo::one_file(argv[a], out_path)) {
+            std::fprintf(stderr, "%s: OUT.svg '%s' is also an input (%s): it would be replaced\n", argv[0], out_path.c_str(), argv[a]);
+            return 2;
+        }
+    }
     std::vector<Group> groups;
     double x_max = 1;
     for (int a = 4; a < argc; ++a) {
@@ -109,8 +150,9 @@ int main(int argc, char** argv) {
             continue;
         }
         if (groups.empty()) groups.push_back({"", {}});
-        groups.back().runs.push_back(read_curve(argv[a]));
-        if (groups.back().runs.back().empty()) { std::fprintf(stderr, "%s: no episodes in %s\n", argv[0], argv[a]); return 1; }
+        std::string error;
+        groups.back().runs.push_back(read_curve(argv[a], error));
+        if (!error.empty()) { std::fprintf(stderr, "%s: %s\n", argv[0], error.c_str()); return 1; }
         x_max = std::max(x_max, groups.back().runs.back().back().env_steps);
     }
     for (const Group& group : groups)

@@ -59,6 +59,7 @@ const std::string ellipsis = "\xE2\x80\xA6";  // …, UTF-8
 
 using markdown::split_lines;
 using markdown::starts_with;
+using markdown::shell_quote;
 using markdown::trim;
 
 // ---- the check blocks of a markdown file ------------------------------------------------------------
@@ -123,12 +124,6 @@ struct Measured {
     std::vector<std::string> lines;
     double seconds = 0;
 };
-
-std::string shell_quote(const std::string& s) {
-    std::string q = "'";
-    for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
 
 Measured run(const std::string& command) {
     Measured r;

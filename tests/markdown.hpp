@@ -1,6 +1,7 @@
 // tests/markdown.hpp: the little of CommonMark that the tutorial's two checkers need, shared by
 // tests/tutorial_test.cpp (quotes and commands exist) and tests/check_numbers.cpp (quoted runs
-// give the quoted figures): lines, and fenced code blocks. Standard C++ only.
+// give the quoted figures): lines, and fenced code blocks; and quoting for the shell they run.
+// Standard C++ only.
 #pragma once
 
 #include <regex>
@@ -64,6 +65,14 @@ inline bool read_fence(const std::vector<std::string>& lines, std::size_t& i, Fe
     }
     i = lines.size() - 1;
     return true;
+}
+
+// One argument for sh: in single quotes, each ' written '\'' (the checkers run the commands the
+// markdown quotes, and the programs with the arguments it gives).
+inline std::string shell_quote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
 }
 
 }  // namespace markdown

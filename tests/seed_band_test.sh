@@ -30,4 +30,36 @@ grep -q 'low &lt;a&gt;' two.svg || fail "the label, escaped, in the legend"
 if "$band" "T" thirty bad.svg a1.csv > out.txt 2>&1; then fail "a threshold that is no number was accepted"; fi
 if "$band" "T" 30 bad.svg --group empty > out.txt 2>&1; then fail "a group without runs was accepted"; fi
 [ ! -e bad.svg ] || fail "a refused command wrote its figure"
+# OUT left out: the first run would be taken for OUT and replaced (issue 20). Refused, input kept.
+cp a1.csv keep.csv
+if "$band" "T" 30 keep.csv a2.csv a3.csv > out.txt 2>&1; then fail "an OUT that is not .svg was accepted"; fi
+grep -q 'must end in .svg' out.txt || fail "no reason given for a non-.svg OUT"
+cmp -s keep.csv a1.csv || fail "the input was changed"
+if "$band" "T" 30 ./in.svg a1.csv in.svg > out.txt 2>&1; then fail "an OUT that is also an input was accepted"; fi
+grep -q 'is also an input' out.txt || fail "no reason given for OUT among the inputs"
+# Bad runs and thresholds: refused, naming the file and line; nothing written.
+printf 'env_steps,episode,return\n25,1,nan\n' > nan.csv
+printf 'env_steps,episode,return\n25,1,inf\n' > inf.csv
+printf 'env_steps,episode,return\n25,1,1e308\n' > huge.csv
+printf 'env_steps,episode,return\n50,1,3\n25,2,4\n' > back.csv
+printf 'env_steps,episode,return\n25,1,three\n' > word.csv
+printf 'env_steps,episode,return\n' > none.csv
+for f in nan inf huge back word; do
+  if "$band" "T" 30 bad.svg a1.csv $f.csv > out.txt 2>&1; then fail "the run $f.csv was accepted"; fi
+  grep -q "$f.csv:2: \|$f.csv:3: " out.txt || fail "$f.csv: no file and line in the message"
+done
+if "$band" "T" 30 bad.svg none.csv > out.txt 2>&1; then fail "a run without episodes was accepted"; fi
+grep -q 'none.csv: no episodes' out.txt || fail "none.csv"
+if "$band" "T" 30 bad.svg missing.csv > out.txt 2>&1; then fail "a missing run was accepted"; fi
+grep -q 'missing.csv: no such file' out.txt || fail "missing.csv said: $(cat out.txt)"
+mkdir folder.csv
+if "$band" "T" 30 bad.svg folder.csv > out.txt 2>&1; then fail "a folder was accepted"; fi
+grep -q 'folder.csv: not a regular file' out.txt || fail "folder.csv"
+mkfifo fifo.csv
+if timeout 10 "$band" "T" 30 bad.svg fifo.csv > out.txt 2>&1; then fail "a FIFO was accepted"; fi
+grep -q 'fifo.csv: not a regular file' out.txt || fail "fifo.csv (hung, or said: $(cat out.txt))"
+for t in nan 1e999 '' inf; do
+  if "$band" "T" "$t" bad.svg a1.csv > out.txt 2>&1; then fail "the threshold '$t' was accepted"; fi
+done
+[ ! -e bad.svg ] || fail "a refused command wrote its figure"
 echo "seed_band: all checks passed"

@@ -53,6 +53,7 @@ std::vector<std::string> read_lines(const fs::path& path) {
 }
 
 using markdown::starts_with;
+using markdown::shell_quote;
 using markdown::trim;
 
 // ---- markdown: fenced blocks and inline code spans ---------------------------------------------------
@@ -259,12 +260,6 @@ struct RunResult {
     int status = -1;
     std::string output;
 };
-
-std::string shell_quote(const std::string& s) {
-    std::string q = "'";
-    for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
 
 RunResult run(const std::string& command) {
     RunResult r;
