@@ -38,12 +38,12 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <mutex>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -176,28 +176,73 @@ std::vector<std::string> result_differences(const std::string& quoted, const std
     return out;
 }
 
-// Wall-clock figures replaced by … (on both sides of a comparison).
+// Wall-clock figures replaced by … (on both sides of a comparison): the number after `steps/s`
+// and its blanks, and a number followed by a blank and s, ms, us or GFLOP/s (then not a letter,
+// digit or _). Written as plain scans, not std::regex, whose matcher recurses once per character
+// and overflowed the stack on a line of 60,000 characters.
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+bool is_word(char c) { return is_digit(c) || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
+// The end of a number d+(.d+)? at i, or i if there is none.
+std::size_t number_end(const std::string& s, std::size_t i) {
+    std::size_t j = i;
+    while (j < s.size() && is_digit(s[j])) ++j;
+    if (j == i) return i;
+    if (j + 1 < s.size() && s[j] == '.' && is_digit(s[j + 1])) {
+        j += 2;
+        while (j < s.size() && is_digit(s[j])) ++j;
+    }
+    return j;
+}
 std::string mask_timings(const std::string& s) {
-    static const std::regex steps_per_second(R"(steps/s +[0-9]+(\.[0-9]+)?)");
-    static const std::regex with_unit(R"([0-9]+(\.[0-9]+)? (s|ms|us|GFLOP/s)\b)");
-    std::string out = std::regex_replace(s, steps_per_second, "steps/s " + ellipsis);
-    return std::regex_replace(out, with_unit, ellipsis + " $2");
+    std::string out;
+    std::size_t i = 0;
+    while (i < s.size()) {
+        if (s.compare(i, 7, "steps/s") == 0) {
+            std::size_t j = i + 7;
+            while (j < s.size() && s[j] == ' ') ++j;
+            const std::size_t end = number_end(s, j);
+            if (j > i + 7 && end > j) { out += "steps/s " + ellipsis; i = end; continue; }
+        }
+        const std::size_t end = number_end(s, i);
+        bool masked = false;
+        if (end > i && end < s.size() && s[end] == ' ')
+            for (const std::string unit : {"s", "ms", "us", "GFLOP/s"}) {
+                const std::size_t after = end + 1 + unit.size();
+                if (s.compare(end + 1, unit.size(), unit) == 0 && (after == s.size() || !is_word(s[after]))) {
+                    out += ellipsis + " " + unit;
+                    i = after;
+                    masked = true;
+                    break;
+                }
+            }
+        if (!masked) out += s[i++];
+    }
+    return out;
 }
 
-// `quoted` against `measured`, where … in `quoted` matches any run of non-blank characters.
-bool glob_match(const std::string& q, std::size_t qi, const std::string& m, std::size_t mi) {
-    while (qi < q.size()) {
+// `quoted` against `measured`, where … in `quoted` matches any run of non-blank characters. It
+// follows the set of places in `measured` that the quote read so far can end at, one character
+// (or …) of the quote at a time: no recursion, and time in proportion to the quote's length times
+// that set's size, whatever the lines hold.
+bool glob_match(const std::string& q, const std::string& m) {
+    std::vector<std::size_t> at{0}, next;
+    for (std::size_t qi = 0; qi < q.size() && !at.empty();) {
+        next.clear();
         if (q.compare(qi, ellipsis.size(), ellipsis) == 0) {
             qi += ellipsis.size();
-            for (std::size_t end = mi;; ++end) {
-                if (glob_match(q, qi, m, end)) return true;
-                if (end >= m.size() || m[end] == ' ' || m[end] == '\t') return false;
+            for (std::size_t p : at) {  // p, then each place after one more non-blank character
+                if (!next.empty() && p <= next.back()) continue;  // reached already, and all it reaches
+                next.push_back(p);
+                for (std::size_t e = p; e < m.size() && m[e] != ' ' && m[e] != '\t'; ++e) next.push_back(e + 1);
             }
+        } else {
+            for (std::size_t p : at)
+                if (p < m.size() && m[p] == q[qi]) next.push_back(p + 1);
+            ++qi;
         }
-        if (mi >= m.size() || q[qi] != m[mi]) return false;
-        ++qi, ++mi;
+        at.swap(next);
     }
-    return mi == m.size();
+    return !at.empty() && at.back() == m.size();
 }
 
 bool same_line(const std::string& quoted_line, const std::string& measured_line) {
@@ -206,7 +251,7 @@ bool same_line(const std::string& quoted_line, const std::string& measured_line)
     const std::string measured = measured_line.substr(0, measured_line.find_last_not_of(" \t") + 1);
     if (is_result(quoted) && is_result(measured)) return result_differences(quoted, measured).empty();
     if (is_result(quoted) != is_result(measured)) return false;
-    return glob_match(mask_timings(quoted), 0, mask_timings(measured), 0);
+    return glob_match(mask_timings(quoted), mask_timings(measured));
 }
 
 // The same kind of line, figures aside: the text with digits and signs removed is the same.

@@ -76,4 +76,38 @@ MD
 grep -q '4 quoted commands in 1 file(s), 3 run' out.txt || fail "the identical command did not run once with -j 2"
 rm -f second.flag count.txt
 if "$checker" -j 0 pass.md > out.txt 2>&1; then fail "-j 0 was accepted"; fi
+
+# Huge lines get an answer, not a crash (issue 20: std::regex overflowed the stack): a quoted line
+# of 70,000 characters that matches and one that does not, a line of 2,000 … against 100,000
+# characters, a command printing 1 MB on one line, a fence line of 100,000 backticks; and the
+# masking of timings, which no longer uses std::regex, still as it was.
+long=$(head -c 70000 /dev/zero | tr '\0' 'a')
+many=$(awk 'BEGIN { for (i = 0; i < 2000; i++) printf "\342\200\246"; }')
+ticks=$(head -c 100000 /dev/zero | tr '\0' '`')
+cat > huge.md <<MD
+# Chapter
+$fence console check
+\$ printf '%s\n' $long
+$long
+\$ head -c 100000 /dev/zero | tr '\\0' 'c'; echo
+$many
+\$ printf 'x12.5.7 s and 3.25 GFLOP/s, 4 ms then 5 sx\n'
+x12.… s and … GFLOP/s, … ms then 5 sx
+$fence
+MD
+"$checker" huge.md > out.txt 2>&1 || fail "huge.md did not pass"
+cat > huge_fail.md <<MD
+# Chapter
+$fence console check
+\$ printf '%s\n' $long
+${long}b
+\$ head -c 1000000 /dev/zero | tr '\\0' 'b'; echo
+b
+$fence
+$ticks
+\$ not a check
+$ticks
+MD
+if "$checker" huge_fail.md > out.txt 2>&1; then fail "huge_fail.md passed"; fi
+grep -q '2 mismatch(es)' out.txt || fail "huge_fail.md: not 2 mismatches"
 echo "check_numbers bites: ok"

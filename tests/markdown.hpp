@@ -4,7 +4,6 @@
 // Standard C++ only.
 #pragma once
 
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -44,16 +43,21 @@ struct Fence {
 // If lines[i] opens a fenced block, reads the block into `fence`, leaves i on its closing line (or
 // the last line) and returns true; otherwise returns false and leaves i alone.
 inline bool read_fence(const std::vector<std::string>& lines, std::size_t& i, Fence& fence) {
-    static const std::regex fence_open(R"(^( {0,3})(`{3,}|~{3,})(.*)$)");
-    std::smatch m;
+    // Up to 3 blanks, then 3 or more ` or ~, then the info string. (Read by hand: std::regex
+    // recursed once per character and overflowed the stack on a line of 100,000.)
+    const std::string& line = lines[i];
+    std::size_t indent = 0;
+    while (indent < line.size() && indent < 4 && line[indent] == ' ') ++indent;
+    if (indent > 3 || indent >= line.size() || (line[indent] != '`' && line[indent] != '~')) return false;
+    std::size_t end = indent;
+    while (end < line.size() && line[end] == line[indent]) ++end;
+    if (end - indent < 3) return false;
+    const std::string marker = line.substr(indent, end - indent), info = line.substr(end);
     // A backtick fence's info string may not contain a backtick (that is an inline code span).
-    if (!std::regex_match(lines[i], m, fence_open) || (m[2].str()[0] == '`' && m[3].str().find('`') != std::string::npos))
-        return false;
-    const std::size_t indent = m[1].length();
-    const std::string marker = m[2];
+    if (marker[0] == '`' && info.find('`') != std::string::npos) return false;
     fence = Fence{};
     fence.line = int(i) + 1;
-    fence.info = trim(m[3].str());
+    fence.info = trim(info);
     for (++i; i < lines.size(); ++i) {
         const std::string t = trim(lines[i]);
         if (t.size() >= marker.size() && t.find_first_not_of(marker[0]) == std::string::npos &&
