@@ -59,6 +59,9 @@ add_test(NAME GradCheck.EveryOpLayerNetworkPolicyAndTheLoss COMMAND gradcheck)
 add_executable(seed_band examples/seed_band.cpp)
 target_include_directories(seed_band PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME SeedBand.MedianAndQuartilesOfEachGroup COMMAND sh ${CMAKE_SOURCE_DIR}/tests/seed_band_test.sh $<TARGET_FILE:seed_band>)
+# An output that another user owns in a sticky folder: refused before training; a trained agent
+# whose rename fails is kept (as nobody, run by root; skipped otherwise).
+add_test(NAME Outputs.StickyFolderRefusedBeforeTrainingAndTheAgentKept COMMAND sh ${CMAKE_SOURCE_DIR}/tests/sticky_folder_test.sh $<TARGET_FILE:ppo_cartpole>)
 
 # The checkpoint loader's fuzz target, built as a plain program that replays the corpus (make fuzz
 # builds the same file with libFuzzer).

@@ -115,7 +115,8 @@
 #include <thread>      // the tools only: --render's frame rate
 #endif
 #if __has_include(<unistd.h>)
-#include <unistd.h>  // fsync and isatty (POSIX), the only functions here that are not standard C++
+#include <sys/stat.h>  // stat: who owns an output, and its mode
+#include <unistd.h>    // fsync, isatty, geteuid (POSIX), the only functions here that are not standard C++
 #define PPO_HAVE_POSIX 1
 #endif
 
@@ -3004,12 +3005,24 @@ inline std::string check_output(const std::string& path) {
     if (!file) return "cannot write in " + folder.string() + ": " + std::strerror(errno);
     std::fclose(file);
     std::remove(probe.c_str());
+#ifdef PPO_HAVE_POSIX
+    // The write renames its temporary over PATH. In a folder with the sticky bit (as /tmp) only the
+    // file's owner, the folder's or root may replace a file: otherwise that rename would fail after
+    // training, not now.
+    struct stat file_info {}, folder_info {};
+    if (::stat(path.c_str(), &file_info) == 0 && ::stat(folder.c_str(), &folder_info) == 0 &&
+        (folder_info.st_mode & S_ISVTX) != 0 && geteuid() != 0 && file_info.st_uid != geteuid() &&
+        folder_info.st_uid != geteuid())
+        return path + " belongs to another user, in a folder where only its owner may replace it (sticky: " + folder.string() + ")";
+#endif
     return "";
 }
 
 // Every file the programs write (checkpoint, CSV, SVG) goes through here: written to a temporary,
-// then renamed over PATH. Returns an empty string on success, else what went wrong.
-inline std::string write_file(const std::string& path, const void* data, std::size_t size) {
+// then renamed over PATH. Returns an empty string on success, else what went wrong. With
+// `keep_if_not_renamed` (a trained agent, the only copy) a temporary that was written whole but
+// could not be renamed is kept, and the message says where.
+inline std::string write_file(const std::string& path, const void* data, std::size_t size, bool keep_if_not_renamed = false) {
     const std::string unusable = not_replaceable(path);  // the rest fails below if it must
     if (!unusable.empty()) return unusable;
     std::string temporary;
@@ -3029,8 +3042,10 @@ inline std::string write_file(const std::string& path, const void* data, std::si
         return "writing " + temporary + " failed: " + why;
     }
     if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        if (keep_if_not_renamed) return "cannot rename " + temporary + " to " + path + ": " + why + "; what it holds is kept in " + temporary;
         std::remove(temporary.c_str());
-        return "cannot rename " + temporary + " to " + path;
+        return "cannot rename " + temporary + " to " + path + ": " + why;
     }
     return "";
 }
@@ -3065,7 +3080,7 @@ PPO_TOOL std::string save_checkpoint(const std::string& path, const CheckpointCo
     append_bytes(bytes, &c.obs_count, 1);
     const std::uint64_t checksum = fnv1a(bytes.data(), bytes.size());
     append_bytes(bytes, &checksum, 1);
-    return write_file(path, bytes.data(), bytes.size());
+    return write_file(path, bytes.data(), bytes.size(), true);  // a trained agent: never lost
 }
 #endif
 

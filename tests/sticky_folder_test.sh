@@ -1,0 +1,36 @@
+#!/bin/sh
+# An output in a sticky folder (as /tmp) that belongs to another user cannot be replaced: refused
+# before training, not after (issue 20); and if it appears only during training, the trained agent
+# is kept in its temporary and the message says where. Needs root (to own the files) and runuser
+# (to train as nobody); skipped without them. usage: tests/sticky_folder_test.sh PPO_CARTPOLE
+set -eu
+program=$1
+if [ "$(id -u)" != 0 ] || ! command -v runuser > /dev/null; then echo "skipped: needs root and runuser"; exit 0; fi
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+chmod 1777 "$dir"
+fail() { echo "FAIL: $*"; cat "$dir/out.txt" 2>/dev/null || true; exit 1; }
+cp "$program" "$dir/ppo_cartpole" && chmod 755 "$dir/ppo_cartpole"
+# 1. root's file in the sticky folder: refused before training, exit 2, the file untouched.
+echo "root's" > "$dir/agent.bin"
+if runuser -u nobody -- "$dir/ppo_cartpole" --steps 512 --eval-episodes 1 --quiet --save "$dir/agent.bin" > "$dir/out.txt" 2>&1; then
+  fail "an output another user owns in a sticky folder was accepted"
+fi
+grep -q 'only its owner may replace it' "$dir/out.txt" || fail "no reason given"
+grep -q 'result env=' "$dir/out.txt" && fail "it trained before refusing"
+[ "$(cat "$dir/agent.bin")" = "root's" ] || fail "the file was changed"
+rm "$dir/agent.bin"
+# 2. The file appears during training (after the check): the rename fails, the agent is kept.
+runuser -u nobody -- "$dir/ppo_cartpole" --steps 400000 --no-early-stop --eval-episodes 1 --save "$dir/agent.bin" > "$dir/out.txt" 2>&1 &
+pid=$!
+for i in $(seq 200); do [ -s "$dir/out.txt" ] && break; sleep 0.05; done
+[ -s "$dir/out.txt" ] || fail "no progress line"
+echo "root's" > "$dir/agent.bin"
+status=0; wait $pid || status=$?
+[ "$status" = 1 ] || fail "exit status $status, not 1"
+kept=$(sed -n 's/.*what it holds is kept in \(.*\)$/\1/p' "$dir/out.txt")
+[ -n "$kept" ] || fail "the message does not say where the agent was kept"
+[ -f "$kept" ] || fail "the kept file $kept does not exist"
+[ "$(cat "$dir/agent.bin")" = "root's" ] || fail "root's file was changed"
+"$dir/ppo_cartpole" --load "$kept" --eval-episodes 1 --quiet > "$dir/load.txt" 2>&1 || fail "the kept agent does not load: $(cat "$dir/load.txt")"
+echo "sticky folder: all checks passed"
