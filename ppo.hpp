@@ -2949,15 +2949,27 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
 #if PPO_DEFINE_TOOLS  // the files a run writes: plain functions (PPO_TOOL, at the top)
 // The temporary is PATH.tmp-<16 hex digits>, a name of this write's own, created exclusively ("x":
 // it fails rather than open anything already there, a link included), so two runs saving to one
-// path, or a link planted at the name, cannot make it write anywhere else.
+// path, or a link planted at the name, cannot make it write anywhere else. A name must fit the
+// folder's limit (255 bytes on most systems): for an output whose name is too long to take the
+// 21 characters more, the temporary keeps only as much of its start as fits.
 inline std::FILE* create_temporary(const std::string& path, std::string& temporary) {
     static std::uint64_t counter = 0;
     const auto now = std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
     Rng rng(now ^ (std::uint64_t(reinterpret_cast<std::uintptr_t>(&counter)) << 16) ^ (++counter * 0x9e3779b97f4a7c15ULL));
+    const std::size_t slash = path.rfind('/'), start = slash == std::string::npos ? 0 : slash + 1;
+    std::size_t name_max = 255;
+#ifdef PPO_HAVE_POSIX
+    const long limit = pathconf(start == 0 ? "." : path.substr(0, start).c_str(), _PC_NAME_MAX);
+    if (limit > 0) name_max = std::size_t(limit);
+#endif
+    constexpr std::size_t suffix_length = 21;  // ".tmp-" and 16 hex digits
+    const std::string stem = path.size() - start + suffix_length <= name_max || name_max <= suffix_length
+                                 ? path
+                                 : path.substr(0, start + name_max - suffix_length);
     for (int attempt = 0; attempt < 16; ++attempt) {
         char suffix[24];
         std::snprintf(suffix, sizeof suffix, ".tmp-%016llx", (unsigned long long)rng.next());
-        temporary = path + suffix;
+        temporary = stem + suffix;
         if (std::FILE* file = std::fopen(temporary.c_str(), "wbx")) return file;
         if (errno != EEXIST) return nullptr;
     }
@@ -3028,6 +3040,11 @@ inline std::string write_file(const std::string& path, const void* data, std::si
     std::string temporary;
     std::FILE* file = create_temporary(path, temporary);
     if (!file) return "cannot write " + temporary + ": " + std::strerror(errno);
+#ifdef PPO_HAVE_POSIX
+    // A file replaced keeps its mode: a checkpoint made private (0600) stays private.
+    struct stat old_info {};
+    if (::stat(path.c_str(), &old_info) == 0 && S_ISREG(old_info.st_mode)) fchmod(fileno(file), old_info.st_mode & 07777);
+#endif
     // Written, then flushed to the disk before the rename: otherwise a power cut soon after could
     // leave the new name on a file whose bytes never reached the disk. Standard C++ has no way to
     // ask for that, POSIX has fsync; elsewhere the data reaches the operating system only.
@@ -3591,7 +3608,8 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--preset" && !presets.empty()) {
             o.preset = value(i);
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
-        } else bad("unknown flag '" + flag + "'");
+        } else if (flag == "--preset") bad("--preset: this program has no presets");
+        else bad("unknown flag '" + flag + "'");
     }
     if (o.render && o.quiet) bad("--render draws the episode, --quiet prints only the result line: choose one");
     // --load evaluates a saved agent and trains nothing: the flags that shape training would do

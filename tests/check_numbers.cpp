@@ -121,6 +121,7 @@ std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& 
 
 struct Measured {
     int status = -1;
+    std::string failure;  // when status is -1: why (it could not start, a signal ended it)
     std::vector<std::string> lines;
     double seconds = 0;
 };
@@ -135,7 +136,11 @@ Measured run(const std::string& command) {
         for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
         const int raw = pclose(pipe);
         r.status = (raw != -1 && WIFEXITED(raw)) ? WEXITSTATUS(raw) : -1;
+        if (raw == -1) r.failure = std::string("its end could not be read: ") + std::strerror(errno);
+        else if (WIFSIGNALED(raw)) r.failure = "signal " + std::to_string(WTERMSIG(raw)) + " (" + strsignal(WTERMSIG(raw)) + ") ended it";
         r.lines = split_lines(output);
+    } else {
+        r.failure = std::string("it could not be started: ") + std::strerror(errno);
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
@@ -283,7 +288,12 @@ std::vector<std::string> compare(const Check& c, const Measured& m) {
         out.push_back(s);
     };
     if (m.status != 0)
-        out.push_back(c.file + ":" + std::to_string(c.line) + ": " + head + " exited with status " + std::to_string(m.status) +
+        out.push_back(c.file + ":" + std::to_string(c.line) + ": " + head +
+                      (m.status == -1 ? " failed: " + (m.failure.empty() ? std::string("for no reason given") : m.failure)
+                       : m.status > 128 && m.status < 128 + 65
+                           ? " exited with status " + std::to_string(m.status) + " (the shell's way of saying: signal " +
+                                 std::to_string(m.status - 128) + ", " + strsignal(m.status - 128) + ", ended the command)"
+                           : " exited with status " + std::to_string(m.status)) +
                       (m.lines.empty() ? "" : "; its last line: " + m.lines.back()));
     if (c.expected.empty()) return out;
     struct Run { std::vector<Expected> lines; bool gap_before = false, gap_after = false; };

@@ -110,4 +110,13 @@ $ticks
 MD
 if "$checker" huge_fail.md > out.txt 2>&1; then fail "huge_fail.md passed"; fi
 grep -q '2 mismatch(es)' out.txt || fail "huge_fail.md: not 2 mismatches"
+# A command that a signal ends: the signal is named (it said "exited with status -1", or 139).
+cat > signal.md <<MD
+# Chapter
+$fence console check
+\$ kill -SEGV \$\$
+$fence
+MD
+if "$checker" signal.md > out.txt 2>&1; then fail "signal.md passed"; fi
+grep -q 'signal 11, Segmentation fault' out.txt || fail "the signal is not named"
 echo "check_numbers bites: ok"

@@ -879,6 +879,34 @@ TEST_F(Cli, TwoSpellingsOfOneNewFileAreRefused) {
     }
 }
 
+// An output's name of 235 to 255 bytes is legal; its temporary, 21 characters longer, is not, and
+// the save failed with "File name too long" (issue 20). Its temporary now keeps what fits.
+TEST_F(Cli, ALongestLegalNameIsWritten) {
+    for (std::size_t length : {235u, 250u, 255u}) {
+        const std::string name = path(std::string(length - 4, 'n') + ".bin"), csv = path(std::string(length - 4, 'c') + ".csv");
+        const Outcome o = run("--steps 512 --eval-episodes 1 --quiet --save " + quoted(name) + " --csv " + quoted(csv));
+        EXPECT_EQ(o.status, 0) << length << ": " << o.err;
+        EXPECT_TRUE(fs::exists(name)) << length;
+        EXPECT_TRUE(fs::exists(csv)) << length;
+        for (const auto& entry : fs::directory_iterator(dir))
+            EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "left behind: " << entry.path();
+        fs::remove(name);
+        fs::remove(csv);
+    }
+}
+
+// A file replaced keeps its mode: a 0600 checkpoint stayed private only until the next save made
+// it 0644 (issue 20).
+TEST_F(Cli, AReplacedFileKeepsItsMode) {
+    const std::string name = path("private.bin");
+    write_bytes(name, {'x'});
+    fs::permissions(name, fs::perms::owner_read | fs::perms::owner_write);
+    const Outcome o = run("--steps 512 --eval-episodes 1 --quiet --save " + quoted(name));
+    ASSERT_EQ(o.status, 0) << o.err;
+    EXPECT_GT(fs::file_size(name), 1u);
+    EXPECT_EQ(fs::status(name).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+}
+
 // --render into a file (not a terminal): the frames one after another, without escape codes.
 TEST_F(Cli, RenderIntoAFileWritesPlainFrames) {
     const Outcome o = run("--steps 512 --eval-episodes 1 --render --no-early-stop");
@@ -966,6 +994,14 @@ TEST_F(Cli, TheDefaultsSolveAcrobot) {
     EXPECT_GE(std::atof(kv["eval_mean"].c_str()), -100.0) << o.out;
     EXPECT_EQ(kv["eval_episodes"], "100");
     EXPECT_LT(std::atoll(kv["env_steps"].c_str()), 500000) << "it should stop early, not use the whole budget";
+}
+
+// A program without presets says so (it said "unknown flag '--preset'").
+TEST_F(Cli, APresetOnAProgramWithoutPresetsIsNamed) {
+    program = PPO_ACROBOT_BIN;
+    const Outcome o = run("--preset cleanrl");
+    EXPECT_EQ(o.status, 2);
+    EXPECT_NE(o.err.find("--preset: this program has no presets"), std::string::npos) << o.err;
 }
 #endif
 
