@@ -3522,13 +3522,22 @@ struct Options {
     int eval_episodes = 100;
     bool render = false, quiet = false, early_stop = true;
     std::string save_path, load_path, csv_path, plot_path, stats_path, dashboard_path, replay_path, live_replay_path, preset;
+    // --help: run() prints the usage, with the configuration's budget, and returns 0.
+    bool help = false;
+    std::string program;               // argv[0], for the usage
+    std::vector<std::string> presets;  // the program's presets, for the usage
 };
 
-inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets) {
+// `budget` and `rollout` (the configuration's total_steps and steps per rollout): 0 if not known.
+inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets,
+                        long long budget = 0, long long rollout = 0) {
+    std::fprintf(out, "usage: %s [flags]\n  --seed N            random seed (default 1)\n", program);
+    if (budget > 0)
+        std::fprintf(out, "  --steps N           budget of environment steps (default %lld, rounded up\n"
+                          "                      to whole rollouts of %lld steps)\n", budget, rollout);
+    else
+        std::fprintf(out, "  --steps N           budget of environment steps (default: the program's; --help says)\n");
     std::fprintf(out,
-                 "usage: %s [flags]\n"
-                 "  --seed N            random seed (default 1)\n"
-                 "  --steps N           budget of environment steps (default: the program's)\n"
                  "  --eval-episodes N   episodes of the final evaluation (default 100)\n"
                  "  --render            draw the first evaluation episode in the terminal\n"
                  "  --save PATH         save the trained agent\n"
@@ -3541,8 +3550,7 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --live-replay PATH  while training, rewrite PATH with one episode of the current\n"
                  "                      policy as an animated SVG, after update 1 and every few updates\n"
                  "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
-                 "  --quiet             print only the final result line\n",
-                 program);
+                 "  --quiet             print only the final result line\n");
     if (!presets.empty()) {
         std::fprintf(out, "  --preset NAME       a named configuration:");
         for (const std::string& p : presets) std::fprintf(out, " %s", p.c_str());
@@ -3663,7 +3671,13 @@ PPO_TOOL Options parse_options(int argc, char** argv, const std::vector<std::str
 #if PPO_DEFINE_TOOLS
 PPO_TOOL Options parse_options(int argc, char** argv, const std::vector<std::string>& presets) {
     const CommandLine command_line = read_command_line(argc, argv, presets);
-    if (command_line.help) { print_usage(stdout, argv[0], presets); std::exit(0); }
+    if (command_line.help) {  // printed by run(), which knows the configuration's budget
+        Options options = command_line.options;
+        options.help = true;
+        options.program = argv[0];
+        options.presets = presets;
+        return options;
+    }
     if (!command_line.error.empty()) {
         std::fprintf(stderr, "%s: %s\n", argv[0], command_line.error.c_str());
         print_usage(stderr, argv[0], presets);
@@ -3733,6 +3747,10 @@ template <class S>
 int run_shape(const Hyperparameters& hyper, const Options& options) {
     using A = AgentOf<S>;
     using Env = typename A::Env;
+    if (options.help) {
+        print_usage(stdout, options.program.c_str(), options.presets, hyper.total_steps, S::num_envs * S::num_steps);
+        return 0;
+    }
     if (!contract::has_svg_drawing<Env>::value && (!options.replay_path.empty() || !options.live_replay_path.empty())) {
         std::fprintf(stderr, "error: --%s: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n",
                      options.replay_path.empty() ? "live-replay" : "replay", Env::name);  // before any training

@@ -19,7 +19,7 @@ struct CleanRLCartPoleNetworks : ppo::Defaults {
 int main(int argc, char** argv) {
     const ppo::Options options = ppo::parse_options(argc, argv, {"tanh", "relu"});
     if (options.preset == "relu") return ppo::run<CleanRLCartPoleNetworks<ppo::Activation::Relu>>(options);
-    if (options.preset == "tanh") return ppo::run<CleanRLCartPoleNetworks<ppo::Activation::Tanh>>(options);
+    if (options.preset == "tanh" || options.help) return ppo::run<CleanRLCartPoleNetworks<ppo::Activation::Tanh>>(options);
     std::fprintf(stderr, "%s: say --preset tanh or --preset relu\n", argv[0]);
     return 2;
 }

@@ -811,6 +811,11 @@ TEST_F(Cli, HelpExitsZeroAndPrintsUsage) {
     const Outcome o = run("--help");
     EXPECT_EQ(o.status, 0);
     EXPECT_EQ(o.out.rfind("usage:", 0), 0u) << o.out;
+    // The budget is the configuration's number, the preset's with --preset (it said "the program's").
+    EXPECT_NE(o.out.find("(default 500000, rounded up\n                      to whole rollouts of 512 steps)"), std::string::npos) << o.out;
+    const Outcome preset = run("--preset cleanrl --help");
+    EXPECT_EQ(preset.status, 0);
+    EXPECT_NE(preset.out.find("(default 499712, rounded up"), std::string::npos) << preset.out;
     for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--replay", "--live-replay", "--no-early-stop", "--quiet"})
         EXPECT_NE(o.out.find(flag), std::string::npos) << flag;
     EXPECT_EQ(o.err, "");
