@@ -63,20 +63,31 @@ add_test(NAME SeedBand.MedianAndQuartilesOfEachGroup COMMAND sh ${CMAKE_SOURCE_D
 # whose rename fails is kept (as nobody, run by root; skipped otherwise).
 add_test(NAME Outputs.StickyFolderRefusedBeforeTrainingAndTheAgentKept COMMAND sh ${CMAKE_SOURCE_DIR}/tests/sticky_folder_test.sh $<TARGET_FILE:ppo_cartpole>)
 
-# The checkpoint loader's fuzz target, built as a plain program that replays the corpus (make fuzz
-# builds the same file with libFuzzer).
+# tutorial/experiment.sh takes names and values literally, or refuses them (nothing is run).
+add_test(NAME Experiment.ValuesAreTakenLiterallyOrRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/experiment_values_test.sh ${CMAKE_SOURCE_DIR})
+
 # make check-numbers' checker (std only), and the test that it fails on what it exists to catch.
 add_executable(check_numbers tests/check_numbers.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(check_numbers PRIVATE Threads::Threads)
 add_test(NAME CheckNumbers.TheCheckerBites COMMAND sh ${CMAKE_SOURCE_DIR}/tests/check_numbers_test.sh $<TARGET_FILE:check_numbers>)
 
+# The fuzz targets (the checkpoint loader, the command line, seed_band's curves, the markdown
+# reader), each built as a plain program that replays its corpus (make fuzz builds the same files
+# with libFuzzer).
 add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
 target_include_directories(fuzz_checkpoint PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME Fuzz.CheckpointCorpusReplays COMMAND fuzz_checkpoint ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/checkpoint)
 add_executable(fuzz_command_line tests/fuzz/fuzz_command_line.cpp)
 target_include_directories(fuzz_command_line PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME Fuzz.CommandLineCorpusReplays COMMAND fuzz_command_line ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/command_line)
+add_executable(fuzz_curve_csv tests/fuzz/fuzz_curve_csv.cpp)
+target_include_directories(fuzz_curve_csv PRIVATE ${CMAKE_SOURCE_DIR})
+add_test(NAME Fuzz.CurveCsvCorpusReplays COMMAND fuzz_curve_csv ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/curve_csv)
+add_executable(fuzz_markdown tests/fuzz/fuzz_markdown.cpp)
+target_include_directories(fuzz_markdown PRIVATE ${CMAKE_SOURCE_DIR})
+target_link_libraries(fuzz_markdown PRIVATE Threads::Threads)
+add_test(NAME Fuzz.MarkdownCorpusReplays COMMAND fuzz_markdown ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/markdown)
 
 # The "Use" block at the top of ppo.hpp is a whole program: cut out, built as it says, run briefly.
 add_test(NAME UseBlock.ACompleteProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/use_block_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CXX_COMPILER})

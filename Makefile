@@ -12,7 +12,7 @@
 # make figures    redraw the training curves, dashboards and replays of tutorial/figures/ (and the README's)
 # make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
 #                 `console check` block and compare the figures (exit 1 if any differs; timings aside)
-# make fuzz       fuzz the checkpoint loader, then the command line, with libFuzzer for FUZZ_SECONDS each (needs clang++)
+# make fuzz       fuzz the checkpoint loader, the command line, seed_band's curves and the markdown reader, with libFuzzer for FUZZ_SECONDS each (needs clang++)
 # make clean
 # The page (these need Debian's emscripten and node-acorn; test-web and bench-web also chromium, npm):
 # make web        build the page web/index.html runs: both programs compiled to WebAssembly by em++
@@ -211,7 +211,7 @@ check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
 # CTest replays it from then on). Each target runs FUZZ_SECONDS.
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS = checkpoint command_line
+FUZZ_TARGETS = checkpoint command_line curve_csv markdown
 fuzz:
 	for t in $(FUZZ_TARGETS); do \
 	  mkdir -p build/fuzz/$$t/corpus && cp -n tests/fuzz/corpus/$$t/* build/fuzz/$$t/corpus/ && \

@@ -13,6 +13,7 @@
 // For each group it also prints those three numbers at a quarter, half and all of the steps, so
 // that a text can quote the figure and `make check-numbers` can check it.
 #include "ppo.hpp"  // for write_file (the figure is written whole or not at all) and one_file
+#include "examples/curve_csv.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -25,47 +26,19 @@
 
 namespace {
 
-struct Episode {
-    double env_steps, episode_return;
-};
-
 // A run's curve, or an empty one and `error` saying which file and line is wrong. Refused: what is
-// not a regular file (a folder; a FIFO, which would block the read), a line that is not three
-// numbers, a return that is not finite or so large that a mean of 20 could overflow, steps that go
-// backwards (the curve is read in order), and a file without episodes.
+// not a regular file (a folder; a FIFO, which would block the read), and what parse_curve refuses
+// (examples/curve_csv.hpp).
 std::vector<Episode> read_curve(const std::string& path, std::string& error) {
     std::error_code code;
     const auto status = std::filesystem::status(path, code);
     if (code || !std::filesystem::exists(status)) { error = path + ": no such file"; return {}; }
     if (!std::filesystem::is_regular_file(status)) { error = path + ": not a regular file"; return {}; }
-    std::ifstream in(path);
+    std::ifstream in(path, std::ios::binary);
     if (!in) { error = path + ": cannot be read"; return {}; }
-    std::vector<Episode> episodes;
-    std::string line;
-    std::getline(in, line);  // the header
-    for (int number = 2; std::getline(in, line); ++number) {
-        if (line.empty() || line == "\r") continue;
-        const std::string where = path + ":" + std::to_string(number) + ": ";
-        long long steps = 0;
-        int episode = 0;
-        double episode_return = 0;
-        char rest = 0;
-        if (std::sscanf(line.c_str(), "%lld,%d,%lf%c", &steps, &episode, &episode_return, &rest) != 3 && rest != '\r') {
-            error = where + "not env_steps,episode,return: '" + line.substr(0, 80) + "'";
-            return {};
-        }
-        if (!std::isfinite(episode_return) || std::fabs(episode_return) > 1e300) {
-            error = where + "the return '" + line.substr(0, 80) + "' is not a finite number of a sensible size";
-            return {};
-        }
-        if (steps < 0 || (!episodes.empty() && double(steps) < episodes.back().env_steps)) {
-            error = where + "env_steps go backwards or below 0";
-            return {};
-        }
-        episodes.push_back({double(steps), episode_return});
-    }
-    if (episodes.empty()) error = path + ": no episodes";
-    return episodes;
+    std::stringstream text;
+    text << in.rdbuf();
+    return parse_curve(text.str(), path, error);
 }
 
 // The mean return of the last 20 episodes finished by `steps` (NaN before the first one).

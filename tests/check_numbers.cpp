@@ -77,12 +77,9 @@ struct Check {
     int block = 0;  // the line of its block's opening fence: a block's commands run in order
 };
 
-std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& problems) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) { problems.push_back(path + ": cannot open"); return {}; }
-    std::stringstream all;
-    all << in.rdbuf();
-    const std::vector<std::string> lines = split_lines(all.str());
+// The checks of a markdown file's text (`path` names it in the problems).
+std::vector<Check> checks_in(const std::string& text, const std::string& path, std::vector<std::string>& problems) {
+    const std::vector<std::string> lines = split_lines(text);
     std::vector<Check> checks;
     for (std::size_t i = 0; i < lines.size(); ++i) {
         markdown::Fence fence;
@@ -115,6 +112,14 @@ std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& 
     }
     for (Check& c : checks) c.command = trim(c.command);
     return checks;
+}
+
+std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& problems) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) { problems.push_back(path + ": cannot open"); return {}; }
+    std::stringstream all;
+    all << in.rdbuf();
+    return checks_in(all.str(), path, problems);
 }
 
 // ---- running ---------------------------------------------------------------------------------------
@@ -340,6 +345,7 @@ std::vector<std::string> compare(const Check& c, const Measured& m) {
 
 }  // namespace
 
+#ifndef CHECK_NUMBERS_NO_MAIN  // tests/fuzz/fuzz_markdown.cpp includes this file for its reader
 int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     // A command such as `make run` must not think it is a sub-make of `make check-numbers`.
@@ -423,3 +429,4 @@ int main(int argc, char** argv) {
                 checks.size(), argc - first_file, runs, mismatches, problems.size(), seconds);
     return (mismatches || !problems.empty()) ? 1 : 0;
 }
+#endif
