@@ -3705,7 +3705,7 @@ inline bool report_error(const std::string& error) {
 PPO_TOOL bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
                                      const std::string& title);
 PPO_TOOL std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title);
-PPO_TOOL void write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title);
+PPO_TOOL bool write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title);
 #if PPO_DEFINE_TOOLS
 PPO_TOOL bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
                                      const std::string& title) {
@@ -3720,9 +3720,10 @@ PPO_TOOL bool write_training_outputs(const Options& options, const TrainResult& 
 PPO_TOOL std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title) {
     return write_file(path, svg_replay(episode, title));
 }
-PPO_TOOL void write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title) {
+PPO_TOOL bool write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title) {
     const std::string error = write_replay(options.live_replay_path, episode, title);
     if (!error.empty()) std::fprintf(stderr, "error: --live-replay: %s\n", error.c_str());
+    return error.empty();
 }
 #endif
 
@@ -3730,14 +3731,15 @@ PPO_TOOL void write_live_replay(const Options& options, const ReplayFrames& epis
 // policy as it is now, always from the same start (the final evaluation's first), written over
 // PATH. It uses evaluate(), which neither learns nor touches training's environments or random
 // numbers, so the run's numbers are those of a run without it. A file that cannot be written is
-// reported and training goes on.
+// reported and training goes on; the run then ends with exit status 1. Returns -1 if it was not
+// its turn, else whether the file was written.
 template <class S>
-void write_live_replay(AgentOf<S>& agent, const Options& options, long long update) {
+int write_live_replay(AgentOf<S>& agent, const Options& options, long long update) {
     using Env = typename S::Env;
-    if (update != 1 && update % agent.hyper.eval_every_updates != 0) return;
+    if (update != 1 && update % agent.hyper.eval_every_updates != 0) return -1;
     PlayedEpisode<Env> episode;
     evaluate(agent, 1, final_evaluation_seed(options.seed), false, &episode);
-    write_live_replay(options, replay_frames(episode), run_title(Env::name, options.seed) + ", after update " + std::to_string(update));
+    return write_live_replay(options, replay_frames(episode), run_title(Env::name, options.seed) + ", after update " + std::to_string(update));
 }
 
 // Train (or load), evaluate, save, write the curve, and print the result line. Returns the exit code.
@@ -3758,6 +3760,8 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
     }
     auto agent = std::make_unique<A>(hyper, options.seed);  // large (the tape, the buffers): heap, once
     TrainResult result;
+    struct LiveReplay { A* agent; const Options* options; int written = 0, failed = 0; };
+    [[maybe_unused]] LiveReplay live{agent.get(), &options};  // what --live-replay's function is given
     if (!options.load_path.empty()) {
         const LoadResult loaded = load_agent(*agent, options.load_path);
         if (loaded.status != LoadStatus::Ok) { std::fprintf(stderr, "error: %s\n", loaded.message.c_str()); return 1; }
@@ -3768,13 +3772,12 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
         train_options.total_steps = options.steps > 0 ? options.steps : hyper.total_steps;
         train_options.early_stop = options.early_stop && hyper.early_stop;
         train_options.quiet = options.quiet;
-        struct LiveReplay { A* agent; const Options* options; };
-        [[maybe_unused]] LiveReplay live{agent.get(), &options};  // what --live-replay's function is given
         if constexpr (contract::has_svg_drawing<Env>::value)
             if (!options.live_replay_path.empty()) {
                 train_options.after_update = [](long long update, void* context) {
-                    const LiveReplay& l = *static_cast<LiveReplay*>(context);
-                    write_live_replay(*l.agent, *l.options, update);
+                    LiveReplay& l = *static_cast<LiveReplay*>(context);
+                    const int written = write_live_replay(*l.agent, *l.options, update);
+                    if (written >= 0) ++(written ? l.written : l.failed);
                 };
                 train_options.after_update_context = &live;
             }
@@ -3789,6 +3792,11 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
                         result.stopped_early ? ", stopped early: an evaluation passed the threshold by two standard errors" : "");
     }
     bool ok = true;
+    if (live.failed > 0) {  // reported as they happened; a run whose picture was not kept is not a success
+        std::fprintf(stderr, "error: --live-replay: %d of %d rewrites of %s failed\n", live.failed, live.failed + live.written,
+                     options.live_replay_path.c_str());
+        ok = false;
+    }
     if (!options.save_path.empty()) ok = report_error(save_agent(*agent, options.save_path)) && ok;
     ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, run_title(Env::name, options.seed)) && ok;
 

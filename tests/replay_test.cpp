@@ -270,6 +270,27 @@ TEST_F(Replay, LiveReplayIsTheCurrentPolicysEpisodeAndChangesNothing) {
     EXPECT_NE(live.find("after update " + std::to_string(Config::eval_every_updates * 2)), std::string::npos);
 }
 
+// A --live-replay that cannot be written (here a folder stands at its name) is reported at each
+// rewrite and training goes on, but the run ends with exit status 1, not 0 (issue 20), and trains
+// the same agent.
+TEST_F(Replay, ALiveReplayThatCannotBeWrittenFailsTheRun) {
+    using Config = TinyCartPole;
+    ppo::Options options;
+    options.seed = 4;
+    options.quiet = true;
+    options.early_stop = false;
+    options.eval_episodes = 2;
+    options.steps = ppo::Agent<Config>::batch_size * Config::eval_every_updates;
+    options.save_path = (dir / "without.ckpt").string();
+    ASSERT_EQ(ppo::run<Config>(options), 0);
+    std::filesystem::create_directory(dir / "folder.svg");
+    options.save_path = (dir / "with.ckpt").string();
+    options.live_replay_path = (dir / "folder.svg").string();
+    EXPECT_EQ(ppo::run<Config>(options), 1);
+    EXPECT_EQ(read_text((dir / "with.ckpt").string()), read_text((dir / "without.ckpt").string()));
+    EXPECT_TRUE(std::filesystem::is_directory(dir / "folder.svg"));
+}
+
 TEST_F(Replay, CartPoleFramesAreTheEvaluationEpisodesStates) { expect_run_replays_its_first_evaluation_episode<TinyCartPole>(3); }
 
 TEST_F(Replay, PendulumFramesAreTheEvaluationEpisodesStates) { expect_run_replays_its_first_evaluation_episode<TinyPendulum>(2); }
