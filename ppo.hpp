@@ -2199,6 +2199,12 @@ struct PlayedEpisode {
 // The final evaluation's first seed (episode k uses this + k): seeds that training and the
 // periodic evaluations never use.
 inline std::uint64_t final_evaluation_seed(std::uint64_t seed) { return 1000000007ULL * (seed + 1); }
+// The first seed of the periodic evaluation after `update` (episode k uses this + k): fresh starts
+// for each evaluation, never those of training: seed and update mixed by two primes (7919, 104729:
+// the 1000th and 10000th), so no two evaluations share a start (tests/training_test.cpp checks it).
+inline std::uint64_t periodic_evaluation_seed(std::uint64_t seed, long long update) {
+    return seed * 7919 + std::uint64_t(update) * 104729;
+}
 
 // The learning rates' factor at update `update` of `num_updates` (counted from 1). Annealed, it
 // falls linearly from 1 at the first update to 1/num_updates at the last, as CleanRL's
@@ -2782,9 +2788,7 @@ private:
     // ---- the periodic evaluation: the deterministic policy on fresh episodes -------------------
     bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
         const long long update = result.updates;
-        // Fresh starts for each evaluation, never those of training: seed and update mixed by two
-        // primes (7919, 104729: the 1000th and 10000th), so no two evaluations share a start.
-        const EvalResult check = evaluate(agent, h.periodic_eval_episodes, options.seed * 7919 + std::uint64_t(update) * 104729);
+        const EvalResult check = evaluate(agent, h.periodic_eval_episodes, periodic_evaluation_seed(options.seed, update));
         result.evaluations.push_back({result.env_steps, update, check.mean, check.std});
         if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, h.periodic_eval_episodes, check.mean);
         return passes_threshold(check, h.periodic_eval_episodes, Env::solved_return);

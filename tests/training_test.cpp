@@ -737,6 +737,20 @@ std::vector<std::string> lines_of(const std::string& text) {
     return lines;
 }
 
+// No two evaluations of a run share a start (issue 20: a mutant that gave every periodic evaluation
+// the same starts passed every test): the periodic evaluations' episodes (20 each) after every
+// update up to 20,000, and the final evaluation's 100, for seeds 0 to 20, are all different seeds.
+TEST(Evaluations, NoTwoShareAStart) {
+    for (std::uint64_t seed = 0; seed <= 20; ++seed) {
+        std::vector<std::uint64_t> starts;
+        for (long long update = 1; update <= 20000; ++update)
+            for (int k = 0; k < 20; ++k) starts.push_back(ppo::periodic_evaluation_seed(seed, update) + std::uint64_t(k));
+        for (int k = 0; k < 100; ++k) starts.push_back(ppo::final_evaluation_seed(seed) + std::uint64_t(k));
+        std::sort(starts.begin(), starts.end());
+        EXPECT_EQ(std::adjacent_find(starts.begin(), starts.end()), starts.end()) << "seed " << seed;
+    }
+}
+
 // "result k1=v1 k2=v2 ..." -> the keys in order, and their values.
 std::vector<std::pair<std::string, std::string>> tokens_of(const std::string& line) {
     std::vector<std::pair<std::string, std::string>> kv;
