@@ -21,10 +21,13 @@ grep -q 'result env=' "$dir/out.txt" && fail "it trained before refusing"
 [ "$(cat "$dir/agent.bin")" = "root's" ] || fail "the file was changed"
 rm "$dir/agent.bin"
 # 2. The file appears during training (after the check): the rename fails, the agent is kept.
-runuser -u nobody -- "$dir/ppo_cartpole" --steps 400000 --no-early-stop --eval-episodes 1 --save "$dir/agent.bin" > "$dir/out.txt" 2>&1 &
+# The live replay, written after update 1, says that training has begun (the output itself may
+# sit in a buffer: a sanitizer build is slow to fill it).
+runuser -u nobody -- "$dir/ppo_cartpole" --steps 200000 --no-early-stop --eval-episodes 1 --save "$dir/agent.bin" \
+  --live-replay "$dir/live.svg" > "$dir/out.txt" 2>&1 &
 pid=$!
-for i in $(seq 200); do [ -s "$dir/out.txt" ] && break; sleep 0.05; done
-[ -s "$dir/out.txt" ] || fail "no progress line"
+for i in $(seq 600); do [ -s "$dir/live.svg" ] && break; sleep 0.05; done
+[ -s "$dir/live.svg" ] || fail "training did not begin (no live replay after 30 s)"
 echo "root's" > "$dir/agent.bin"
 status=0; wait $pid || status=$?
 [ "$status" = 1 ] || fail "exit status $status, not 1"
