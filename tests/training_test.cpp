@@ -737,6 +737,72 @@ std::vector<std::string> lines_of(const std::string& text) {
     return lines;
 }
 
+// Gradient clipping as torch.nn.utils.clip_grad_norm_ does it, on its own (one reference vector
+// exercised it before, issue 20): above the limit every gradient is scaled by max_norm / (norm +
+// 1e-6), so the direction is kept and the new norm is just under the limit; at or under it, and
+// with max_norm 0 (off), nothing changes; the norm before clipping is returned either way.
+TEST(GradientClipping, ScalesDownAboveTheLimitOnlyAndKeepsTheDirection) {
+    ppo::Rng rng(91);
+    for (int trial = 0; trial < 50; ++trial) {
+        std::vector<double> g(37);
+        for (double& x : g) x = rng.normal() * (trial % 5 + 1);
+        double sum_sq = 0;
+        for (double x : g) sum_sq += x * x;
+        const double norm = std::sqrt(sum_sq);
+        for (double max_norm : {norm * 0.25, norm * 0.999, norm * 1.001, norm * 2.0, 0.0}) {
+            std::vector<double> c = g;
+            EXPECT_EQ(ppo::clip_gradients(c.data(), int(c.size()), max_norm), norm);
+            if (max_norm > 0.0 && max_norm < norm) {
+                const double scale = max_norm / (norm + 1e-6);
+                double clipped_sq = 0;
+                for (std::size_t i = 0; i < c.size(); ++i) {
+                    EXPECT_EQ(c[i], g[i] * scale) << i;
+                    clipped_sq += c[i] * c[i];
+                }
+                EXPECT_LT(std::sqrt(clipped_sq), max_norm);
+                EXPECT_GT(std::sqrt(clipped_sq), max_norm * (1 - 1e-6));
+            } else {
+                EXPECT_EQ(c, g) << "max_norm " << max_norm << ", norm " << norm;
+            }
+        }
+    }
+}
+
+// A step that is both terminated and truncated (the pole falls on the time limit's last step) is
+// a termination: no future to bootstrap (issue 20: only the verbatim quote of the rollout caught
+// a mutant that kept it as truncated). CartPole with such steps forced every 7th step.
+struct FallsOnTheLimit : ppo::CartPole {
+    ppo::StepResult<4> step(const double* action) {
+        ppo::StepResult<4> r = ppo::CartPole::step(action);
+        if (elapsed_steps % 7 == 0) r.terminated = r.truncated = true;
+        return r;
+    }
+};
+struct FallsOnTheLimitConfig : ppo::Defaults {
+    using Env = FallsOnTheLimit;
+    using Policy = ppo::Categorical<2>;
+    using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 8>;
+    using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 8>;
+    static constexpr int num_envs = 2, num_steps = 64;
+};
+TEST(Rollout, AStepBothTerminatedAndTruncatedIsATermination) {
+    ppo::Agent<FallsOnTheLimitConfig> agent(3);
+    ppo::Trainer<FallsOnTheLimitConfig> trainer(agent, 3);
+    ppo::TrainOptions options;  // one rollout (and its update): the memory keeps the rollout
+    options.seed = 3;
+    options.total_steps = 2 * 64;
+    options.early_stop = false;
+    options.quiet = true;
+    trainer.train(options);
+    int both = 0, terminated = 0;
+    for (int slot = 0; slot < 2 * 64; ++slot) {
+        both += trainer.memory.terminated[slot] && trainer.memory.truncated[slot];
+        terminated += trainer.memory.terminated[slot] != 0;
+    }
+    EXPECT_EQ(both, 0);
+    EXPECT_GE(terminated, 2 * (64 / 7));  // at least the forced ones
+}
+
 // No two evaluations of a run share a start (issue 20: a mutant that gave every periodic evaluation
 // the same starts passed every test): the periodic evaluations' episodes (20 each) after every
 // update up to 20,000, and the final evaluation's 100, for seeds 0 to 20, are all different seeds.
