@@ -118,7 +118,7 @@ build/bench_activate: tests/bench_activate.cpp ppo.hpp
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_activate.cpp
 
-build/bench_cartpole_64: tests/bench_cartpole_64.cpp ppo.hpp
+build/bench_cartpole_64: tests/bench_cartpole_64.cpp examples/prebuilt/cartpole_cleanrl.cpp $(PREBUILT_HEADER) ppo.hpp
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_cartpole_64.cpp
 

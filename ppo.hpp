@@ -820,7 +820,7 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
 
 // The input gradient of a minibatch, for the minibatch pass (section 3), from W transposed
 // (wt[o][i], made once per minibatch): the inputs go side by side in the lanes, as the forward's
-// outputs do, 32 of them at a time (8 partial sums each: 32 vector registers), and no sum is added
+// outputs do, 32 of them at a time (8 partial sums each: 32 registers with AVX-512), and no sum is added
 // across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
 // with o = k mod 8, then the same tree): the same bits. dz is [samples][Out], grad_x
 // [samples][In]; for sizes that are multiples of 8, as add_input_gradient's split is.
@@ -3646,9 +3646,9 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         for (std::size_t j = i + 1; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
             if (a.empty() || b.empty()) continue;
-            if (a == b) bad(std::string(files[i].first) + " and " + files[j].first + " name the same file");
             if (one_file(a, b))
-                bad(std::string(files[i].first) + " and " + files[j].first + " name the same file (" + a + ", " + b + ")");
+                bad(std::string(files[i].first) + " and " + files[j].first + " name the same file" +
+                    (a == b ? "" : " (" + a + ", " + b + ")"));
         }
     // Every output must be writable before training starts, not only after it.
     for (std::size_t i = 1; i < files.size(); ++i)

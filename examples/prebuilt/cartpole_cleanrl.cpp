@@ -17,13 +17,16 @@
 #include "examples/prebuilt/prebuilt.hpp"
 
 namespace {
+// (The hidden activation is a parameter only so that make bench can time the same recipe with
+// relu, tests/bench_cartpole_64.cpp; the preset is tanh, CleanRL's.)
+template <ppo::Activation Hidden = ppo::Activation::Tanh>
 struct CleanRLCartPole : ppo::Defaults {
     using Env = ppo::CartPole;
     using Policy = ppo::Categorical<2>;
-    using Actor = ppo::Mlp<4, 2, ppo::Activation::Tanh, 64, 64>;
-    using Critic = ppo::Mlp<4, 1, ppo::Activation::Tanh, 64, 64>;
+    using Actor = ppo::Mlp<4, 2, Hidden, 64, 64>;
+    using Critic = ppo::Mlp<4, 1, Hidden, 64, 64>;
     static constexpr long long total_steps = 976 * 512;
 };
 }  // namespace
 
-int presets::cartpole_cleanrl(const ppo::Options& options) { return ppo::run<CleanRLCartPole>(options); }
+int presets::cartpole_cleanrl(const ppo::Options& options) { return ppo::run<CleanRLCartPole<>>(options); }
