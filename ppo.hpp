@@ -31,13 +31,13 @@
 //     std::array<double, obs_dim> reset(std::uint64_t seed), reset();   the first observation
 //     ppo::StepResult<obs_dim> step(const double* action);  observation, reward, terminated, truncated
 //     std::string render() const;                           a text drawing, for --render
-// and, for --replay only (an environment without them refuses --replay; section 16):
+// and, for --replay only (an environment without them refuses --replay; appendix B):
 //     static constexpr double seconds_per_step;             real time between two steps
 //     static ppo::SvgScene svg_scene();                     its picture: still shapes, moving parts
 //     std::vector<double> svg_pose() const;                 where each moving part is now
 // `terminated` means the task ended (no future reward); `truncated` that the time limit cut it
 // (the future is unknown, and training bootstraps from the critic). A member that is missing or
-// has the wrong type is one compile error that names it (contract::Check, section 13).
+// has the wrong type is one compile error that names it (contract::Check, appendix G).
 //
 // A policy is ppo::Categorical<K> or ppo::Gaussian<D> (section 4): the actor's outputs are the
 // K logits, or the D means (with a learned log standard deviation per dimension).
@@ -59,9 +59,13 @@
 //   (best practices: normalization)          12. normalization
 //   train()                                  13. training
 //   evaluate_agent(), render                 14. evaluation and rendering
-//   torch.save / load_state_dict             15. saving and loading
-//   plt.plot(rewards), env.render()          16. the training curve: CSV and SVG; a replay as SVG
-//   main()                                   17. the command line
+//   ---------------------------------------  the PPO ends there; the appendices are machinery:
+//   torch.save / load_state_dict             A. saving and loading (the checkpoint's bytes)
+//   plt.plot(rewards), env.render()          B. pictures: the curve, the dashboard, a replay
+//   main()                                   C. the command line
+//   (torch's own kernels and math library)   D. portable math   E. the fast layer kernels
+//   nn.init.orthogonal_                      F. orthogonal initialization
+//   (Python's duck typing)                   G. the environment contract, checked at compile time
 //
 // Everything is double precision, so the tests can compare against PyTorch's float64 numbers to
 // about 1e-9. Network sizes are template parameters, so the parameters, gradients, buffers and
@@ -73,7 +77,7 @@
 // one that depends on the vector width); a multiply and an add are never fused into one rounding
 // (FMA), which compilers do or not depending on flags, so build with -ffp-contract=off (the
 // Makefile and CMakeLists.txt always add it); and no C library function whose last bit varies
-// between machines feeds training or the physics: section 1 has our own exp, log, sin, cos, tanh.
+// between machines feeds training or the physics: exp, log, sin, cos and tanh are our own (section 1, appendix D).
 #ifndef PPO_HPP
 #define PPO_HPP
 
@@ -139,191 +143,12 @@ constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C+
 // use only +, -, *, / and exact bit operations, so they round the same everywhere; the tests check
 // each against the correctly rounded value and against std:: (tests/autograd_test.cpp).
 
-namespace portable {
-
-inline double from_bits(std::uint64_t bits) { double d; std::memcpy(&d, &bits, sizeof d); return d; }
-inline std::uint64_t to_bits(double d) { std::uint64_t bits; std::memcpy(&bits, &d, sizeof bits); return bits; }
-// 2^k for k in [-1022, 1023], written straight into the exponent bits.
-inline double two_to(std::int64_t k) { return from_bits(std::uint64_t(k + 1023) << 52); }
-// Adding and subtracting 1.5 * 2^52 rounds any |x| < 2^51 to the nearest integer.
-inline double round_to_integer(double x) { return (x + 0x1.8p52) - 0x1.8p52; }
-
-constexpr double ln2_hi = 0x1.62e42fee00000p-1;  // ln 2 = ln2_hi + ln2_lo; ln2_hi has 32 bits,
-constexpr double ln2_lo = 0x1.a39ef35793c76p-33; // so k * ln2_hi is exact for |k| < 2^21
-
-// The polynomials below are evaluated by Estrin's scheme rather than Horner's: Horner's
-// ((c3 x + c2) x + c1) x + c0 is one chain of dependent multiplies and adds, ~70 cycles for 12
-// terms; Estrin pairs the terms, (c0 + c1 x) + (c2 + c3 x) x^2, so the pairs are computed side by
-// side and the chain is only log2(terms) long. (Measured: exp went from 28 to about 12 ns a call.)
-// A polynomial of degree 1 to 15 in x, coefficients c[0] + c[1] x + ...: pairs, then pairs of pairs.
-template <std::size_t N>
-[[gnu::always_inline]] inline double estrin(const std::array<double, N>& c, double x) {
-    static_assert(N >= 2 && N <= 16, "estrin: 2 to 16 coefficients");
-    std::array<double, (N + 1) / 2> level{};
-#pragma GCC unroll 16
-    for (std::size_t k = 0; k < N / 2; ++k) level[k] = c[2 * k] + c[2 * k + 1] * x;
-    if (N % 2) level[N / 2] = c[N - 1];
-    double power = x * x;  // the step between neighbours at this level: x^2, x^4, x^8
-    // The number of terms at each level, known at compile time: the loops below have fixed trip
-    // counts, so the compiler unrolls them completely and a loop of calls (tanh over a layer)
-    // vectorizes. The sums are the same, in the same order.
-    constexpr std::array<std::size_t, 4> counts{(N + 1) / 2, ((N + 1) / 2 + 1) / 2, (((N + 1) / 2 + 1) / 2 + 1) / 2,
-                                                ((((N + 1) / 2 + 1) / 2 + 1) / 2 + 1) / 2};
-    constexpr std::size_t levels = (counts[0] > 1) + (counts[1] > 1) + (counts[2] > 1) + (counts[3] > 1);
-#pragma GCC unroll 4
-    for (std::size_t l = 0; l < levels; ++l) {
-        const std::size_t count = counts[l];
-#pragma GCC unroll 16
-        for (std::size_t k = 0; k < count / 2; ++k) level[k] = level[2 * k] + level[2 * k + 1] * power;
-        if (count % 2) level[count / 2] = level[count - 1];
-        power *= power;
-    }
-    return level[0];
-}
-
-// e^r - 1 - r for |r| <= ln2/2: the Taylor series r^2/2! + ... + r^13/13! (the first term left
-// out is under 5e-18 relative). Kept apart from r so that callers add the small part last.
-[[gnu::always_inline]] inline double expm1_tail(double r) {
-    constexpr std::array<double, 12> inverse_factorial = [] {  // 1/2!, 1/3!, ..., 1/13!
-        std::array<double, 12> c{};
-        double f = 2.0;
-        for (int n = 0; n < 12; ++n) { c[n] = 1.0 / f; f *= n + 3; }
-        return c;
-    }();
-    return (r * r) * estrin(inverse_factorial, r);
-}
-
-// e^x. Write x = k ln2 + r with k an integer and |r| <= ln2/2; then e^x = 2^k e^r.
-inline double exp(double x) {
-    if (x != x) return x;                        // NaN
-    if (x > 709.782712893384) return HUGE_VAL;   // beyond the largest double
-    if (x < -745.1332191019412) return 0.0;      // below the smallest
-    const double k = round_to_integer(x * 1.4426950408889634);  // x / ln2
-    const double r = (x - k * ln2_hi) - k * ln2_lo;              // in two steps: k ln2 loses no bits
-    const double e_r = 1.0 + (r + expm1_tail(r));
-    const std::int64_t half = std::int64_t(k) / 2;  // 2^k in two factors, so each is a normal double
-    return (e_r * two_to(half)) * two_to(std::int64_t(k) - half);
-}
-
-// e^t - 1 for |t| <= 40, branch-free so that a loop of them vectorizes (tanh, below).
-// e^t - 1 = (2^k - 1) + 2^k r + 2^k (e^r - 1 - r), added in that order: the first two are nearly
-// exact, and the small third part is added last.
-[[gnu::always_inline]] inline double expm1_bounded(double t) {
-    const double k = round_to_integer(t * 1.4426950408889634);
-    const double r = (t - k * ln2_hi) - k * ln2_lo;
-    const double two_k = two_to(std::int64_t(k));
-    return ((two_k - 1.0) + two_k * r) + two_k * expm1_tail(r);
-}
-
-// tanh(x), odd, so computed for a = |x| and given x's sign. Below a = 0.55 its Taylor series
-// a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from tanh' = 1 - tanh^2). Above, from
-// m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit. Both branches are
-// plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing). For that
-// g++ must see the whole of it inside the loop: always_inline here and on every function under it
-// (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in some programs and
-// tanh ran 4 times slower), and every inner loop with a fixed trip count, unrolled (the pragmas).
-[[gnu::always_inline]] inline double tanh(double x) {
-    constexpr int terms = 20;
-    constexpr std::array<double, terms> series = [] {
-        std::array<double, terms> c{};  // tanh a = sum c[n] a^(2n+1)
-        c[0] = 1.0;
-        for (int n = 1; n < terms; ++n) {
-            double s = 0.0;
-            for (int k = 0; k < n; ++k) s += c[k] * c[n - 1 - k];
-            c[n] = -s / (2 * n + 1);
-        }
-        return c;
-    }();
-    double a = std::fabs(x);
-    a = a > 20.0 ? 20.0 : a;  // a NaN stays NaN
-    const double z = a * a;
-    double p = series[terms - 1];
-#pragma GCC unroll 32
-    for (int n = terms - 2; n >= 1; --n) p = p * z + series[n];
-    const double small = a + a * z * p;
-    const double m = expm1_bounded(2.0 * a);
-    const double large = m / (m + 2.0);
-    return std::copysign(a < 0.55 ? small : large, x);
-}
-
-// log(x). Write x = 2^e m with m in [sqrt(1/2), sqrt(2)) and f = m - 1. With s = f / (2 + f),
-// log(1 + f) = 2 atanh(s) = 2s + (2/3) s^3 + (2/5) s^5 + ..., and |s| < 0.172, so ten terms
-// suffice. It is summed as f - (f^2/2 - s (f^2/2 + R)), R = (2/3) s^2 + (2/5) s^4 + ..., which
-// keeps the big part f exact and rounds only the small ones.
-inline double log(double x) {
-    if (x != x || x < 0.0) return std::numeric_limits<double>::quiet_NaN();
-    if (x == 0.0) return -HUGE_VAL;
-    if (x == HUGE_VAL) return x;
-    int e = 0;
-    if (x < 0x1p-1022) { x *= 0x1p54; e = -54; }  // a subnormal: make it normal first
-    const std::uint64_t bits = to_bits(x);
-    e += int(bits >> 52) - 1023;
-    double m = from_bits((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL);  // in [1, 2)
-    if (m > 1.4142135623730951) { m *= 0.5; e += 1; }
-    constexpr std::array<double, 9> c{2.0 / 3, 2.0 / 5, 2.0 / 7, 2.0 / 9, 2.0 / 11, 2.0 / 13, 2.0 / 15, 2.0 / 17, 2.0 / 19};
-    const double f = m - 1.0, s = f / (2.0 + f), s2 = s * s;
-    const double R = s2 * estrin(c, s2);
-    const double half_f2 = 0.5 * f * f, k = double(e);
-    return k * ln2_hi - ((half_f2 - (s * (half_f2 + R) + k * ln2_lo)) - f);
-}
-
-// sin and cos. Write x = k pi/2 + y with |y| <= pi/4; then sin x is one of +-sin y, +-cos y,
-// chosen by k mod 4. y must be exact to the last bit even when x is close to a multiple of pi/2,
-// so pi/2 is used in three pieces (33 + 33 + 53 bits) and y is kept as hi + lo. Exact for
-// |x| < 2^20 (about a million radians), which any angle here is; beyond, still the same on every
-// machine, only less accurate.
-struct ReducedAngle {
-    double hi, lo;  // y = hi + lo, |y| <= pi/4
-    int quadrant;   // k mod 4
-};
-inline ReducedAngle reduce_angle(double x) {
-    constexpr double two_over_pi = 0x1.45f306dc9c883p-1;
-    constexpr double pio2_1 = 0x1.921fb544p+0;             // the first 33 bits of pi/2
-    constexpr double pio2_2 = 0x1.0b4611a6p-34;            // the next 33
-    constexpr double pio2_3 = 0x1.3198a2e037073p-69;       // the next 53
-    const double k = round_to_integer(x * two_over_pi);
-    const double r1 = x - k * pio2_1;                      // exact: k * pio2_1 has <= 53 bits
-    const double w = k * pio2_2;                           // exact likewise
-    const double r2 = r1 - w;
-    const double w_lo = k * pio2_3 - ((r1 - r2) - w);      // what r2 lost, and the last piece
-    const double hi = r2 - w_lo;
-    return {hi, (r2 - hi) - w_lo, int(std::int64_t(k) & 3)};
-}
-// sin(y + lo) for |y| <= pi/4: y - y^3/3! + ... - y^15/15! + y^17/17!, plus lo * cos y.
-inline double sin_reduced(double y, double lo) {
-    constexpr std::array<double, 8> c{-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
-                                      1.0 / 6227020800, -1.0 / 1307674368000, 1.0 / 355687428096000};
-    const double z = y * y;
-    return y + (z * y * estrin(c, z) + lo * (1.0 - 0.5 * z));
-}
-// cos(y + lo) for |y| <= pi/4: 1 - y^2/2! + ... + y^16/16!, minus lo * sin y. 1 - y^2/2 is
-// rounded once and its rounding error added back, so the result keeps every bit.
-inline double cos_reduced(double y, double lo) {
-    constexpr std::array<double, 7> c{1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600,
-                                      -1.0 / 87178291200, 1.0 / 20922789888000};
-    const double z = y * y;
-    const double half_z = 0.5 * z, w = 1.0 - half_z;
-    return w + (((1.0 - w) - half_z) + (z * z * estrin(c, z) - y * lo));
-}
-inline double sin(double x) {
-    const ReducedAngle r = reduce_angle(x);
-    switch (r.quadrant) {
-        case 0: return sin_reduced(r.hi, r.lo);
-        case 1: return cos_reduced(r.hi, r.lo);
-        case 2: return -sin_reduced(r.hi, r.lo);
-        default: return -cos_reduced(r.hi, r.lo);
-    }
-}
-inline double cos(double x) {
-    const ReducedAngle r = reduce_angle(x);
-    switch (r.quadrant) {
-        case 0: return cos_reduced(r.hi, r.lo);
-        case 1: return -sin_reduced(r.hi, r.lo);
-        case 2: return -cos_reduced(r.hi, r.lo);
-        default: return sin_reduced(r.hi, r.lo);
-    }
-}
-
+namespace portable {  // appendix D: how each is computed, and why it rounds the same everywhere
+inline double exp(double x);
+inline double log(double x);
+[[gnu::always_inline]] inline double tanh(double x);
+inline double sin(double x);
+inline double cos(double x);
 }  // namespace portable
 
 struct Rng {
@@ -368,7 +193,7 @@ struct Rng {
 //    then rewind the tape to just after the parameters. The tape only ever holds one sample, so
 //    it is small and stays in cache.
 //
-// 2.1 is the tape itself, 2.2 the ops (each one's backward rule and its forward side by side), and
+// 2.1 is the tape itself, 2.2 the ops (each one its forward and, inside it, its backward rule), and
 // 2.3 the one op that does nearly all the arithmetic, a whole layer of neurons, made fast. (The
 // update goes one step further, section 3: the layers of a whole minibatch at once, outside the
 // tape, which keeps each sample's loss.)
@@ -406,8 +231,8 @@ struct Var {
 };
 
 // Doubles that start at a 64-byte boundary: a cache line, and the widest vector register, so
-// that no vector load straddles two cache lines (measured: that alone made a 64 x 64 layer's
-// forward 2.5 times slower). `grow` keeps the values and makes the new ones zero.
+// that no vector load straddles two cache lines (such a load is two loads, and a layer's forward
+// is made of them). `grow` keeps the values and makes the new ones zero.
 class AlignedDoubles {
 public:
     AlignedDoubles() = default;
@@ -467,7 +292,7 @@ public:
     }
     Node& record(int i) { return node_[i]; }
     // Make one node: its record and its value. Its gradient is cleared later, by backward.
-    // (always_inline: g++ otherwise keeps this call in some ops, measured 7% of Pendulum's time.)
+    // (always_inline: g++ otherwise keeps this call in some ops, where it showed in a profile.)
     [[gnu::always_inline]] Var push(const Node& record, double v) {
         const int i = reserve(1);
         node_[i] = record;
@@ -518,59 +343,82 @@ inline void Tape::backward(Var root, double seed) {
     }
 }
 
-// ---- 2.2 The ops: each one's backward rule, then the forward that makes its node ---------------
-// The rule comes first only because the forward names it in the record it writes; read them as a
-// pair: y = f(inputs), and how d loss / dy flows back to each input.
+// ---- 2.2 The ops: each one makes its node and carries its backward rule ------------------------
+// Each op is one unit, as in micrograd: it computes y = f(inputs), and beside it a captureless
+// lambda, its `backward`, says how d loss / dy flows back to each input (micrograd's _backward).
+// A captureless lambda converts to a plain function pointer, which the node's record keeps; the
+// tape calls it in backward, with g = d loss / dy and y this node's value.
 
 // y = a + b;  dy/da = 1, dy/db = 1
-inline void backward_add(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) += g; }
-inline Var operator+(Var a, Var b) { return a.tape->push({backward_add, a.index, b.index}, a.value() + b.value()); }
+inline Var operator+(Var a, Var b) {
+    auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) += g; };
+    return a.tape->push({backward, a.index, b.index}, a.value() + b.value());
+}
 
 // y = a - b;  dy/da = 1, dy/db = -1
-inline void backward_sub(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) -= g; }
-inline Var operator-(Var a, Var b) { return a.tape->push({backward_sub, a.index, b.index}, a.value() - b.value()); }
+inline Var operator-(Var a, Var b) {
+    auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) -= g; };
+    return a.tape->push({backward, a.index, b.index}, a.value() - b.value());
+}
 
 // y = a * b;  dy/da = b, dy/db = a
-inline void backward_mul(Tape& t, const Node& n, double g, double) {
-    t.grad(n.a) += g * t.value(n.b);
-    t.grad(n.b) += g * t.value(n.a);
+inline Var operator*(Var a, Var b) {
+    auto backward = [](Tape& t, const Node& n, double g, double) {
+        t.grad(n.a) += g * t.value(n.b);
+        t.grad(n.b) += g * t.value(n.a);
+    };
+    return a.tape->push({backward, a.index, b.index}, a.value() * b.value());
 }
-inline Var operator*(Var a, Var b) { return a.tape->push({backward_mul, a.index, b.index}, a.value() * b.value()); }
 
 // y = a / b;  dy/da = 1/b, dy/db = -a/b^2
-inline void backward_div(Tape& t, const Node& n, double g, double) {
-    const double b = t.value(n.b);
-    t.grad(n.a) += g / b;
-    t.grad(n.b) -= g * t.value(n.a) / (b * b);
+inline Var operator/(Var a, Var b) {
+    auto backward = [](Tape& t, const Node& n, double g, double) {
+        const double b = t.value(n.b);
+        t.grad(n.a) += g / b;
+        t.grad(n.b) -= g * t.value(n.a) / (b * b);
+    };
+    return a.tape->push({backward, a.index, b.index}, a.value() / b.value());
 }
-inline Var operator/(Var a, Var b) { return a.tape->push({backward_div, a.index, b.index}, a.value() / b.value()); }
 
 // y = -a;  dy/da = -1
-inline void backward_neg(Tape& t, const Node& n, double g, double) { t.grad(n.a) -= g; }
-inline Var operator-(Var a) { return a.tape->push({backward_neg, a.index}, -a.value()); }
+inline Var operator-(Var a) {
+    auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) -= g; };
+    return a.tape->push({backward, a.index}, -a.value());
+}
 
 // y = exp(a);  dy/da = exp(a) = y
-inline void backward_exp(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * y; }
-inline Var exp(Var a) { return a.tape->push({backward_exp, a.index}, portable::exp(a.value())); }
+inline Var exp(Var a) {
+    auto backward = [](Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * y; };
+    return a.tape->push({backward, a.index}, portable::exp(a.value()));
+}
 
 // y = log(a);  dy/da = 1/a
-inline void backward_log(Tape& t, const Node& n, double g, double) { t.grad(n.a) += g / t.value(n.a); }
-inline Var log(Var a) { return a.tape->push({backward_log, a.index}, portable::log(a.value())); }
+inline Var log(Var a) {
+    auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += g / t.value(n.a); };
+    return a.tape->push({backward, a.index}, portable::log(a.value()));
+}
 
 // y = tanh(a);  dy/da = 1 - y^2
-inline void backward_tanh(Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); }
-inline Var tanh(Var a) { return a.tape->push({backward_tanh, a.index}, portable::tanh(a.value())); }
+inline Var tanh(Var a) {
+    auto backward = [](Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); };
+    return a.tape->push({backward, a.index}, portable::tanh(a.value()));
+}
 
 // y = max(a, 0);  dy/da = 1 where a > 0, else 0 (PyTorch's choice at a = 0)
-inline void backward_relu(Tape& t, const Node& n, double g, double y) { if (y > 0.0) t.grad(n.a) += g; }
-inline Var relu(Var a) { return a.tape->push({backward_relu, a.index}, a.value() > 0.0 ? a.value() : 0.0); }
+inline Var relu(Var a) {
+    auto backward = [](Tape& t, const Node& n, double g, double y) { if (y > 0.0) t.grad(n.a) += g; };
+    return a.tape->push({backward, a.index}, a.value() > 0.0 ? a.value() : 0.0);
+}
 
 // y = a^2;  dy/da = 2a
-inline void backward_square(Tape& t, const Node& n, double g, double) { t.grad(n.a) += 2.0 * g * t.value(n.a); }
-inline Var square(Var a) { return a.tape->push({backward_square, a.index}, a.value() * a.value()); }
+inline Var square(Var a) {
+    auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += 2.0 * g * t.value(n.a); };
+    return a.tape->push({backward, a.index}, a.value() * a.value());
+}
 
 // y = max(a, b) and min(a, b): the gradient goes to the chosen input. On a tie PyTorch's
 // torch.max/torch.min split it in half, and so do we, so that gradients match theirs exactly.
+// (One rule serves both, so it is a named function rather than each op's lambda.)
 inline void backward_chosen(Tape& t, const Node& n, double g, double y) {
     const double a = t.value(n.a), b = t.value(n.b);
     if (a == b) { t.grad(n.a) += 0.5 * g; t.grad(n.b) += 0.5 * g; return; }
@@ -581,14 +429,14 @@ inline Var min(Var a, Var b) { return a.tape->push({backward_chosen, a.index, b.
 
 // y = clamp(a, low, high);  dy/da = 1 where low <= a <= high (inclusive, as torch.clamp), else 0.
 // The bounds are constants, kept as leaf nodes so the node record stays three indices.
-inline void backward_clamp(Tape& t, const Node& n, double g, double) {
-    const double a = t.value(n.a);
-    if (a >= t.value(n.b) && a <= t.value(n.c)) t.grad(n.a) += g;
-}
 inline Var clamp(Var a, double low, double high) {
+    auto backward = [](Tape& t, const Node& n, double g, double) {
+        const double x = t.value(n.a);
+        if (x >= t.value(n.b) && x <= t.value(n.c)) t.grad(n.a) += g;
+    };
     Tape& t = *a.tape;
     const Var lo = t.constant(low), hi = t.constant(high);
-    return t.push({backward_clamp, a.index, lo.index, hi.index}, std::min(std::max(a.value(), low), high));
+    return t.push({backward, a.index, lo.index, hi.index}, std::min(std::max(a.value(), low), high));
 }
 
 // The activations, applied in place over n values, and their slopes in terms of the output y
@@ -615,30 +463,30 @@ inline double activation_slope(Activation activation, double y) {
 // dy/dw[i] = act' x[i], dy/dx[i] = act' w[i], dy/dbias = act'. One node instead of the 2n + 1
 // that products and sums would make. This is the plain version of 2.3's layer, which the tests
 // compare it with; the categorical policy also uses it, for the entropy's sum.
-inline void backward_dot(Tape& t, const Node& n, double g, double y) {
-    g *= activation_slope(n.activation, y);
-    for (int i = 0; i < n.count; ++i) t.grad(n.a + i) += g * t.value(n.b + i);
-    for (int i = 0; i < n.count; ++i) t.grad(n.b + i) += g * t.value(n.a + i);
-    if (n.c >= 0) t.grad(n.c) += g;
-}
 inline Var dot(Tape& t, int w, int x, int count, int bias = -1, Activation activation = Activation::Identity) {
+    auto backward = [](Tape& tape, const Node& n, double g, double y) {
+        g *= activation_slope(n.activation, y);
+        for (int i = 0; i < n.count; ++i) tape.grad(n.a + i) += g * tape.value(n.b + i);
+        for (int i = 0; i < n.count; ++i) tape.grad(n.b + i) += g * tape.value(n.a + i);
+        if (n.c >= 0) tape.grad(n.c) += g;
+    };
     double v = bias >= 0 ? t.value(bias) : 0.0;
     for (int i = 0; i < count; ++i) v += t.value(w + i) * t.value(x + i);
     activate(activation, &v, 1);
-    return t.push({backward_dot, w, x, bias, count, 1, activation}, v);
+    return t.push({backward, w, x, bias, count, 1, activation}, v);
 }
 
 // y = log(sum_i exp(x[i])) over `count` consecutive nodes, computed as m + log(sum exp(x - m))
 // with m = max x so that no exp overflows.  dy/dx[i] = exp(x[i] - y), the softmax.
-inline void backward_logsumexp(Tape& t, const Node& n, double g, double y) {
-    for (int i = 0; i < n.count; ++i) t.grad(n.a + i) += g * portable::exp(t.value(n.a + i) - y);
-}
 inline Var logsumexp(Tape& t, int x, int count) {
+    auto backward = [](Tape& tape, const Node& n, double g, double y) {
+        for (int i = 0; i < n.count; ++i) tape.grad(n.a + i) += g * portable::exp(tape.value(n.a + i) - y);
+    };
     const double* v = &t.value(x);
     const double m = *std::max_element(v, v + count);
     double sum = 0.0;
     for (int i = 0; i < count; ++i) sum += portable::exp(v[i] - m);
-    return t.push({backward_logsumexp, x, -1, -1, count}, m + portable::log(sum));
+    return t.push({backward, x, -1, -1, count}, m + portable::log(sum));
 }
 
 // Mixed with plain numbers: the number becomes a constant leaf.
@@ -657,8 +505,8 @@ inline Var operator*(Var a, double b) { return a * a.tape->constant(b); }
 //  - the weights are stored W[in][out] (PyTorch's nn.Linear stores W[out][in]), so the outputs are
 //    consecutive in memory and computed side by side in the CPU's vector lanes;
 //  - no gradient for inputs that need none (the observation, an input to no parameter).
-// The kernels below serve this op and also the networks' minibatch passes (section 3), which add
-// the weight gradient of a whole minibatch as one matrix product (sum_weight_gradient).
+// Below, each kernel's plain loop, the one to read, stands beside the fast kernel's declaration;
+// the fast ones, defined in appendix E, also serve the networks' minibatch passes (section 3).
 // Every sum is added in an order fixed by the source and the layer's sizes, never by the vector
 // width, so the results are the same bits on every machine (see the top of the file).
 
@@ -671,59 +519,10 @@ inline void layer_forward_plain(const double* w, const double* b, const double* 
         z[o] = s;
     }
 }
-
-// How many doubles one vector register holds on the CPU compiled for. It sets how many sums the
-// kernels below work on at once (enough to keep the CPU's adders busy), never the order in which
-// any one sum is added, so it changes the speed and not one bit of a result.
-#if defined(__AVX512F__)
-constexpr int vector_lanes = 8;
-#elif defined(__AVX__)
-constexpr int vector_lanes = 4;
-#else
-constexpr int vector_lanes = 2;
-#endif
-
-// The fast layer forward. A wide layer (8 outputs or more) splits each output's sum in two, the
-// even and the odd inputs, and works on a block of outputs at once: 2 x 4 vectors of sums stay in
-// registers while the inputs stream past, eight independent chains of adds (one chain would wait
-// on its own previous add at every step). A narrow layer (the logits, the value) has too few
-// outputs to fill the lanes, so each output's sum is split into P = 8/Out partial sums over
-// interleaved inputs. Either way the partial sums are added pairwise at the end, then the bias.
-// (The sizes are template parameters even where a loop bound would do: clang then compiles the
-// kernel for them, as g++ does anyway; given them at run time it kept a slower general loop.)
-template <int Block, int In, int Out>
-void layer_forward_block(const double* w, const double* b, const double* x, double* z) {
-    double even[Block] = {}, odd[Block] = {};
-    int i = 0;
-    for (; i + 1 < In; i += 2)
-        for (int k = 0; k < Block; ++k) {
-            even[k] += w[i * Out + k] * x[i];
-            odd[k] += w[(i + 1) * Out + k] * x[i + 1];
-        }
-    if (i < In)
-        for (int k = 0; k < Block; ++k) even[k] += w[i * Out + k] * x[i];
-    for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
-}
+// The fast layer forward: the same sums, each in an order fixed by the layer's sizes, several
+// outputs at a time in the vector lanes (appendix E). The tests compare it with the plain one.
 template <int In, int Out>
-void layer_forward(const double* w, const double* b, const double* x, double* z) {
-    if constexpr (Out >= 8) {
-        constexpr int block = 4 * vector_lanes, whole = Out - Out % block;
-        for (int o = 0; o < whole; o += block) layer_forward_block<block, In, Out>(w + o, b + o, x, z + o);
-        if constexpr (Out % block != 0) layer_forward_block<Out % block, In, Out>(w + whole, b + whole, x, z + whole);
-    } else {
-        constexpr int P = 8 / Out, whole = In - In % P;
-        double sum[P][Out] = {};
-        for (int i = 0; i < whole; i += P)
-            for (int p = 0; p < P; ++p)
-                for (int o = 0; o < Out; ++o) sum[p][o] += w[(i + p) * Out + o] * x[i + p];
-        for (int i = whole; i < In; ++i)
-            for (int o = 0; o < Out; ++o) sum[0][o] += w[i * Out + o] * x[i];
-        for (int half = P / 2; half >= 1; half /= 2)  // pairwise: (s0 + s1) + (s2 + s3), ...
-            for (int p = 0; p < half; ++p)
-                for (int o = 0; o < Out; ++o) sum[p][o] = sum[2 * p][o] + sum[2 * p + 1][o];
-        for (int o = 0; o < Out; ++o) z[o] = b[o] + sum[0][o];
-    }
-}
+void layer_forward(const double* w, const double* b, const double* x, double* z);
 
 // The weight gradient of one sample, plain: dW[i][o] += x[i] dz[o] (a rank-1 update of all of W).
 inline void add_outer_product(double* grad_w, const double* x, const double* dz, int in, int out) {
@@ -731,51 +530,11 @@ inline void add_outer_product(double* grad_w, const double* x, const double* dz,
         for (int o = 0; o < out; ++o) grad_w[i * out + o] += x[i] * dz[o];
 }
 
-// The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o]. Two things make
-// it fast. Tiles: a block of entries whose running sums stay in registers (eight vectors of them)
-// while the samples stream past. A wide layer's tile is part of a row of W, the outputs in the
-// vector lanes: per sample, one x[s][i] times consecutive dz[s][o]. A narrow layer (Out < 8) has
-// too few outputs for that, so its tile is several inputs by all Out outputs. Chunks: the samples
-// are taken 32 at a time, and all of W is swept for each chunk, so that the chunk's rows of x and
-// dz stay in the fastest cache instead of being read again from the slower one for every tile.
-// Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
-// added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
-template <int NI, int NO, int In, int Out>
-void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
-    double sum[NI][NO];
-    for (int i = 0; i < NI; ++i)
-        for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * Out + o];
-    for (int s = 0; s < samples; ++s) {
-        const double* xs = x + s * In;
-        const double* dzs = dz + s * Out;
-        for (int i = 0; i < NI; ++i) {
-            const double xi = xs[i];
-            for (int o = 0; o < NO; ++o) sum[i][o] += xi * dzs[o];
-        }
-    }
-    for (int i = 0; i < NI; ++i)
-        for (int o = 0; o < NO; ++o) grad_w[i * Out + o] = sum[i][o];
-}
-template <int In, int Out, int NI>
-void weight_gradient_rows(const double* x, const double* dz, int samples, double* grad_w) {
-    constexpr int NO = std::min(Out, 8 * vector_lanes / NI), whole = Out - Out % NO;
-    for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
-    if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO, In, Out>(x, dz + whole, samples, grad_w + whole);
-}
-// x is [samples][In], dz [samples][Out].
+// The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o], each entry added
+// over the samples in order, as the per-sample updates add it (appendix E). x is [samples][In],
+// dz [samples][Out].
 template <int In, int Out>
-void sum_weight_gradient(const double* x_rows, const double* dz_rows, int samples, double* grad_w) {
-    constexpr int chunk = 32;
-    constexpr int NI = Out >= 8 ? std::min(In, 2) : std::min(In, std::max(1, 8 * vector_lanes / Out));
-    constexpr int whole_i = In - In % NI;
-    for (int s = 0; s < samples; s += chunk) {
-        const int n = std::min(chunk, samples - s);
-        const double* x = x_rows + s * In;
-        const double* dz = dz_rows + s * Out;
-        for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, n, grad_w + i * Out);
-        if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, n, grad_w + whole_i * Out);
-    }
-}
+void sum_weight_gradient(const double* x_rows, const double* dz_rows, int samples, double* grad_w);
 
 // The input gradient, plain: dx[i] += sum_o W[i][o] dz[o], one running sum per input.
 inline void add_input_gradient_plain(const double* w, const double* dz, int in, int out, double* grad_x) {
@@ -786,65 +545,13 @@ inline void add_input_gradient_plain(const double* w, const double* dz, int in, 
     }
 }
 
-// The input gradient, fast: each dx[i] is a dot product of row i of W with dz. One running sum
-// cannot be vectorized (a compiler may not reorder a floating-point sum), so each row's is split
-// into eight partial sums (product k goes to sum k mod 8), one vector, added in a fixed tree at the
-// end; and eight rows are done at a time, so that eight vectors of sums are in flight.
-// (A copy of W transposed puts dx in the lanes as the forward does, with no sums across lanes;
-// made for each sample it measured slower, made once per minibatch it is faster: the next
-// kernel.) A narrow
-// layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known
-// at compile time (a narrow layer's few products per input are then unrolled, and the inputs go
-// side by side in the lanes).
+// The input gradient, fast: each dx[i] split into eight partial sums added in a fixed tree
+// (appendix E); and for a minibatch, from W transposed once (wt[o][i]), the same sums in the same
+// order. dz_rows is [samples][Out], grad_x_rows [samples][In].
 template <int In, int Out>
-void add_input_gradient(const double* w, const double* dz, double* grad_x) {
-    if constexpr (In % 8 != 0 || Out % 8 != 0) {
-        for (int i = 0; i < In; ++i) {
-            double s = 0.0;
-            for (int o = 0; o < Out; ++o) s += w[i * Out + o] * dz[o];
-            grad_x[i] += s;
-        }
-    } else {
-        for (int i = 0; i < In; i += 8) {
-            double acc[8][8] = {};
-            for (int o = 0; o < Out; o += 8)
-                for (int r = 0; r < 8; ++r)
-                    for (int k = 0; k < 8; ++k) acc[r][k] += w[(i + r) * Out + o + k] * dz[o + k];
-            for (int r = 0; r < 8; ++r) {
-                const double* a = acc[r];
-                grad_x[i + r] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
-            }
-        }
-    }
-}
-
-// The input gradient of a minibatch, for the minibatch pass (section 3), from W transposed
-// (wt[o][i], made once per minibatch): the inputs go side by side in the lanes, as the forward's
-// outputs do, 32 of them at a time (8 partial sums each: 32 registers with AVX-512), and no sum is added
-// across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
-// with o = k mod 8, then the same tree): the same bits. dz is [samples][Out], grad_x
-// [samples][In]; for sizes that are multiples of 8, as add_input_gradient's split is.
-template <int In, int Out, int Block>
-void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
-    double acc[8][Block] = {};  // partial sum k of each of Block inputs: 8 x Block / 8 vectors, in registers
-    for (int o = 0; o < Out; o += 8)
-#pragma GCC unroll 8
-        for (int k = 0; k < 8; ++k)
-            for (int j = 0; j < Block; ++j) acc[k][j] += wt[(o + k) * In + j] * dz[o + k];
-    for (int j = 0; j < Block; ++j)
-        grad_x[j] += ((acc[0][j] + acc[4][j]) + (acc[2][j] + acc[6][j])) + ((acc[1][j] + acc[5][j]) + (acc[3][j] + acc[7][j]));
-}
+void add_input_gradient(const double* w, const double* dz, double* grad_x);
 template <int In, int Out>
-void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows) {
-    static_assert(In % 8 == 0 && Out % 8 == 0, "the split into eight partial sums needs multiples of 8");
-    constexpr int block = 32, whole = In - In % block;  // inputs at a time, then 8 at a time
-    for (int s = 0; s < samples; ++s) {
-        const double* dz = dz_rows + s * Out;
-        double* grad_x = grad_x_rows + s * In;
-        for (int i = 0; i < whole; i += block) input_gradient_block<In, Out, block>(wt + i, dz, grad_x + i);
-        for (int i = whole; i < In; i += 8) input_gradient_block<In, Out, 8>(wt + i, dz, grad_x + i);
-    }
-}
+void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows);
 
 // The gradient at a layer's sums from the gradient at its outputs: dz = dy * act'(y).
 template <int Out>
@@ -903,61 +610,9 @@ inline const char* activation_name(Activation a) {
     return a == Activation::Relu ? "relu" : a == Activation::Tanh ? "tanh" : "identity";
 }
 
-// ---- Orthogonal initialization ------------------------------------------------------------------
-// torch.nn.init.orthogonal_(W, gain), which CleanRL's layer_init uses ("The 37 Implementation
-// Details of PPO", Huang et al. 2022, detail 2): fill W (rows x cols, PyTorch's [out][in]) with
-// standard normals, take the QR decomposition of the tall way round (W itself if rows >= cols,
-// else its transpose), keep Q with each column's sign set so that R's diagonal is positive, and
-// multiply by the gain. The result has orthonormal columns (rows >= cols: W^T W = gain^2 I) or
-// orthonormal rows (rows < cols: W W^T = gain^2 I): every direction of the input is passed on
-// with the same length at the start of training, so no layer begins by squashing or blowing up
-// what it receives.
-//
-// The QR here is Gram-Schmidt: each column in turn, minus its components along the columns
-// already done, divided by its length. Its R's diagonal is those lengths, positive by
-// construction, so its Q is already the sign-corrected one PyTorch computes from LAPACK's
-// Householder QR (the QR with a positive diagonal is unique). In floating point Gram-Schmidt
-// loses orthogonality when columns are nearly dependent (an error near 1e-16 times the matrix's
-// condition number), so the subtraction is done twice: the second pass removes what rounding
-// left of the first ("twice is enough", Giraud et al. 2005). Over 200 random 64 x 64 matrices the
-// worst |Q^T Q - I| is 2e-12 with one pass and 1e-15 with two (tests/init_test.cpp checks 1e-14).
-// Sums in source order, and of <cmath> only sqrt (correctly rounded by IEEE 754): the same matrix
-// on every machine. The normals are Rng::normal's, drawn row after row of W as torch fills it
-// (the numbers differ from torch's all the same, since the generator does).
-// (Run once, before training: a plain function, compiled once with the tools; see PPO_TOOL at the top.)
+// CleanRL's initialization: torch.nn.init.orthogonal_(W, gain) fills W (rows x cols, PyTorch's
+// [out][in]) with a matrix of orthonormal rows or columns times `gain` (appendix F says how).
 PPO_TOOL void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w);
-#if PPO_DEFINE_TOOLS
-PPO_TOOL void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w) {
-    const bool tall = rows >= cols;
-    const int m = tall ? rows : cols, n = tall ? cols : rows;  // A is m x n, m >= n
-    std::vector<double> a(std::size_t(m) * std::size_t(n));    // column-major: column j at a[j * m]
-    for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < cols; ++c) {
-            const double z = rng.normal();
-            if (tall) a[std::size_t(c) * m + r] = z;  // A = W: W's column c is A's column c
-            else a[std::size_t(r) * m + c] = z;       // A = W^T: W's row r is A's column r
-        }
-    auto dot = [&](int j, int k) {
-        double s = 0.0;
-        for (int i = 0; i < m; ++i) s += a[std::size_t(j) * m + i] * a[std::size_t(k) * m + i];
-        return s;
-    };
-    for (int j = 0; j < n; ++j) {
-        double* v = &a[std::size_t(j) * m];
-        for (int pass = 0; pass < 2; ++pass)
-            for (int k = 0; k < j; ++k) {
-                const double r = dot(k, j);  // modified Gram-Schmidt: against v as updated so far
-                const double* q = &a[std::size_t(k) * m];
-                for (int i = 0; i < m; ++i) v[i] -= r * q[i];
-            }
-        const double length = std::sqrt(dot(j, j));  // R's diagonal entry: positive
-        for (int i = 0; i < m; ++i) v[i] /= length;
-    }
-    for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < cols; ++c)
-            w[r * cols + c] = gain * (tall ? a[std::size_t(c) * m + r] : a[std::size_t(r) * m + c]);
-}
-#endif
 
 // CleanRL's gain for the hidden layers, sqrt(2) (torch's recommended gain for relu; CleanRL keeps
 // it for tanh too). The output layers' gains are the configuration's last-layer scales.
@@ -1013,7 +668,7 @@ struct Mlp {
         }
     }
 
-    // CleanRL's layer_init: orthogonal weights (above) with gain sqrt(2) in the hidden layers and
+    // CleanRL's layer_init: orthogonal weights (orthogonal_matrix, above) with gain sqrt(2) in the hidden layers and
     // `last_layer_gain` in the last, biases 0.
     static void initialize_orthogonal(double* params, Rng& rng, double last_layer_gain) {
         std::vector<double> torch_w(std::size_t(max_width) * std::size_t(max_width));
@@ -1065,56 +720,15 @@ struct Mlp {
     // next, so each layer's weights are read from the fastest cache for all its samples, and the
     // tape keeps of each sample only its loss, whose leaves are the networks' outputs. Every number
     // comes from the same kernels in the same order as on the tape: the same bits.
-    struct Rows {  // y[l]: the values entering layer l ([sample][widths[l]]); y[num_layers]: the outputs
-        std::array<AlignedDoubles, num_layers + 1> y, grad;  // grad: d loss / d y, the same shapes
-        AlignedDoubles transposed{std::size_t(max_width) * std::size_t(max_width)};  // one layer's W^T
-        void reserve(int samples) {
-            for (int l = 0; l <= num_layers; ++l) {
-                y[std::size_t(l)].grow(std::size_t(samples) * std::size_t(widths[l]));
-                grad[std::size_t(l)].grow(std::size_t(samples) * std::size_t(widths[l]));
-            }
-        }
-    };
+    // (Defined in appendix E, beside the kernels they call.)
+    struct Rows;  // y[l]: the values entering layer l, a row per sample; grad: d loss / d y
     // rows.y[0] holds the inputs; fills every later y.
     template <int L = 0>
-    static void forward_rows(const double* params, Rows& rows, int samples) {
-        constexpr int in = widths[L], out = widths[L + 1];
-        const double* w = params + offsets[L];
-        const double* x = rows.y[L].data();
-        double* y = rows.y[L + 1].data();
-        for (int s = 0; s < samples; ++s) layer_forward<in, out>(w, w + in * out, x + s * in, y + s * out);
-        activate(layer_activation(L), y, samples * out);
-        if constexpr (L + 1 < num_layers) forward_rows<L + 1>(params, rows, samples);
-    }
+    static void forward_rows(const double* params, Rows& rows, int samples);
     // rows.grad[num_layers] holds d loss / d output of each sample; adds d loss / d parameter to
     // `grads`, layer by layer from the last (each grad row becomes the gradient at the sums, dz).
     template <int L = num_layers - 1>
-    static void backward_rows(const double* params, double* grads, Rows& rows, int samples) {
-        constexpr int in = widths[L], out = widths[L + 1];
-        const double* w = params + offsets[L];
-        double* grad_w = grads + offsets[L];
-        double* grad_b = grad_w + in * out;
-        double* dz = rows.grad[L + 1].data();
-        for (int s = 0; s < samples; ++s) {
-            double* dz_s = dz + s * out;
-            sum_gradient<out>(layer_activation(L), rows.y[L + 1].data() + s * out, dz_s, dz_s);
-            for (int o = 0; o < out; ++o) grad_b[o] += dz_s[o];
-        }
-        if constexpr (L > 0) {  // the first layer's inputs are the observations: no gradient
-            double* grad_x = rows.grad[L].data();
-            std::fill(grad_x, grad_x + samples * in, 0.0);
-            if constexpr (in % 8 == 0 && out % 8 == 0) {
-                double* wt = rows.transposed.data();
-                for (int i = 0; i < in; ++i)
-                    for (int o = 0; o < out; ++o) wt[o * in + i] = w[i * out + o];
-                add_input_gradient_rows<in, out>(wt, dz, samples, grad_x);
-            } else {
-                for (int s = 0; s < samples; ++s) add_input_gradient<in, out>(w, dz + s * out, grad_x + s * in);
-            }
-        }
-        sum_weight_gradient<in, out>(rows.y[L].data(), dz, samples, grad_w);
-        if constexpr (L > 0) backward_rows<L - 1>(params, grads, rows, samples);
-    }
+    static void backward_rows(const double* params, double* grads, Rows& rows, int samples);
 
 private:
     static void convert(const double* from, double* to, bool from_torch) {
@@ -1683,7 +1297,7 @@ struct StepResult {
     bool truncated;   // the time limit cut the episode: the future is unknown, not zero
 };
 
-// How an environment draws itself for --replay (section 16 makes the animation). The picture is
+// How an environment draws itself for --replay (appendix B makes the animation). The picture is
 // still shapes plus moving parts; a part is a group of shapes drawn around its own origin, moved
 // at every step by one number of svg_pose(): a "translate" slides it along x by that many pixels,
 // a "rotate" turns it by that many degrees. SVG's y points down, so a positive angle is clockwise.
@@ -2188,7 +1802,7 @@ struct EvalResult {
     double mean = 0, std = 0;
 };
 
-// One evaluation episode as it was played, kept for --replay (section 16): the environment after
+// One evaluation episode as it was played, kept for --replay (appendix B): the environment after
 // each step (what --render draws then) and the return so far.
 template <class Env>
 struct PlayedEpisode {
@@ -2225,81 +1839,12 @@ inline double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// ---- the environment contract ---------------------------------------------------------------------
-// What the trainer asks of an environment (the "Use" block at the top of this file lists it). Each
-// trait below is true when Env has one member with the right type; Agent's static_asserts then
-// name the member that is missing or mistyped, instead of a template error deep in the trainer.
-// (std::void_t<...> makes a specialization exist only when the expression inside compiles.)
+// The environment contract: contract::Check<Env, Policy> asserts, one member at a time, what the
+// "Use" block at the top lists, so that a missing or mistyped member is one message that names it
+// (appendix G); has_svg_drawing<Env> says whether --replay can draw it.
 namespace contract {
-template <class E, class = void> struct has_name : std::false_type {};
-template <class E> struct has_name<E, std::void_t<decltype(E::name)>> : std::is_convertible<decltype(E::name), const char*> {};
-template <class E, class = void> struct has_obs_dim : std::false_type {};
-template <class E> struct has_obs_dim<E, std::void_t<std::integral_constant<int, E::obs_dim>>> : std::true_type {};
-template <class E, class = void> struct has_max_episode_steps : std::false_type {};
-template <class E> struct has_max_episode_steps<E, std::void_t<std::integral_constant<int, E::max_episode_steps>>> : std::true_type {};
-template <class E, class = void> struct has_solved_return : std::false_type {};
-template <class E> struct has_solved_return<E, std::void_t<decltype(E::solved_return)>>
-    : std::is_same<std::remove_cv_t<decltype(E::solved_return)>, double> {};
-template <class E, class = void> struct has_num_actions : std::false_type {};
-template <class E> struct has_num_actions<E, std::void_t<std::integral_constant<int, E::num_actions>>> : std::true_type {};
-template <class E, class = void> struct has_action_dim : std::false_type {};
-template <class E> struct has_action_dim<E, std::void_t<std::integral_constant<int, E::action_dim>>> : std::true_type {};
-template <class E, class = void> struct has_action_bounds : std::false_type {};
-template <class E> struct has_action_bounds<E, std::void_t<decltype(E::action_low), decltype(E::action_high)>>
-    : std::bool_constant<std::is_same_v<std::remove_cv_t<decltype(E::action_low)>, double> &&
-                         std::is_same_v<std::remove_cv_t<decltype(E::action_high)>, double>> {};
-// reset(seed) and reset() return the first observation; step(action) returns a StepResult.
-template <class E, int D, class = void> struct has_reset : std::false_type {};
-template <class E, int D>
-struct has_reset<E, D, std::void_t<decltype(std::declval<E&>().reset(std::uint64_t(1))), decltype(std::declval<E&>().reset())>>
-    : std::bool_constant<std::is_same_v<decltype(std::declval<E&>().reset(std::uint64_t(1))), std::array<double, D>> &&
-                         std::is_same_v<decltype(std::declval<E&>().reset()), std::array<double, D>>> {};
-template <class E, int D, class = void> struct has_step : std::false_type {};
-template <class E, int D>
-struct has_step<E, D, std::void_t<decltype(std::declval<E&>().step(std::declval<const double*>()))>>
-    : std::is_same<decltype(std::declval<E&>().step(std::declval<const double*>())), StepResult<D>> {};
-template <class E, class = void> struct has_render : std::false_type {};
-template <class E> struct has_render<E, std::void_t<decltype(std::declval<const E&>().render())>>
-    : std::is_convertible<decltype(std::declval<const E&>().render()), std::string> {};
-// Optional, for --replay only: seconds_per_step, svg_scene() and svg_pose() (the Use block).
-template <class E, class = void> struct has_svg_drawing : std::false_type {};
-template <class E>
-struct has_svg_drawing<E, std::void_t<decltype(E::seconds_per_step), decltype(E::svg_scene()), decltype(std::declval<const E&>().svg_pose())>>
-    : std::bool_constant<std::is_same_v<std::remove_cv_t<decltype(E::seconds_per_step)>, double> &&
-                         std::is_same_v<decltype(E::svg_scene()), SvgScene> &&
-                         std::is_same_v<decltype(std::declval<const E&>().svg_pose()), std::vector<double>>> {};
-
-// The checks themselves, in the order a reader would write the members. Agent reads obs_dim
-// through here, where a missing one has a stand-in, so one missing member gives one message.
-template <class Env, class Policy>
-struct Check {
-    static_assert(has_name<Env>::value, "the environment needs `static constexpr const char* name` (shown in the result line)");
-    static_assert(has_obs_dim<Env>::value, "the environment needs `static constexpr int obs_dim` (the observation's size)");
-    static_assert(has_max_episode_steps<Env>::value, "the environment needs `static constexpr int max_episode_steps` (its time limit)");
-    static_assert(has_solved_return<Env>::value, "the environment needs `static constexpr double solved_return` (the threshold for solved)");
-    static constexpr int obs_dim = [] { if constexpr (has_obs_dim<Env>::value) return int(Env::obs_dim); else return 1; }();
-    static_assert(!has_obs_dim<Env>::value || has_reset<Env, obs_dim>::value,
-                  "the environment needs `std::array<double, obs_dim> reset(std::uint64_t seed)` and `reset()` (the first observation)");
-    static_assert(!has_obs_dim<Env>::value || has_step<Env, obs_dim>::value, "the environment needs `ppo::StepResult<obs_dim> step(const double* action)`");
-    static_assert(has_render<Env>::value, "the environment needs `std::string render() const` (a drawing for --render)");
-    static constexpr bool discrete = Policy::discrete;
-    static_assert(!discrete || has_num_actions<Env>::value,
-                  "a categorical policy needs an environment with `static constexpr int num_actions`");
-    static_assert(discrete || has_action_dim<Env>::value, "a Gaussian policy needs an environment with `static constexpr int action_dim`");
-    static_assert(discrete || has_action_bounds<Env>::value,
-                  "a Gaussian policy needs an environment with `static constexpr double action_low, action_high`");
-    static constexpr bool actions_match = [] {
-        if constexpr (discrete && has_num_actions<Env>::value) return Env::num_actions == Policy::actor_outputs;
-        else if constexpr (!discrete && has_action_dim<Env>::value) return Env::action_dim == Policy::action_size;
-        else return true;
-    }();
-    static_assert(actions_match, "the policy's actions (Categorical<K>, Gaussian<D>) must be the environment's num_actions or action_dim");
-    static constexpr bool bounds_ordered = [] {
-        if constexpr (!discrete && has_action_bounds<Env>::value) return Env::action_low < Env::action_high;
-        else return true;
-    }();
-    static_assert(bounds_ordered, "the environment's action_low must be below its action_high");
-};
+template <class Env, class Policy> struct Check;
+template <class E, class = void> struct has_svg_drawing;
 }  // namespace contract
 
 // The model a configuration trains, put together from its policy and its two networks: there is
@@ -2531,6 +2076,8 @@ public:
     using Model = typename A::Model;
     using Env = typename A::Env;
     using Policy = typename A::Policy;
+    // N environments side by side, T steps in each per rollout: a batch of N x T samples
+    // (CleanRL's num_envs and num_steps, the shape's; llm.c names its B and T the same way).
     static constexpr int N = S::num_envs, T = S::num_steps;
     static constexpr int obs_dim = A::obs_dim, action_size = Model::action_size;
 
@@ -2577,7 +2124,7 @@ public:
             collect_rollout(result);
             const Clock::time_point update_start = Clock::now();
             compute_rollout_advantages();
-            const UpdateOutcome outcome = update_epochs(learning_rate_fraction(h.anneal_lr, update, num_updates));
+            const UpdateOutcome outcome = update_networks(learning_rate_fraction(h.anneal_lr, update, num_updates));
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
             if (!options.quiet) log_progress(result);
@@ -2667,18 +2214,28 @@ private:
                 // The episode ended. A time limit bootstraps from the value of where it was cut.
                 if (memory.truncated[slot] && h.bootstrap_truncated)
                     memory.bootstrap_values[slot] = agent.model.value(obs[e].data());
-                ++result.episodes;
-                result.curve.push_back({result.env_steps + (t + 1) * N, result.episodes, episode_return[e]});
-                const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
-                recent_sum += episode_return[e] - recent[r];
-                recent[r] = episode_return[e];
-                episode_return[e] = 0.0;
+                record_episode(result, e, result.env_steps + (t + 1) * N);
                 obs[e] = agent.prepare(envs[e].reset(), true);
             }
         }
         result.env_steps += A::batch_size;
         for (int e = 0; e < N; ++e) memory.last_values[e] = agent.model.value(obs[e].data());
         result.rollout_seconds += seconds_since(rollout_start);
+    }
+
+    // Environment e's episode ended at `env_steps`: its point on the curve, and the window of the
+    // last 100 returns that the progress line shows.
+    void record_episode(TrainResult& result, int e, long long env_steps) {
+        ++result.episodes;
+        CurvePoint point;
+        point.env_steps = env_steps;
+        point.episode = result.episodes;
+        point.episode_return = episode_return[e];
+        result.curve.push_back(point);
+        const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
+        recent_sum += episode_return[e] - recent[r];
+        recent[r] = episode_return[e];
+        episode_return[e] = 0.0;
     }
 
     // ---- advantages: GAE over each environment's steps (section 8) -----------------------------
@@ -2693,9 +2250,9 @@ private:
     }
 
     // ---- the update: epochs of shuffled minibatches, CleanRL's inner loop ----------------------
-    // Before each optimizer step, the parameters whose loss and gradient were just found finite are
-    // kept (last_good_params): a blow-up stops training with that agent, wherever it comes.
-    UpdateOutcome update_epochs(double lr_fraction) {
+    // CleanRL's `loss.backward(); clip_grad_norm_(...); optimizer.step()` for each minibatch of
+    // each epoch, stopping the epochs early when target_kl is set and exceeded.
+    UpdateOutcome update_networks(double lr_fraction) {
         UpdateOutcome outcome;
         int minibatches = 0;
         outcome.learning_rate_actor = lr_fraction * h.learning_rate_actor;
@@ -2705,21 +2262,34 @@ private:
         for (int epoch = 0; epoch < h.update_epochs; ++epoch) {
             for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
             for (int start = 0; start < A::batch_size; start += minibatch_size) {
-                outcome.last = loss_and_gradients(agent.model, minibatch(start), settings);
+                outcome.last = loss_and_gradients(agent.model, minibatch(start), settings);  // loss.backward()
                 outcome.samples += minibatch_size;
                 const double norm = clip_gradients(agent.model.grads(), Model::num_params, h.max_grad_norm);
                 add_to_mean(outcome, norm, ++minibatches);
-                if (!std::isfinite(outcome.last.loss)) { outcome.diverged = true; outcome.what = "loss"; return outcome; }
-                if (!std::isfinite(norm)) { outcome.diverged = true; outcome.what = "gradient"; return outcome; }
-                std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
-                adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
-                          outcome.learning_rate_actor, outcome.learning_rate_critic);
-                // Checked after every step, so that a blow-up on an update's last step is caught too.
-                if (!all_finite(agent.model.params(), Model::num_params)) { outcome.diverged = true; outcome.what = "parameters"; return outcome; }
+                if (!guarded_step(outcome, norm)) return outcome;  // optimizer.step(), unless it would diverge
             }
             if (h.target_kl > 0.0 && outcome.last.approx_kl > h.target_kl) break;
         }
         return outcome;
+    }
+
+    // Adam's step, with the safety that keeps a blow-up from costing the agent: a step is taken only
+    // from a finite loss and gradient, the parameters before it are kept (last_good_params), and the
+    // parameters after it are checked, so that a blow-up on an update's last step is caught too.
+    // On a failure the outcome says what was not finite, and training stops with the kept agent.
+    bool guarded_step(UpdateOutcome& outcome, double grad_norm) {
+        const char* not_finite = !std::isfinite(outcome.last.loss) ? "loss" : !std::isfinite(grad_norm) ? "gradient" : nullptr;
+        if (!not_finite) {
+            std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
+            adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
+                      outcome.learning_rate_actor, outcome.learning_rate_critic);
+            if (!all_finite(agent.model.params(), Model::num_params)) not_finite = "parameters";
+        }
+        if (not_finite) {
+            outcome.diverged = true;
+            outcome.what = not_finite;
+        }
+        return !not_finite;
     }
 
     // A running mean, so that the mean of n minibatches needs no storage: m += (x - m) / n.
@@ -2747,9 +2317,18 @@ private:
         double policy_std = 0;
         for (int j = 0; j < Policy::num_own_params; ++j)
             policy_std += portable::exp(agent.model.params()[Model::own_offset + j]) / Policy::num_own_params;
-        result.update_log.push_back({update, result.env_steps, outcome.learning_rate_actor, outcome.learning_rate_critic, outcome.mean,
-                                     explained_variance(), outcome.grad_norm, policy_std, mean_value / A::batch_size,
-                                     mean_return / A::batch_size});
+        UpdateRecord record;
+        record.update = update;
+        record.env_steps = result.env_steps;
+        record.learning_rate_actor = outcome.learning_rate_actor;
+        record.learning_rate_critic = outcome.learning_rate_critic;
+        record.stats = outcome.mean;
+        record.explained_variance = explained_variance();
+        record.grad_norm = outcome.grad_norm;
+        record.policy_std = policy_std;
+        record.mean_value = mean_value / A::batch_size;
+        record.mean_return = mean_return / A::batch_size;
+        result.update_log.push_back(record);
     }
 
     // A loss, a gradient or the parameters came out NaN or infinite: back to the last good agent.
@@ -2789,7 +2368,12 @@ private:
     bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
         const long long update = result.updates;
         const EvalResult check = evaluate(agent, h.periodic_eval_episodes, periodic_evaluation_seed(options.seed, update));
-        result.evaluations.push_back({result.env_steps, update, check.mean, check.std});
+        EvaluationPoint point;
+        point.env_steps = result.env_steps;
+        point.update = update;
+        point.mean_return = check.mean;
+        point.std_return = check.std;
+        result.evaluations.push_back(point);
         if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, h.periodic_eval_episodes, check.mean);
         return passes_threshold(check, h.periodic_eval_episodes, Env::solved_return);
     }
@@ -2815,12 +2399,26 @@ private:
     }
 
     LossSettings loss_settings() const {
-        return LossSettings{h.clip_range, h.value_coef, h.entropy_coef, h.clip_value_loss,
-                            h.normalize_advantages, h.advantage_std_unbiased};
+        LossSettings settings;
+        settings.clip_range = h.clip_range;
+        settings.value_coef = h.value_coef;
+        settings.entropy_coef = h.entropy_coef;
+        settings.clip_value_loss = h.clip_value_loss;
+        settings.normalize_advantages = h.normalize_advantages;
+        settings.advantage_std_unbiased = h.advantage_std_unbiased;
+        return settings;
     }
     Minibatch minibatch(int start) const {
-        return Minibatch{minibatch_size, &indices[start], memory.observations.data(), memory.actions.data(),
-                         memory.log_probs.data(), memory.advantages.data(), memory.returns.data(), memory.values.data()};
+        Minibatch batch;
+        batch.size = minibatch_size;
+        batch.indices = &indices[start];
+        batch.observations = memory.observations.data();
+        batch.actions = memory.actions.data();
+        batch.old_log_probs = memory.log_probs.data();
+        batch.advantages = memory.advantages.data();
+        batch.returns = memory.returns.data();
+        batch.old_values = memory.values.data();
+        return batch;
     }
 };
 
@@ -2834,7 +2432,7 @@ using Trainer = TrainerOf<ShapeOf<Config>>;
 // The tutorial's evaluate_agent: no learning, the most likely action (argmax; the mean for a
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
 // With `render`, the first episode is drawn in the terminal, one frame per step; with `first`,
-// it is kept there, step by step, for --replay to draw (section 16).
+// it is kept there, step by step, for --replay to draw (appendix B).
 
 // On a terminal, each frame replaces the last (clear the screen, cursor home) at about 50 frames a
 // second; into a file or a pipe, the frames follow one another, without escape codes or waiting.
@@ -2887,8 +2485,14 @@ EvalResult evaluate(AgentOf<S>& agent, int episodes, std::uint64_t seed, bool re
     return result;
 }
 
+
+// #################################################################################################
+// THE PPO ENDS HERE. What follows is machinery: each appendix is a piece that sections 1-14
+// declared where they use it, and says in its first lines why it exists.
+// #################################################################################################
+
 // =================================================================================================
-// 15. Saving and loading
+// Appendix A. Saving and loading
 // =================================================================================================
 // torch.save(state_dict) writes the weights; we write them with what is needed to refuse a wrong
 // file rather than run with garbage:
@@ -3217,8 +2821,8 @@ LoadResult load_agent(AgentOf<S>& agent, const std::string& path) {
 
 
 // =================================================================================================
-// 16. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
-//     dashboard), and the replay (an animated SVG)
+// Appendix B. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV
+//     and a dashboard), and the replay (an animated SVG)
 // =================================================================================================
 // The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
 // (plain text, opens in any browser): each training episode's return as a light line, the mean
@@ -3424,7 +3028,7 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
     return s + "</svg>\n";
 }
 
-// ---- 16.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
+// ---- B.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
 // --render draws the first evaluation episode in the terminal; --replay writes the same episode to
 // a file that plays in a browser. The animation is SMIL, the one built into SVG: a group holds an
 // <animateTransform> listing one transform per step (values="a;b;c;..."), the moment each one
@@ -3515,7 +3119,7 @@ PPO_TOOL std::string svg_replay(const ReplayFrames& episode, const std::string& 
 #endif
 
 // =================================================================================================
-// 17. The command line
+// Appendix C. The command line
 // =================================================================================================
 // The tutorial's main(): train, save, plot, load, evaluate. Ours does the same, chosen by flags,
 // and ends with one line of key=value tokens that scripts (and `make bench`) can read.
@@ -3833,6 +3437,559 @@ template <class Config>
 int run(const Options& options) {
     return run_shape<ShapeOf<Config>>(CheckedConfig<Config>::hyperparameters(), options);
 }
+
+// =================================================================================================
+// Appendix D. Portable math: exp, log, tanh, sin and cos that round the same everywhere
+// =================================================================================================
+// Why they exist: which last bit std::exp and friends round to is each library's choice (section 1),
+// and one bit of difference grows into another agent. These round the same on every machine.
+
+namespace portable {
+
+inline double from_bits(std::uint64_t bits) { double d; std::memcpy(&d, &bits, sizeof d); return d; }
+inline std::uint64_t to_bits(double d) { std::uint64_t bits; std::memcpy(&bits, &d, sizeof bits); return bits; }
+// 2^k for k in [-1022, 1023], written straight into the exponent bits.
+inline double two_to(std::int64_t k) { return from_bits(std::uint64_t(k + 1023) << 52); }
+// Adding and subtracting 1.5 * 2^52 rounds any |x| < 2^51 to the nearest integer.
+inline double round_to_integer(double x) { return (x + 0x1.8p52) - 0x1.8p52; }
+
+constexpr double ln2_hi = 0x1.62e42fee00000p-1;  // ln 2 = ln2_hi + ln2_lo; ln2_hi has 32 bits,
+constexpr double ln2_lo = 0x1.a39ef35793c76p-33; // so k * ln2_hi is exact for |k| < 2^21
+
+// The polynomials below are evaluated by Estrin's scheme rather than Horner's: Horner's
+// ((c3 x + c2) x + c1) x + c0 is one chain of dependent multiplies and adds, each waiting on the
+// one before; Estrin pairs the terms, (c0 + c1 x) + (c2 + c3 x) x^2, so the pairs are computed side
+// by side and the chain is only log2(terms) long (`make bench` times the activations).
+// A polynomial of degree 1 to 15 in x, coefficients c[0] + c[1] x + ...: pairs, then pairs of pairs.
+template <std::size_t N>
+[[gnu::always_inline]] inline double estrin(const std::array<double, N>& c, double x) {
+    static_assert(N >= 2 && N <= 16, "estrin: 2 to 16 coefficients");
+    std::array<double, (N + 1) / 2> level{};
+#pragma GCC unroll 16
+    for (std::size_t k = 0; k < N / 2; ++k) level[k] = c[2 * k] + c[2 * k + 1] * x;
+    if (N % 2) level[N / 2] = c[N - 1];
+    double power = x * x;  // the step between neighbours at this level: x^2, x^4, x^8
+    // The number of terms at each level, known at compile time: the loops below have fixed trip
+    // counts, so the compiler unrolls them completely and a loop of calls (tanh over a layer)
+    // vectorizes. The sums are the same, in the same order.
+    constexpr std::array<std::size_t, 4> counts{(N + 1) / 2, ((N + 1) / 2 + 1) / 2, (((N + 1) / 2 + 1) / 2 + 1) / 2,
+                                                ((((N + 1) / 2 + 1) / 2 + 1) / 2 + 1) / 2};
+    constexpr std::size_t levels = (counts[0] > 1) + (counts[1] > 1) + (counts[2] > 1) + (counts[3] > 1);
+#pragma GCC unroll 4
+    for (std::size_t l = 0; l < levels; ++l) {
+        const std::size_t count = counts[l];
+#pragma GCC unroll 16
+        for (std::size_t k = 0; k < count / 2; ++k) level[k] = level[2 * k] + level[2 * k + 1] * power;
+        if (count % 2) level[count / 2] = level[count - 1];
+        power *= power;
+    }
+    return level[0];
+}
+
+// e^r - 1 - r for |r| <= ln2/2: the Taylor series r^2/2! + ... + r^13/13! (the first term left
+// out is under 5e-18 relative). Kept apart from r so that callers add the small part last.
+[[gnu::always_inline]] inline double expm1_tail(double r) {
+    constexpr std::array<double, 12> inverse_factorial = [] {  // 1/2!, 1/3!, ..., 1/13!
+        std::array<double, 12> c{};
+        double f = 2.0;
+        for (int n = 0; n < 12; ++n) { c[n] = 1.0 / f; f *= n + 3; }
+        return c;
+    }();
+    return (r * r) * estrin(inverse_factorial, r);
+}
+
+// e^x. Write x = k ln2 + r with k an integer and |r| <= ln2/2; then e^x = 2^k e^r.
+inline double exp(double x) {
+    if (x != x) return x;                        // NaN
+    if (x > 709.782712893384) return HUGE_VAL;   // beyond the largest double
+    if (x < -745.1332191019412) return 0.0;      // below the smallest
+    const double k = round_to_integer(x * 1.4426950408889634);  // x / ln2
+    const double r = (x - k * ln2_hi) - k * ln2_lo;              // in two steps: k ln2 loses no bits
+    const double e_r = 1.0 + (r + expm1_tail(r));
+    const std::int64_t half = std::int64_t(k) / 2;  // 2^k in two factors, so each is a normal double
+    return (e_r * two_to(half)) * two_to(std::int64_t(k) - half);
+}
+
+// e^t - 1 for |t| <= 40, branch-free so that a loop of them vectorizes (tanh, below).
+// e^t - 1 = (2^k - 1) + 2^k r + 2^k (e^r - 1 - r), added in that order: the first two are nearly
+// exact, and the small third part is added last.
+[[gnu::always_inline]] inline double expm1_bounded(double t) {
+    const double k = round_to_integer(t * 1.4426950408889634);
+    const double r = (t - k * ln2_hi) - k * ln2_lo;
+    const double two_k = two_to(std::int64_t(k));
+    return ((two_k - 1.0) + two_k * r) + two_k * expm1_tail(r);
+}
+
+// tanh(x), odd, so computed for a = |x| and given x's sign. Below a = 0.55 its Taylor series
+// a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from tanh' = 1 - tanh^2). Above, from
+// m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit. Both branches are
+// plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing). For that
+// g++ must see the whole of it inside the loop: always_inline here and on every function under it
+// (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in some programs and
+// tanh ran several times slower), and every inner loop with a fixed trip count, unrolled (the pragmas).
+[[gnu::always_inline]] inline double tanh(double x) {
+    constexpr int terms = 20;
+    constexpr std::array<double, terms> series = [] {
+        std::array<double, terms> c{};  // tanh a = sum c[n] a^(2n+1)
+        c[0] = 1.0;
+        for (int n = 1; n < terms; ++n) {
+            double s = 0.0;
+            for (int k = 0; k < n; ++k) s += c[k] * c[n - 1 - k];
+            c[n] = -s / (2 * n + 1);
+        }
+        return c;
+    }();
+    double a = std::fabs(x);
+    a = a > 20.0 ? 20.0 : a;  // a NaN stays NaN
+    const double z = a * a;
+    double p = series[terms - 1];
+#pragma GCC unroll 32
+    for (int n = terms - 2; n >= 1; --n) p = p * z + series[n];
+    const double small = a + a * z * p;
+    const double m = expm1_bounded(2.0 * a);
+    const double large = m / (m + 2.0);
+    return std::copysign(a < 0.55 ? small : large, x);
+}
+
+// log(x). Write x = 2^e m with m in [sqrt(1/2), sqrt(2)) and f = m - 1. With s = f / (2 + f),
+// log(1 + f) = 2 atanh(s) = 2s + (2/3) s^3 + (2/5) s^5 + ..., and |s| < 0.172, so ten terms
+// suffice. It is summed as f - (f^2/2 - s (f^2/2 + R)), R = (2/3) s^2 + (2/5) s^4 + ..., which
+// keeps the big part f exact and rounds only the small ones.
+inline double log(double x) {
+    if (x != x || x < 0.0) return std::numeric_limits<double>::quiet_NaN();
+    if (x == 0.0) return -HUGE_VAL;
+    if (x == HUGE_VAL) return x;
+    int e = 0;
+    if (x < 0x1p-1022) { x *= 0x1p54; e = -54; }  // a subnormal: make it normal first
+    const std::uint64_t bits = to_bits(x);
+    e += int(bits >> 52) - 1023;
+    double m = from_bits((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL);  // in [1, 2)
+    if (m > 1.4142135623730951) { m *= 0.5; e += 1; }
+    constexpr std::array<double, 9> c{2.0 / 3, 2.0 / 5, 2.0 / 7, 2.0 / 9, 2.0 / 11, 2.0 / 13, 2.0 / 15, 2.0 / 17, 2.0 / 19};
+    const double f = m - 1.0, s = f / (2.0 + f), s2 = s * s;
+    const double R = s2 * estrin(c, s2);
+    const double half_f2 = 0.5 * f * f, k = double(e);
+    return k * ln2_hi - ((half_f2 - (s * (half_f2 + R) + k * ln2_lo)) - f);
+}
+
+// sin and cos. Write x = k pi/2 + y with |y| <= pi/4; then sin x is one of +-sin y, +-cos y,
+// chosen by k mod 4. y must be exact to the last bit even when x is close to a multiple of pi/2,
+// so pi/2 is used in three pieces (33 + 33 + 53 bits) and y is kept as hi + lo. Exact for
+// |x| < 2^20 (about a million radians), which any angle here is; beyond, still the same on every
+// machine, only less accurate.
+struct ReducedAngle {
+    double hi, lo;  // y = hi + lo, |y| <= pi/4
+    int quadrant;   // k mod 4
+};
+inline ReducedAngle reduce_angle(double x) {
+    constexpr double two_over_pi = 0x1.45f306dc9c883p-1;
+    constexpr double pio2_1 = 0x1.921fb544p+0;             // the first 33 bits of pi/2
+    constexpr double pio2_2 = 0x1.0b4611a6p-34;            // the next 33
+    constexpr double pio2_3 = 0x1.3198a2e037073p-69;       // the next 53
+    const double k = round_to_integer(x * two_over_pi);
+    const double r1 = x - k * pio2_1;                      // exact: k * pio2_1 has <= 53 bits
+    const double w = k * pio2_2;                           // exact likewise
+    const double r2 = r1 - w;
+    const double w_lo = k * pio2_3 - ((r1 - r2) - w);      // what r2 lost, and the last piece
+    const double hi = r2 - w_lo;
+    return {hi, (r2 - hi) - w_lo, int(std::int64_t(k) & 3)};
+}
+// sin(y + lo) for |y| <= pi/4: y - y^3/3! + ... - y^15/15! + y^17/17!, plus lo * cos y.
+inline double sin_reduced(double y, double lo) {
+    constexpr std::array<double, 8> c{-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
+                                      1.0 / 6227020800, -1.0 / 1307674368000, 1.0 / 355687428096000};
+    const double z = y * y;
+    return y + (z * y * estrin(c, z) + lo * (1.0 - 0.5 * z));
+}
+// cos(y + lo) for |y| <= pi/4: 1 - y^2/2! + ... + y^16/16!, minus lo * sin y. 1 - y^2/2 is
+// rounded once and its rounding error added back, so the result keeps every bit.
+inline double cos_reduced(double y, double lo) {
+    constexpr std::array<double, 7> c{1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600,
+                                      -1.0 / 87178291200, 1.0 / 20922789888000};
+    const double z = y * y;
+    const double half_z = 0.5 * z, w = 1.0 - half_z;
+    return w + (((1.0 - w) - half_z) + (z * z * estrin(c, z) - y * lo));
+}
+inline double sin(double x) {
+    const ReducedAngle r = reduce_angle(x);
+    switch (r.quadrant) {
+        case 0: return sin_reduced(r.hi, r.lo);
+        case 1: return cos_reduced(r.hi, r.lo);
+        case 2: return -sin_reduced(r.hi, r.lo);
+        default: return -cos_reduced(r.hi, r.lo);
+    }
+}
+inline double cos(double x) {
+    const ReducedAngle r = reduce_angle(x);
+    switch (r.quadrant) {
+        case 0: return cos_reduced(r.hi, r.lo);
+        case 1: return -sin_reduced(r.hi, r.lo);
+        case 2: return -cos_reduced(r.hi, r.lo);
+        default: return sin_reduced(r.hi, r.lo);
+    }
+}
+
+}  // namespace portable
+
+// =================================================================================================
+// Appendix E. The fast layer kernels
+// =================================================================================================
+// Why they exist: the layers do nearly all of PPO's arithmetic. These do the plain loops' sums
+// (section 2.3) in the same order, to the same bits, but many at a time in the vector lanes.
+
+// How many doubles one vector register holds on the CPU compiled for. It sets how many sums the
+// kernels below work on at once (enough to keep the CPU's adders busy), never the order in which
+// any one sum is added, so it changes the speed and not one bit of a result.
+#if defined(__AVX512F__)
+constexpr int vector_lanes = 8;
+#elif defined(__AVX__)
+constexpr int vector_lanes = 4;
+#else
+constexpr int vector_lanes = 2;
+#endif
+
+// The fast layer forward. A wide layer (8 outputs or more) splits each output's sum in two, the
+// even and the odd inputs, and works on a block of outputs at once: 2 x 4 vectors of sums stay in
+// registers while the inputs stream past, eight independent chains of adds (one chain would wait
+// on its own previous add at every step). A narrow layer (the logits, the value) has too few
+// outputs to fill the lanes, so each output's sum is split into P = 8/Out partial sums over
+// interleaved inputs. Either way the partial sums are added pairwise at the end, then the bias.
+// (The sizes are template parameters even where a loop bound would do: clang then compiles the
+// kernel for them, as g++ does anyway; given them at run time it kept a slower general loop.)
+template <int Block, int In, int Out>
+void layer_forward_block(const double* w, const double* b, const double* x, double* z) {
+    double even[Block] = {}, odd[Block] = {};
+    int i = 0;
+    for (; i + 1 < In; i += 2)
+        for (int k = 0; k < Block; ++k) {
+            even[k] += w[i * Out + k] * x[i];
+            odd[k] += w[(i + 1) * Out + k] * x[i + 1];
+        }
+    if (i < In)
+        for (int k = 0; k < Block; ++k) even[k] += w[i * Out + k] * x[i];
+    for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
+}
+template <int In, int Out>
+void layer_forward(const double* w, const double* b, const double* x, double* z) {
+    if constexpr (Out >= 8) {
+        constexpr int block = 4 * vector_lanes, whole = Out - Out % block;
+        for (int o = 0; o < whole; o += block) layer_forward_block<block, In, Out>(w + o, b + o, x, z + o);
+        if constexpr (Out % block != 0) layer_forward_block<Out % block, In, Out>(w + whole, b + whole, x, z + whole);
+    } else {
+        constexpr int P = 8 / Out, whole = In - In % P;
+        double sum[P][Out] = {};
+        for (int i = 0; i < whole; i += P)
+            for (int p = 0; p < P; ++p)
+                for (int o = 0; o < Out; ++o) sum[p][o] += w[(i + p) * Out + o] * x[i + p];
+        for (int i = whole; i < In; ++i)
+            for (int o = 0; o < Out; ++o) sum[0][o] += w[i * Out + o] * x[i];
+        for (int half = P / 2; half >= 1; half /= 2)  // pairwise: (s0 + s1) + (s2 + s3), ...
+            for (int p = 0; p < half; ++p)
+                for (int o = 0; o < Out; ++o) sum[p][o] = sum[2 * p][o] + sum[2 * p + 1][o];
+        for (int o = 0; o < Out; ++o) z[o] = b[o] + sum[0][o];
+    }
+}
+
+// The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o]. Two things make
+// it fast. Tiles: a block of entries whose running sums stay in registers (eight vectors of them)
+// while the samples stream past. A wide layer's tile is part of a row of W, the outputs in the
+// vector lanes: per sample, one x[s][i] times consecutive dz[s][o]. A narrow layer (Out < 8) has
+// too few outputs for that, so its tile is several inputs by all Out outputs. Chunks: the samples
+// are taken 32 at a time, and all of W is swept for each chunk, so that the chunk's rows of x and
+// dz stay in the fastest cache instead of being read again from the slower one for every tile.
+// Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
+// added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
+template <int NI, int NO, int In, int Out>
+void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
+    double sum[NI][NO];
+    for (int i = 0; i < NI; ++i)
+        for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * Out + o];
+    for (int s = 0; s < samples; ++s) {
+        const double* xs = x + s * In;
+        const double* dzs = dz + s * Out;
+        for (int i = 0; i < NI; ++i) {
+            const double xi = xs[i];
+            for (int o = 0; o < NO; ++o) sum[i][o] += xi * dzs[o];
+        }
+    }
+    for (int i = 0; i < NI; ++i)
+        for (int o = 0; o < NO; ++o) grad_w[i * Out + o] = sum[i][o];
+}
+template <int In, int Out, int NI>
+void weight_gradient_rows(const double* x, const double* dz, int samples, double* grad_w) {
+    constexpr int NO = std::min(Out, 8 * vector_lanes / NI), whole = Out - Out % NO;
+    for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
+    if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO, In, Out>(x, dz + whole, samples, grad_w + whole);
+}
+// x is [samples][In], dz [samples][Out].
+template <int In, int Out>
+void sum_weight_gradient(const double* x_rows, const double* dz_rows, int samples, double* grad_w) {
+    constexpr int chunk = 32;
+    constexpr int NI = Out >= 8 ? std::min(In, 2) : std::min(In, std::max(1, 8 * vector_lanes / Out));
+    constexpr int whole_i = In - In % NI;
+    for (int s = 0; s < samples; s += chunk) {
+        const int n = std::min(chunk, samples - s);
+        const double* x = x_rows + s * In;
+        const double* dz = dz_rows + s * Out;
+        for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, n, grad_w + i * Out);
+        if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, n, grad_w + whole_i * Out);
+    }
+}
+
+// The input gradient, fast: each dx[i] is a dot product of row i of W with dz. One running sum
+// cannot be vectorized (a compiler may not reorder a floating-point sum), so each row's is split
+// into eight partial sums (product k goes to sum k mod 8), one vector, added in a fixed tree at the
+// end; and eight rows are done at a time, so that eight vectors of sums are in flight.
+// (A copy of W transposed puts dx in the lanes as the forward does, with no sums across lanes;
+// made for each sample it measured slower, made once per minibatch it is faster: the next
+// kernel.) A narrow
+// layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known
+// at compile time (a narrow layer's few products per input are then unrolled, and the inputs go
+// side by side in the lanes).
+template <int In, int Out>
+void add_input_gradient(const double* w, const double* dz, double* grad_x) {
+    if constexpr (In % 8 != 0 || Out % 8 != 0) {
+        for (int i = 0; i < In; ++i) {
+            double s = 0.0;
+            for (int o = 0; o < Out; ++o) s += w[i * Out + o] * dz[o];
+            grad_x[i] += s;
+        }
+    } else {
+        for (int i = 0; i < In; i += 8) {
+            double acc[8][8] = {};
+            for (int o = 0; o < Out; o += 8)
+                for (int r = 0; r < 8; ++r)
+                    for (int k = 0; k < 8; ++k) acc[r][k] += w[(i + r) * Out + o + k] * dz[o + k];
+            for (int r = 0; r < 8; ++r) {
+                const double* a = acc[r];
+                grad_x[i + r] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+            }
+        }
+    }
+}
+
+// The input gradient of a minibatch, for the minibatch pass (section 3), from W transposed
+// (wt[o][i], made once per minibatch): the inputs go side by side in the lanes, as the forward's
+// outputs do, 32 of them at a time (8 partial sums each: 32 registers with AVX-512), and no sum is added
+// across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
+// with o = k mod 8, then the same tree): the same bits. dz is [samples][Out], grad_x
+// [samples][In]; for sizes that are multiples of 8, as add_input_gradient's split is.
+template <int In, int Out, int Block>
+void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
+    double acc[8][Block] = {};  // partial sum k of each of Block inputs: 8 x Block / 8 vectors, in registers
+    for (int o = 0; o < Out; o += 8)
+#pragma GCC unroll 8
+        for (int k = 0; k < 8; ++k)
+            for (int j = 0; j < Block; ++j) acc[k][j] += wt[(o + k) * In + j] * dz[o + k];
+    for (int j = 0; j < Block; ++j)
+        grad_x[j] += ((acc[0][j] + acc[4][j]) + (acc[2][j] + acc[6][j])) + ((acc[1][j] + acc[5][j]) + (acc[3][j] + acc[7][j]));
+}
+template <int In, int Out>
+void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows) {
+    static_assert(In % 8 == 0 && Out % 8 == 0, "the split into eight partial sums needs multiples of 8");
+    constexpr int block = 32, whole = In - In % block;  // inputs at a time, then 8 at a time
+    for (int s = 0; s < samples; ++s) {
+        const double* dz = dz_rows + s * Out;
+        double* grad_x = grad_x_rows + s * In;
+        for (int i = 0; i < whole; i += block) input_gradient_block<In, Out, block>(wt + i, dz, grad_x + i);
+        for (int i = whole; i < In; i += 8) input_gradient_block<In, Out, 8>(wt + i, dz, grad_x + i);
+    }
+}
+
+// The networks' minibatch passes (section 3): each layer over all the samples, with the kernels above.
+template <int In, int Out, Activation Act, int... Hidden>
+struct Mlp<In, Out, Act, Hidden...>::Rows {  // y[l]: layer l's inputs, [sample][widths[l]]; y[num_layers]: outputs
+    std::array<AlignedDoubles, num_layers + 1> y, grad;  // grad: d loss / d y, the same shapes
+    AlignedDoubles transposed{std::size_t(max_width) * std::size_t(max_width)};  // one layer's W^T
+    void reserve(int samples) {
+        for (int l = 0; l <= num_layers; ++l) {
+            y[std::size_t(l)].grow(std::size_t(samples) * std::size_t(widths[l]));
+            grad[std::size_t(l)].grow(std::size_t(samples) * std::size_t(widths[l]));
+        }
+    }
+};
+template <int In, int Out, Activation Act, int... Hidden>
+template <int L>
+void Mlp<In, Out, Act, Hidden...>::forward_rows(const double* params, Rows& rows, int samples) {
+    constexpr int in = widths[L], out = widths[L + 1];
+    const double* w = params + offsets[L];
+    const double* x = rows.y[L].data();
+    double* y = rows.y[L + 1].data();
+    for (int s = 0; s < samples; ++s) layer_forward<in, out>(w, w + in * out, x + s * in, y + s * out);
+    activate(layer_activation(L), y, samples * out);
+    if constexpr (L + 1 < num_layers) forward_rows<L + 1>(params, rows, samples);
+}
+template <int In, int Out, Activation Act, int... Hidden>
+template <int L>
+void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, double* grads, Rows& rows, int samples) {
+    constexpr int in = widths[L], out = widths[L + 1];
+    const double* w = params + offsets[L];
+    double* grad_w = grads + offsets[L];
+    double* grad_b = grad_w + in * out;
+    double* dz = rows.grad[L + 1].data();
+    for (int s = 0; s < samples; ++s) {
+        double* dz_s = dz + s * out;
+        sum_gradient<out>(layer_activation(L), rows.y[L + 1].data() + s * out, dz_s, dz_s);
+        for (int o = 0; o < out; ++o) grad_b[o] += dz_s[o];
+    }
+    if constexpr (L > 0) {  // the first layer's inputs are the observations: no gradient
+        double* grad_x = rows.grad[L].data();
+        std::fill(grad_x, grad_x + samples * in, 0.0);
+        if constexpr (in % 8 == 0 && out % 8 == 0) {
+            double* wt = rows.transposed.data();
+            for (int i = 0; i < in; ++i)
+                for (int o = 0; o < out; ++o) wt[o * in + i] = w[i * out + o];
+            add_input_gradient_rows<in, out>(wt, dz, samples, grad_x);
+        } else {
+            for (int s = 0; s < samples; ++s) add_input_gradient<in, out>(w, dz + s * out, grad_x + s * in);
+        }
+    }
+    sum_weight_gradient<in, out>(rows.y[L].data(), dz, samples, grad_w);
+    if constexpr (L > 0) backward_rows<L - 1>(params, grads, rows, samples);
+}
+
+// =================================================================================================
+// Appendix F. Orthogonal initialization
+// =================================================================================================
+// Why it exists: CleanRL's recipe starts from orthogonal weights, PyTorch's orthogonal_, which
+// this header cannot call; here it is from its definition, the same matrix on every machine.
+
+// torch.nn.init.orthogonal_(W, gain), which CleanRL's layer_init uses ("The 37 Implementation
+// Details of PPO", Huang et al. 2022, detail 2): fill W (rows x cols, PyTorch's [out][in]) with
+// standard normals, take the QR decomposition of the tall way round (W itself if rows >= cols,
+// else its transpose), keep Q with each column's sign set so that R's diagonal is positive, and
+// multiply by the gain. The result has orthonormal columns (rows >= cols: W^T W = gain^2 I) or
+// orthonormal rows (rows < cols: W W^T = gain^2 I): every direction of the input is passed on
+// with the same length at the start of training, so no layer begins by squashing or blowing up
+// what it receives.
+//
+// The QR here is Gram-Schmidt: each column in turn, minus its components along the columns
+// already done, divided by its length. Its R's diagonal is those lengths, positive by
+// construction, so its Q is already the sign-corrected one PyTorch computes from LAPACK's
+// Householder QR (the QR with a positive diagonal is unique). In floating point Gram-Schmidt
+// loses orthogonality when columns are nearly dependent (an error near 1e-16 times the matrix's
+// condition number), so the subtraction is done twice: the second pass removes what rounding
+// left of the first ("twice is enough", Giraud et al. 2005). Over 200 random 64 x 64 matrices the
+// worst |Q^T Q - I| is 2e-12 with one pass and 1e-15 with two (tests/init_test.cpp checks 1e-14).
+// Sums in source order, and of <cmath> only sqrt (correctly rounded by IEEE 754): the same matrix
+// on every machine. The normals are Rng::normal's, drawn row after row of W as torch fills it
+// (the numbers differ from torch's all the same, since the generator does).
+// (Run once, before training: a plain function, compiled once with the tools; see PPO_TOOL at the top.)
+PPO_TOOL void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double* w) {
+    const bool tall = rows >= cols;
+    const int m = tall ? rows : cols, n = tall ? cols : rows;  // A is m x n, m >= n
+    std::vector<double> a(std::size_t(m) * std::size_t(n));    // column-major: column j at a[j * m]
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+            const double z = rng.normal();
+            if (tall) a[std::size_t(c) * m + r] = z;  // A = W: W's column c is A's column c
+            else a[std::size_t(r) * m + c] = z;       // A = W^T: W's row r is A's column r
+        }
+    auto dot = [&](int j, int k) {
+        double s = 0.0;
+        for (int i = 0; i < m; ++i) s += a[std::size_t(j) * m + i] * a[std::size_t(k) * m + i];
+        return s;
+    };
+    for (int j = 0; j < n; ++j) {
+        double* v = &a[std::size_t(j) * m];
+        for (int pass = 0; pass < 2; ++pass)
+            for (int k = 0; k < j; ++k) {
+                const double r = dot(k, j);  // modified Gram-Schmidt: against v as updated so far
+                const double* q = &a[std::size_t(k) * m];
+                for (int i = 0; i < m; ++i) v[i] -= r * q[i];
+            }
+        const double length = std::sqrt(dot(j, j));  // R's diagonal entry: positive
+        for (int i = 0; i < m; ++i) v[i] /= length;
+    }
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c)
+            w[r * cols + c] = gain * (tall ? a[std::size_t(c) * m + r] : a[std::size_t(r) * m + c]);
+}
+#endif
+
+// =================================================================================================
+// Appendix G. The environment contract
+// =================================================================================================
+// Why it exists: a template error deep in the trainer names nothing a learner wrote; these checks
+// turn a missing or mistyped member of an environment into one message that names it.
+
+// What the trainer asks of an environment (the "Use" block at the top of this file lists it). Each
+// trait below is true when Env has one member with the right type; Agent's static_asserts then
+// name the member that is missing or mistyped, instead of a template error deep in the trainer.
+// (std::void_t<...> makes a specialization exist only when the expression inside compiles.)
+namespace contract {
+template <class E, class = void> struct has_name : std::false_type {};
+template <class E> struct has_name<E, std::void_t<decltype(E::name)>> : std::is_convertible<decltype(E::name), const char*> {};
+template <class E, class = void> struct has_obs_dim : std::false_type {};
+template <class E> struct has_obs_dim<E, std::void_t<std::integral_constant<int, E::obs_dim>>> : std::true_type {};
+template <class E, class = void> struct has_max_episode_steps : std::false_type {};
+template <class E> struct has_max_episode_steps<E, std::void_t<std::integral_constant<int, E::max_episode_steps>>> : std::true_type {};
+template <class E, class = void> struct has_solved_return : std::false_type {};
+template <class E> struct has_solved_return<E, std::void_t<decltype(E::solved_return)>>
+    : std::is_same<std::remove_cv_t<decltype(E::solved_return)>, double> {};
+template <class E, class = void> struct has_num_actions : std::false_type {};
+template <class E> struct has_num_actions<E, std::void_t<std::integral_constant<int, E::num_actions>>> : std::true_type {};
+template <class E, class = void> struct has_action_dim : std::false_type {};
+template <class E> struct has_action_dim<E, std::void_t<std::integral_constant<int, E::action_dim>>> : std::true_type {};
+template <class E, class = void> struct has_action_bounds : std::false_type {};
+template <class E> struct has_action_bounds<E, std::void_t<decltype(E::action_low), decltype(E::action_high)>>
+    : std::bool_constant<std::is_same_v<std::remove_cv_t<decltype(E::action_low)>, double> &&
+                         std::is_same_v<std::remove_cv_t<decltype(E::action_high)>, double>> {};
+// reset(seed) and reset() return the first observation; step(action) returns a StepResult.
+template <class E, int D, class = void> struct has_reset : std::false_type {};
+template <class E, int D>
+struct has_reset<E, D, std::void_t<decltype(std::declval<E&>().reset(std::uint64_t(1))), decltype(std::declval<E&>().reset())>>
+    : std::bool_constant<std::is_same_v<decltype(std::declval<E&>().reset(std::uint64_t(1))), std::array<double, D>> &&
+                         std::is_same_v<decltype(std::declval<E&>().reset()), std::array<double, D>>> {};
+template <class E, int D, class = void> struct has_step : std::false_type {};
+template <class E, int D>
+struct has_step<E, D, std::void_t<decltype(std::declval<E&>().step(std::declval<const double*>()))>>
+    : std::is_same<decltype(std::declval<E&>().step(std::declval<const double*>())), StepResult<D>> {};
+template <class E, class = void> struct has_render : std::false_type {};
+template <class E> struct has_render<E, std::void_t<decltype(std::declval<const E&>().render())>>
+    : std::is_convertible<decltype(std::declval<const E&>().render()), std::string> {};
+// Optional, for --replay only: seconds_per_step, svg_scene() and svg_pose() (the Use block).
+template <class E, class> struct has_svg_drawing : std::false_type {};  // (`= void`: in the declaration)
+template <class E>
+struct has_svg_drawing<E, std::void_t<decltype(E::seconds_per_step), decltype(E::svg_scene()), decltype(std::declval<const E&>().svg_pose())>>
+    : std::bool_constant<std::is_same_v<std::remove_cv_t<decltype(E::seconds_per_step)>, double> &&
+                         std::is_same_v<decltype(E::svg_scene()), SvgScene> &&
+                         std::is_same_v<decltype(std::declval<const E&>().svg_pose()), std::vector<double>>> {};
+
+// The checks themselves, in the order a reader would write the members. Agent reads obs_dim
+// through here, where a missing one has a stand-in, so one missing member gives one message.
+template <class Env, class Policy>
+struct Check {
+    static_assert(has_name<Env>::value, "the environment needs `static constexpr const char* name` (shown in the result line)");
+    static_assert(has_obs_dim<Env>::value, "the environment needs `static constexpr int obs_dim` (the observation's size)");
+    static_assert(has_max_episode_steps<Env>::value, "the environment needs `static constexpr int max_episode_steps` (its time limit)");
+    static_assert(has_solved_return<Env>::value, "the environment needs `static constexpr double solved_return` (the threshold for solved)");
+    static constexpr int obs_dim = [] { if constexpr (has_obs_dim<Env>::value) return int(Env::obs_dim); else return 1; }();
+    static_assert(!has_obs_dim<Env>::value || has_reset<Env, obs_dim>::value,
+                  "the environment needs `std::array<double, obs_dim> reset(std::uint64_t seed)` and `reset()` (the first observation)");
+    static_assert(!has_obs_dim<Env>::value || has_step<Env, obs_dim>::value, "the environment needs `ppo::StepResult<obs_dim> step(const double* action)`");
+    static_assert(has_render<Env>::value, "the environment needs `std::string render() const` (a drawing for --render)");
+    static constexpr bool discrete = Policy::discrete;
+    static_assert(!discrete || has_num_actions<Env>::value,
+                  "a categorical policy needs an environment with `static constexpr int num_actions`");
+    static_assert(discrete || has_action_dim<Env>::value, "a Gaussian policy needs an environment with `static constexpr int action_dim`");
+    static_assert(discrete || has_action_bounds<Env>::value,
+                  "a Gaussian policy needs an environment with `static constexpr double action_low, action_high`");
+    static constexpr bool actions_match = [] {
+        if constexpr (discrete && has_num_actions<Env>::value) return Env::num_actions == Policy::actor_outputs;
+        else if constexpr (!discrete && has_action_dim<Env>::value) return Env::action_dim == Policy::action_size;
+        else return true;
+    }();
+    static_assert(actions_match, "the policy's actions (Categorical<K>, Gaussian<D>) must be the environment's num_actions or action_dim");
+    static constexpr bool bounds_ordered = [] {
+        if constexpr (!discrete && has_action_bounds<Env>::value) return Env::action_low < Env::action_high;
+        else return true;
+    }();
+    static_assert(bounds_ordered, "the environment's action_low must be below its action_high");
+};
+}  // namespace contract
 
 }  // namespace ppo
 

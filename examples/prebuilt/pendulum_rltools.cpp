@@ -13,9 +13,8 @@
 // `--preset rltools-tanh` is the same with tanh, as the issue describing the preset reads it.
 // Left different: RLtools computes in float32 with its own random numbers, and its Pendulum's
 // reward charges the unclipped action (0.001 * (2a)^2), where Gymnasium's, ours, clips it first.
-// Measured (`./ppo_pendulum --preset rltools --eval-episodes 1000 --quiet --seed N`, N = 0..9):
-// median final return -185.9, 8 of 10 seeds better than -200; RLtools' own binary, seeds 0-9 in
-// the same sitting: median -181.8, 8 of 10.
+// How it compares with RLtools' own binary, seeds 0-9 (final returns, and the commands): the
+// README's "Against RLtools" table, whose rows for this preset `make check-numbers` re-runs.
 // Every constant that differs from ppo::ContinuousDefaults is listed below.
 #include "ppo.hpp"
 #include "examples/prebuilt/prebuilt.hpp"
