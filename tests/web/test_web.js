@@ -8,7 +8,12 @@
 //     file, and CartPole (seed 3) served over HTTP (from 127.0.0.1); each result line must be the
 //     native program's for the same seed, timings aside.
 //     The page must stay responsive meanwhile (frames are drawn while training) and show the
-//     replay. A screenshot of the Pendulum run is saved to web/screenshot.png.
+//     replay. Every time the page draws its curve, while training and at the end, the test reads
+//     what it drew: each evaluation point must be where its true step puts it (the native run's
+//     --stats: the steps after that update), read back from the canvas's pixels, and the axes may
+//     grow but never shrink. Every live replay the program wrote must be kept, and on CartPole the
+//     learning is played back in order when training ends. A screenshot of the Pendulum run is
+//     saved to web/screenshot.png.
 // Prints "N passed, N failed" and exits 1 if any failed.
 'use strict';
 const { execFileSync } = require('child_process');
@@ -56,11 +61,73 @@ nodeRuns.forEach(([program, args], i) => {
 fs.rmSync(work, { recursive: true, force: true });
 
 // ---- 2. the page in Chromium --------------------------------------------------------------------
+// What the native program says of a run: the steps after each update (--stats) and each
+// periodic evaluation's update and mean return, as printed (one decimal, what the page reads).
+function nativeTruth(program, seed) {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'ppo-web-truth-'));
+  const stats = path.join(dir, 'stats.csv');
+  const output = run(path.join(root, program), ['--seed', seed, '--stats', stats], root);
+  const steps = {};
+  fs.readFileSync(stats, 'utf8').trim().split('\n').slice(1).forEach((l) => { const [u, s] = l.split(','); steps[+u] = +s; });
+  fs.rmSync(dir, { recursive: true, force: true });
+  const evaluations = [...output.matchAll(/^\s+update (\d+): evaluation over \d+ episodes, mean return (\S+)$/gm)].map((m) => [+m[1], +m[2]]);
+  return { steps, evaluations };
+}
+
+// Runs in the page before its own script: after every drawing of the curve (the page sets the
+// canvas's data-axis each time) it keeps what the page says it drew and whether the canvas holds
+// an evaluation's orange dot where the true step puts it: four pixels 4 px from its centre (the
+// dot's radius is 6; the 2 px line between dots cannot cover all four).
+function recordDrawings(truthSteps) {
+  window.drawings = [];
+  document.addEventListener('DOMContentLoaded', () => {
+    const canvas = document.getElementById('curve');
+    new MutationObserver(() => {
+      const axis = JSON.parse(canvas.dataset.axis), drawn = JSON.parse(canvas.dataset.evaluations);
+      const g = canvas.getContext('2d');
+      const orangeAt = (x, y) => { const p = g.getImageData(Math.round(x), Math.round(y), 1, 1).data; return p[0] > 200 && p[1] > 60 && p[1] < 110 && p[2] < 40; };
+      const atTrueStep = drawn.map(([update, , mean]) => {
+        const x = axis.left + (axis.right - axis.left) * truthSteps[update] / axis.xMax;
+        const y = axis.top + (axis.bottom - axis.top) * (axis.yMax - mean) / (axis.yMax - axis.yMin);
+        return [[4, 0], [-4, 0], [0, 4], [0, -4]].every(([dx, dy]) => orangeAt(x + dx, y + dy));
+      });
+      const logged = (document.getElementById('log').textContent.match(/: evaluation over /g) || []).length;
+      window.drawings.push({ state: document.body.dataset.state, axis, drawn, atTrueStep, logged });
+    }).observe(canvas, { attributes: true, attributeFilter: ['data-axis'] });
+  });
+}
+
+function checkDrawings(what, drawings, truth) {
+  const mean = Object.fromEntries(truth.evaluations);
+  const running = drawings.filter((d) => d.state === 'running');
+  const midRun = running.filter((d) => d.drawn.length > 0);
+  check(midRun.length > 0, what + ': evaluation points drawn while training (' + midRun.length + ' of ' + drawings.length + ' drawings)');
+  const misplaced = [];
+  drawings.forEach((d, i) => d.drawn.forEach(([update, steps, m], j) => {
+    if (steps !== truth.steps[update] || m !== mean[update] || !d.atTrueStep[j])
+      misplaced.push(`drawing ${i} (${d.state}): update ${update} drawn at step ${steps}, return ${m}; true step ${truth.steps[update]}, return ${mean[update]}` +
+                     (d.atTrueStep[j] ? '' : '; no orange dot there on the canvas'));
+  }));
+  check(misplaced.length === 0, what + ': every evaluation point drawn at its true step, while training and at the end',
+        '  ' + misplaced.slice(0, 5).join('\n  '));
+  const late = running.filter((d) => d.drawn.length !== d.logged);
+  check(late.length === 0, what + ': every evaluation printed so far is drawn, while training',
+        late.slice(0, 3).map((d) => `  ${d.logged} printed, ${d.drawn.length} drawn`).join('\n'));
+  const last = drawings[drawings.length - 1];
+  check(last && last.drawn.length === truth.evaluations.length, what + ': at the end, all ' + truth.evaluations.length + ' evaluations drawn');
+  const shrunk = [];
+  for (let i = 1; i < drawings.length; i++) {
+    const a = drawings[i - 1].axis, b = drawings[i].axis;
+    if (b.xMax < a.xMax || b.yMin > a.yMin || b.yMax < a.yMax)
+      shrunk.push(`drawing ${i} (${drawings[i].state}): x up to ${a.xMax} -> ${b.xMax}, y ${a.yMin}..${a.yMax} -> ${b.yMin}..${b.yMax}`);
+  }
+  check(shrunk.length === 0, what + ': the curve\'s axes never shrink (' + drawings.length + ' drawings)', '  ' + shrunk.slice(0, 5).join('\n  '));
+}
+
 async function browserTests() {
   const { chromium } = require('playwright-core');
   // --no-sandbox: CI runs as root, where Chromium's sandbox refuses to start.
   const browser = await chromium.launch({ executablePath: chromiumPath, args: ['--no-sandbox'] });
-  const page = await browser.newPage({ viewport: { width: 1360, height: 1100 } });
   // The page opened as a file, and served by a static host (a server of files on 127.0.0.1 here).
   const server = require('http').createServer((request, response) => {
     const name = path.join(root, 'web', path.basename(new URL(request.url, 'http://localhost').pathname) || 'index.html');
@@ -75,6 +142,9 @@ async function browserTests() {
   const httpUrl = `http://127.0.0.1:${server.address().port}/index.html`;
   const pageRuns = [['ppo_cartpole', '1', fileUrl], ['ppo_cartpole', '3', httpUrl], ['ppo_pendulum', '2', fileUrl]];
   for (const [program, seed, pageUrl] of pageRuns) {
+    const truth = nativeTruth(program, seed);
+    const page = await browser.newPage({ viewport: { width: 1360, height: 1100 } });
+    await page.addInitScript(recordDrawings, truth.steps);
     await page.goto(`${pageUrl}?program=${program}&seed=${seed}&run=1`);
     await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 60000 });
     // Frames drawn while the worker trains: the main thread is free.
@@ -96,15 +166,28 @@ async function browserTests() {
     const statsRows = await page.evaluate(() => document.getElementById('stats').rows.length - 1);
     const updates = +(/ updates=(\d+)/.exec(native) || [0, -1])[1];
     check(statsRows === updates, what + ': a row of statistics for every update (' + statsRows + ' of ' + updates + ')');
-    const live = await page.evaluate(() => +(document.body.dataset.liveReplays || 0));
-    check(live >= 1, what + ': the current policy was shown while training (--live-replay, ' + live + ' episode(s))');
-    const replay = await page.evaluate(() => !!document.querySelector('#agent-box img'));
-    check(replay, what + ': the replay of the trained agent is shown');
+    checkDrawings(what, await page.evaluate(() => window.drawings), truth);
+    // The program writes a live replay after update 1 and after every update that evaluates.
+    const written = [...new Set([1].concat(truth.evaluations.map((e) => e[0])))].join(',');
+    const kept = await page.evaluate(() => Array.from(document.querySelectorAll('#episodes button'), (b) => b.textContent));
+    const keptUpdates = kept.filter((t) => /^update /.test(t)).map((t) => /^update (\d+)/.exec(t)[1]).join(',');
+    check(keptUpdates === written, what + ': every live replay the program wrote is kept (updates ' + written + ')', '  kept: ' + keptUpdates);
+    check(kept.length > 0 && /^trained: /.test(kept[kept.length - 1]), what + ': the trained agent\'s episode is kept last', '  ' + kept.slice(-1));
+    const live = await page.evaluate(() => document.body.dataset.liveShown);
+    check(live !== '', what + ': the current policy was shown while training (after updates ' + live + ')');
+    if (program === 'ppo_cartpole') {
+      // The learning played back: the kept episodes from update 1 on, in order (three of them).
+      await page.waitForFunction(() => (document.body.dataset.filmShown || '').split(',').length >= 3, null, { timeout: 30000 });
+      const film = (await page.evaluate(() => document.body.dataset.filmShown)).split(',').map(Number);
+      const inOrder = film[0] === 1 && film.every((u, i) => i === 0 || u > film[i - 1]) && film.every((u) => written.split(',').includes(String(u)));
+      check(inOrder, what + ': when training ends, the learning is played back in order (after updates ' + film.join(',') + ', ...)');
+    }
     if (program === 'ppo_pendulum') {
       await page.waitForTimeout(1500);  // the replay plays a little
       await page.screenshot({ path: path.join(root, 'web', 'screenshot.png'), fullPage: false });
       console.log('saved web/screenshot.png');
     }
+    await page.close();
   }
   await browser.close();
   server.close();
