@@ -1,25 +1,26 @@
-# make            build the three programs (g++ alone, no dependency)
+# make all        build the three programs, g++ alone, no dependency (what plain `make` does)
 # make run        train PPO on CartPole-v1 and evaluate it
 # make run-pendulum  the same on Pendulum-v1
 # make run-acrobot   the same on Acrobot-v1
-# make test       configure CMake in build/, build the tests, run them with CTest
-# make gradcheck  build and run examples/gradcheck.cpp: every autograd op, a layer, the networks, the
-#                 policies and the PPO loss against central differences, printed (exit 1 if any fails)
-# make bench      time the activations over a layer (ns per value), then CartPole: per rollout step, per
-#                 update sample, and time to solve (seeds 1-5); then tanh against relu networks of the
-#                 same widths (CartPole and Pendulum, 64-64)
-# make bench-acrobot  the same for ppo_acrobot
-# make figures    redraw the training curves, dashboards and replays of tutorial/figures/ (and the README's)
-# make check-numbers  run again every command whose output README.md and tutorial/*.md quote in a
-#                 `console check` block and compare the figures (exit 1 if any differs; timings aside)
-# make fuzz       fuzz the checkpoint loader, the command line, seed_band's curves and the markdown reader, with libFuzzer for FUZZ_SECONDS each (needs clang++)
-# make clean
-# The page (these need Debian's emscripten and node-acorn; test-web and bench-web also chromium, npm):
-# make web        build the page web/index.html runs: both programs compiled to WebAssembly by em++
-#                 (emscripten), web/ppo_cartpole.js and web/ppo_pendulum.js (they run under node too)
-# make test-web   train on the page in headless Chromium, compare its result lines with the native
-#                 programs' and node's, and save web/screenshot.png (needs emscripten, chromium, npm)
-# make bench-web  time to solve, seeds 1-5, in headless Chromium against native and 128-bit native (medians)
+# make test       configure CMake in build/, build the tests, run them with CTest (README.md: The tests)
+# make gradcheck  every autograd op, a layer, the networks, the policies and the loss against central differences
+# make bench      time the activations, then CartPole (per step, per sample, to solve, seeds 1-5), then tanh against relu
+# make bench-pendulum  the same timings for ppo_pendulum, with its defaults and with --preset rltools
+# make bench-acrobot   the same timings for ppo_acrobot
+# make check-numbers   run again the commands README.md and tutorial/*.md quote in `console check` blocks, compare
+# make clean      remove what the targets built
+# make help       print this list
+# make experiment-build  tutorial/experiment.sh's own: build its changed copy of a program as the program is built
+# For the maintainers (below the banner further down; they need more than g++):
+# make figures    redraw tutorial/figures/ and the README's replays, then the three targets below (minutes)
+# make seed-bands      ten seeds of each program drawn as a median and a band (tutorial/figures/*_seeds.svg)
+# make tuning-bands    chapter 5's figures: ten seeds of each setting, side by side
+# make figures-diagnose  chapter 10's dashboards of runs that go wrong
+# make fuzz       fuzz the checkpoint loader, the command line, seed_band's curves and the markdown reader (libFuzzer: clang++)
+# make web        compile both programs to WebAssembly for the page web/index.html (emscripten, node-acorn)
+# make test-web   train on the page in headless Chromium and compare its result lines with the native programs'
+# make bench-web  time to solve, seeds 1-5, in headless Chromium against native and 128-bit native
+
 # Two jobs at a time unless told otherwise (make -j N): a clean build compiles its objects side by side.
 ifeq ($(filter -j%,$(MAKEFLAGS)),)
 MAKEFLAGS += -j2
@@ -34,7 +35,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno $(WA
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all experiment-build web test-web bench-web run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean
+.PHONY: all experiment-build web test-web bench-web run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean help
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -134,6 +135,31 @@ bench-pendulum: ppo_pendulum
 bench-acrobot: ppo_acrobot
 	./tests/bench.sh ./ppo_acrobot $(SEEDS)
 
+# The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
+# its lines are compared. Every command runs from here; CHECK_JOBS blocks at a time, each block's
+# commands in order.
+CHECK_MARKDOWN = README.md $(sort $(wildcard tutorial/*.md))
+CHECK_JOBS ?= 2
+tests/check_numbers: tests/check_numbers.cpp tests/markdown.hpp
+	$(CXX) -std=c++17 -O1 -Wall -Wextra -Wpedantic -pthread -o $@ tests/check_numbers.cpp
+
+check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot
+	./tests/check_numbers -j $(CHECK_JOBS) $(CHECK_MARKDOWN)
+
+# The list above is this file's first lines: help prints them, so the two cannot differ
+# (tests/tutorial_test.cpp checks that every target in .PHONY is in it).
+help:
+	@sed -n '/^#/!q; s/^# \{0,1\}//p' $(firstword $(MAKEFILE_LIST))
+
+clean:
+	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band tests/check_numbers
+
+
+# =================================================================================================
+# For the maintainers: the tutorial's figures, the fuzzers and the page. A learner needs none of
+# these; each needs more than g++ (minutes of training, clang++, emscripten, Chromium).
+# =================================================================================================
+
 figures: ppo_cartpole ppo_pendulum
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv \
 	  --stats tutorial/figures/cartpole_stats.csv --dashboard tutorial/figures/cartpole_dashboard.svg \
@@ -195,17 +221,6 @@ figures-diagnose: ppo_cartpole
 	./ppo_cartpole --quiet --no-early-stop --dashboard tutorial/figures/diag_critic.svg
 	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp normalize_rewards=false normalize_observations=false -- --steps 102400 --dashboard tutorial/figures/diag_no_norm.svg
 	SEEDS=1 tutorial/patched-experiment.sh $(TRUNCATION_AS_FAILURE) ppo_cartpole.cpp -- --no-early-stop --dashboard tutorial/figures/diag_truncation.svg
-
-# The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
-# its lines are compared. Every command runs from here; CHECK_JOBS blocks at a time, each block's
-# commands in order.
-CHECK_MARKDOWN = README.md $(sort $(wildcard tutorial/*.md))
-CHECK_JOBS ?= 2
-tests/check_numbers: tests/check_numbers.cpp tests/markdown.hpp
-	$(CXX) -std=c++17 -O1 -Wall -Wextra -Wpedantic -pthread -o $@ tests/check_numbers.cpp
-
-check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot
-	./tests/check_numbers -j $(CHECK_JOBS) $(CHECK_MARKDOWN)
 
 # libFuzzer, with the sanitizers, from a copy of the committed corpus (new inputs go to the copy;
 # a crash is written to build/fuzz/TARGET/ as crash-*: add it to tests/fuzz/corpus/TARGET/, where
@@ -274,6 +289,3 @@ build/x86-64-v2/ppo_pendulum: $(WEB_PENDULUM_SOURCES) $(PREBUILT_HEADER) ppo.hpp
 
 bench-web: web ppo_cartpole ppo_pendulum build/x86-64-v2/ppo_cartpole build/x86-64-v2/ppo_pendulum build/web-test/node_modules/playwright-core/package.json
 	NODE_PATH=build/web-test/node_modules node tests/web/bench_web.js $(SEEDS)
-
-clean:
-	rm -rf web/ppo_cartpole.js web/ppo_pendulum.js build build-asan ppo_cartpole ppo_pendulum ppo_acrobot ppo.hpp.gch examples/gradcheck examples/seed_band tests/check_numbers

@@ -600,6 +600,118 @@ TEST(TutorialFiles, IndexAndChaptersExist) {
     }
 }
 
+// ---- the Makefile's list of targets, and README.md's table of the tests ------------------------------
+
+// `make help` prints the Makefile's head comment: every target declared .PHONY must be on it (as
+// "make NAME"), and every name on it must be a target.
+TEST(TutorialFiles, MakeHelpListsEveryPhonyTarget) {
+    const fs::path root = PPO_SOURCE_DIR;
+    std::set<std::string> phony;
+    for (const std::string& line : read_lines(root / "Makefile"))
+        if (starts_with(line, ".PHONY:")) {
+            std::istringstream names(line.substr(7));
+            for (std::string name; names >> name;) phony.insert(name);
+        }
+    ASSERT_FALSE(phony.empty()) << "no .PHONY line in the Makefile";
+    // MAKEFLAGS emptied: run by `make test`, ctest has make's own (its jobserver) in its environment.
+    const RunResult help = run("MAKEFLAGS= MAKELEVEL= make --no-print-directory -s -C " + shell_quote(root.string()) + " help");
+    ASSERT_EQ(help.status, 0) << help.output;
+    std::set<std::string> listed;
+    for (const std::string& line : markdown::split_lines(help.output)) {
+        std::istringstream words(line);
+        std::string first, name;
+        if (words >> first >> name && first == "make") listed.insert(name);
+    }
+    for (const std::string& name : phony) EXPECT_EQ(listed.count(name), 1u) << "make help does not list " << name << ":\n" << help.output;
+    const std::set<std::string> targets = makefile_targets(root / "Makefile");
+    for (const std::string& name : listed) EXPECT_EQ(targets.count(name), 1u) << "make help lists " << name << ", which is no target";
+}
+
+// A test's name, as --gtest_filter and ctest -R see it ("Suite.Name", "Prefix/Suite.Name/Case"),
+// and the file that defines it.
+struct RegisteredTest {
+    std::string name, file;
+};
+
+std::vector<RegisteredTest> registered_tests() {
+    std::vector<RegisteredTest> all;
+    const testing::UnitTest& unit = *testing::UnitTest::GetInstance();
+    for (int i = 0; i < unit.total_test_suite_count(); ++i) {
+        const testing::TestSuite& suite = *unit.GetTestSuite(i);
+        for (int j = 0; j < suite.total_test_count(); ++j) {
+            const testing::TestInfo& t = *suite.GetTestInfo(j);
+            all.push_back({std::string(t.test_suite_name()) + "." + t.name(), fs::path(t.file()).filename().string()});
+        }
+    }
+    return all;
+}
+
+// GoogleTest's filter: patterns separated by ':', with * and ?; those after a '-' exclude.
+bool glob_match(const char* pattern, const char* s) {
+    if (*pattern == '\0') return *s == '\0';
+    if (*pattern == '*') return glob_match(pattern + 1, s) || (*s != '\0' && glob_match(pattern, s + 1));
+    return *s != '\0' && (*pattern == '?' || *pattern == *s) && glob_match(pattern + 1, s + 1);
+}
+
+bool matches_filter(const std::string& name, const std::string& filter) {
+    auto any = [&name](const std::string& patterns) {
+        std::istringstream in(patterns);
+        for (std::string p; std::getline(in, p, ':');)
+            if (glob_match(p.c_str(), name.c_str())) return true;
+        return false;
+    };
+    const std::size_t dash = filter.find('-');
+    const std::string positive = filter.substr(0, dash);
+    return (positive.empty() || any(positive)) && (dash == std::string::npos || !any(filter.substr(dash + 1)));
+}
+
+// README.md's table of the test files: each row's --gtest_filter runs exactly the tests its file
+// defines, and every tests/*_test.cpp has a row. Every other `--gtest_filter='F'` and `ctest -R 'R'`
+// the README prints runs at least one test: a filter that matches nothing runs nothing and still
+// prints PASSED.
+TEST(TutorialFiles, ReadmeTestCommandsRunTheTestsTheyName) {
+    const fs::path root = PPO_SOURCE_DIR;
+    const std::vector<RegisteredTest> tests = registered_tests();
+    std::set<std::string> ctest_names;  // ctest's: these, and the programs CMakeLists.txt adds as tests
+    for (const RegisteredTest& t : tests) ctest_names.insert(t.name);
+    static const std::regex add_test(R"(add_test\(NAME ([^ )]+))"), variable(R"(\$\{[^}]*\})");
+    for (const std::string& line : read_lines(root / "CMakeLists.txt")) {
+        std::smatch m;
+        if (std::regex_search(line, m, add_test)) ctest_names.insert(std::regex_replace(m[1].str(), variable, "1"));
+    }
+    static const std::regex row(R"(^\| `tests/([a-z_]+_test\.cpp)` \|.*--gtest_filter='([^']*)')");
+    static const std::regex filter(R"(--gtest_filter='([^']*)')"), ctest(R"(ctest [^`]*-R '([^']*)')");
+    std::set<std::string> rows;
+    int filters = 0, regexes = 0;
+    for (const std::string& line : read_lines(root / "README.md")) {
+        std::smatch m;
+        if (std::regex_search(line, m, row)) {
+            rows.insert(m[1]);
+            for (const RegisteredTest& t : tests)
+                EXPECT_EQ(matches_filter(t.name, m[2]), t.file == m[1].str())
+                    << "README.md's row of tests/" << m[1] << ", filter '" << m[2] << "', and " << t.name << " (in " << t.file << ")";
+        }
+        for (auto f = std::sregex_iterator(line.begin(), line.end(), filter); f != std::sregex_iterator(); ++f, ++filters) {
+            const std::string pattern = (*f)[1];
+            EXPECT_TRUE(std::any_of(tests.begin(), tests.end(), [&](const RegisteredTest& t) { return matches_filter(t.name, pattern); }))
+                << "README.md: --gtest_filter='" << pattern << "' runs no test";
+        }
+        for (auto r = std::sregex_iterator(line.begin(), line.end(), ctest); r != std::sregex_iterator(); ++r, ++regexes) {
+            const std::regex re((*r)[1].str());
+            EXPECT_TRUE(std::any_of(ctest_names.begin(), ctest_names.end(), [&](const std::string& n) { return std::regex_search(n, re); }))
+                << "README.md: ctest -R '" << (*r)[1] << "' runs no test";
+        }
+    }
+    EXPECT_GT(filters, 0);
+    EXPECT_GT(regexes, 0);
+    for (const auto& entry : fs::directory_iterator(root / "tests")) {
+        const std::string name = entry.path().filename().string();
+        if (name.size() > 9 && name.compare(name.size() - 9, 9, "_test.cpp") == 0) {
+            EXPECT_EQ(rows.count(name), 1u) << "README.md's table of the tests has no row for tests/" << name;
+        }
+    }
+}
+
 // ---- the checker bites: it must fail on what it exists to catch ---------------------------------------------
 
 // Three consecutive lines of a project file, from the middle of it.

@@ -1,4 +1,6 @@
-// replay_test.cpp: --replay draws the episode it says it draws.
+// pictures_test.cpp: the pictures of ppo.hpp appendix B; here --replay, which draws the episode it says
+// it draws. (The CSV, the curve and the dashboard are checked through the command line, in
+// command_line_test.cpp, and the statistics they hold in training_test.cpp.)
 //
 // The animated SVG is read back (its <animateTransform> lists, the text strip) and compared, frame
 // by frame, with an episode played here independently: the same agent, the same seed as the final
@@ -9,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "ppo.hpp"
+#include "test_helpers.hpp"
 
 #include <unistd.h>
 
@@ -24,6 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ppo::Activation;
+using helpers::read_text;
 
 struct TinyCartPole : ppo::Defaults {
     using Env = ppo::CartPole;
@@ -89,13 +93,6 @@ ppo::PlayedEpisode<typename Config::Env> play(ppo::Agent<Config>& agent, std::ui
         if (step.terminated || step.truncated) break;
     }
     return played;
-}
-
-std::string read_text(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
 }
 
 // The value of attribute `name` in the tag starting at `at` (quoted with ' as the file writes).

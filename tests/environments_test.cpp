@@ -1,3 +1,9 @@
+// environments_test.cpp: the environments of ppo.hpp section 11, where the reference trajectories
+// do not reach.
+//
+// CartPole-v1's, Pendulum-v1's and Acrobot-v1's physics are checked step by step against
+// Gymnasium's own trajectories in vectors_test.cpp (tests/vectors/*.traj).
+//
 // Acrobot-v1: what its reference trajectories (tests/vectors/acrobot_*.traj) do not reach. None of
 // the four crosses theta = +-pi or comes near a speed bound, so the wrap and the bound are checked
 // here against Gymnasium's own rules, from states chosen to need them; and the reset, the

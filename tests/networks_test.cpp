@@ -1,19 +1,149 @@
-// Orthogonal initialization (ppo.hpp section 3), as torch.nn.init.orthogonal_ defines it: the
-// weights have orthonormal rows or columns times the gain, they are the Q of the QR decomposition
-// of a Gaussian matrix with R's diagonal positive, the biases are 0, and each layer gets the gain
-// configured (sqrt(2) hidden, the last-layer scale at the output), down to Agent<Config>.
+// networks_test.cpp: the multilayer perceptrons of ppo.hpp section 3 and their orthogonal
+// initialization (appendix F).
+//
+// (a) Mlp<...>: its sizes, its forward against a naive one read straight from the documented
+//     layout, and its tape forward's gradients against central differences (as autograd_test.cpp
+//     checks each op), for tanh, relu and linear networks of one to three hidden layers.
+// (b) Orthogonal initialization, as torch.nn.init.orthogonal_ defines it: the weights have
+//     orthonormal rows or columns times the gain, they are the Q of the QR decomposition of a
+//     Gaussian matrix with R's diagonal positive, the biases are 0, and each layer gets the gain
+//     configured (sqrt(2) hidden, the last-layer scale at the output), down to Agent<Config>.
 #include <gtest/gtest.h>
 
+#include "ppo.hpp"
+#include "test_helpers.hpp"
+
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
-
-#include "ppo.hpp"
 
 namespace {
 
 using ppo::Activation;
+using ppo::Rng;
+using ppo::Tape;
+using ppo::Var;
+
+using helpers::Build;
+using helpers::central_differences;
+using helpers::kGradTol;
+using helpers::kMargin;
+using helpers::near_rel;
+
+// ---- (a) the networks -----------------------------------------------------------------------------
+
+// A naive forward straight from the documented layout (W[out][in] row-major, then b[out], layer by
+// layer), that also reports how close any hidden pre-activation comes to relu's kink.
+template <class Net>
+double reference_forward(const double* params, const double* x, double* y) {
+    std::vector<double> input(x, x + Net::inputs);
+    double closest = 1e300;
+    for (int l = 0; l < Net::num_layers; ++l) {
+        const int in = Net::widths[std::size_t(l)], out = Net::widths[std::size_t(l + 1)];
+        const bool last = l + 1 == Net::num_layers;
+        std::vector<double> output(static_cast<std::size_t>(out));
+        for (int o = 0; o < out; ++o) {
+            double s = params[out * in + o];
+            for (int i = 0; i < in; ++i) s += params[o * in + i] * input[std::size_t(i)];
+            if (!last) {
+                closest = std::min(closest, std::abs(s));
+                s = Net::activation == Activation::Relu ? std::max(s, 0.0) : std::tanh(s);
+            }
+            output[std::size_t(o)] = s;
+        }
+        params += out * in + out;
+        input = output;
+    }
+    std::copy(input.begin(), input.end(), y);
+    return closest;
+}
+
+template <class Net>
+void check_mlp(std::uint64_t seed) {
+    constexpr int P = Net::num_params, In = Net::inputs, Out = Net::outputs;
+    Rng rng(seed);
+    int checked = 0;
+    for (int attempt = 0; checked < 6 && attempt < 100; ++attempt) {
+        std::vector<double> params(static_cast<std::size_t>(P));
+        Net::initialize(params.data(), rng);
+        for (double& p : params) p *= 2.0;  // larger than PyTorch's init, so that relus switch off too
+        std::vector<double> x(static_cast<std::size_t>(In));
+        for (double& v : x) v = rng.normal();
+
+        std::array<double, Out> y{}, y_ref{};
+        Net::forward(params.data(), x.data(), y.data());
+        std::vector<double> torch_params(static_cast<std::size_t>(P));  // the reference reads PyTorch's layout
+        Net::to_torch(params.data(), torch_params.data());
+        const double closest = reference_forward<Net>(torch_params.data(), x.data(), y_ref.data());
+        for (int k = 0; k < Out; ++k) EXPECT_NEAR(y[std::size_t(k)], y_ref[std::size_t(k)], 1e-12) << "output " << k;
+        if (Net::activation == Activation::Relu && closest < kMargin) continue;  // too near a kink
+        ++checked;
+
+        std::array<double, Out> c{};  // the scalar function: sum_k c_k y_k + 0.3 y_0^2
+        for (double& ck : c) ck = rng.uniform(-1, 1);
+        Tape t(P + In + Net::tape_nodes + 4 * Out + 8);
+        std::vector<Var> leaves;
+        for (double p : params) leaves.push_back(t.constant(p));
+        for (double v : x) leaves.push_back(t.constant(v));
+        t.set_mark();
+
+        // The tape forward's outputs equal the plain forward's, and it uses exactly tape_nodes nodes.
+        const int first = Net::forward(t, 0, P);
+        EXPECT_EQ(t.size() - t.mark(), Net::tape_nodes);
+        EXPECT_EQ(first, t.size() - Out);
+        for (int k = 0; k < Out; ++k) EXPECT_NEAR(t.value(first + k), y[std::size_t(k)], 1e-12) << "output " << k;
+        t.rewind();
+
+        const Build build = [&c](Tape& tape, const std::vector<Var>&) {
+            const int out = Net::forward(tape, 0, P);
+            Var s = 0.3 * square(tape.var(out));
+            for (int k = 0; k < Out; ++k) s = s + c[std::size_t(k)] * tape.var(out + k);
+            return s;
+        };
+        const Var root = build(t, leaves);
+        t.backward(root);
+        std::vector<double> analytic;
+        for (const Var& l : leaves) analytic.push_back(l.grad());
+        const std::vector<double> fd = central_differences(t, leaves, build);
+        int nonzero = 0;
+        for (int i = 0; i < P + In; ++i) {
+            EXPECT_TRUE(near_rel(analytic[std::size_t(i)], fd[std::size_t(i)], kGradTol))
+                << (i < P ? "parameter " + std::to_string(i) : "input " + std::to_string(i - P)) << ": backward "
+                << analytic[std::size_t(i)] << " vs finite difference " << fd[std::size_t(i)];
+            nonzero += analytic[std::size_t(i)] != 0.0;
+        }
+        EXPECT_GE(nonzero, Out);  // not vacuous: at least the output biases get c_k (+ 0.6 y_0)
+    }
+    EXPECT_EQ(checked, 6) << "could not find points away from the relu kinks";
+}
+
+TEST(AutogradMlp, Sizes) {
+    using Net = ppo::Mlp<3, 2, Activation::Tanh, 5, 4>;
+    EXPECT_EQ(Net::num_layers, 3);
+    EXPECT_EQ(Net::num_params, (5 * 3 + 5) + (4 * 5 + 4) + (2 * 4 + 2));
+    EXPECT_EQ(Net::max_width, 5);
+    EXPECT_EQ(Net::tape_nodes, 5 + 4 + 2);  // one node per unit (a layer's record covers its units)
+    EXPECT_EQ(Net::layer_activation(0), Activation::Tanh);
+    EXPECT_EQ(Net::layer_activation(1), Activation::Tanh);
+    EXPECT_EQ(Net::layer_activation(2), Activation::Identity);  // the output layer is linear
+    using Linear = ppo::Mlp<4, 3, Activation::Relu>;
+    EXPECT_EQ(Linear::num_layers, 1);
+    EXPECT_EQ(Linear::num_params, 3 * 4 + 3);
+    EXPECT_EQ(Linear::tape_nodes, 3);
+    EXPECT_EQ(Linear::layer_activation(0), Activation::Identity);
+}
+
+TEST(AutogradMlp, TanhTwoHiddenLayers) { check_mlp<ppo::Mlp<3, 2, Activation::Tanh, 5, 4>>(31); }
+TEST(AutogradMlp, ReluTwoHiddenLayers) { check_mlp<ppo::Mlp<3, 2, Activation::Relu, 5, 4>>(32); }
+TEST(AutogradMlp, ReluOneHiddenLayer) { check_mlp<ppo::Mlp<4, 3, Activation::Relu, 6>>(33); }
+TEST(AutogradMlp, LinearNoHiddenLayer) { check_mlp<ppo::Mlp<4, 3, Activation::Tanh>>(34); }
+TEST(AutogradMlp, WideTanhThreeHiddenLayers) { check_mlp<ppo::Mlp<5, 1, Activation::Tanh, 9, 7, 3>>(35); }
+
+// ---- (b) orthogonal initialization ---------------------------------------------------------------
 
 // Largest |(M M^T or M^T M) - gain^2 I| over the Gram matrix of the smaller side of a
 // rows x cols matrix M (row-major): orthonormal columns when rows >= cols, else orthonormal rows.

@@ -1,0 +1,427 @@
+// command_line_test.cpp: the programs' command line (ppo.hpp appendix C), run as a learner runs
+// them: ppo_cartpole (and ppo_acrobot) with flags, their exit codes and messages, the result line,
+// --save and --load, --csv, --plot, --stats, --dashboard and --replay; and what `make run` and
+// `make run-acrobot` do, solve their environments.
+#include <gtest/gtest.h>
+
+#include "ppo.hpp"
+#include "markdown.hpp"  // shell_quote
+#include "test_helpers.hpp"
+
+#include <sys/wait.h>  // WIFEXITED, WEXITSTATUS: std::system's status (POSIX)
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+using helpers::lines_of;
+using helpers::read_bytes;
+using helpers::read_text;
+using helpers::TempDir;
+using helpers::TinyCartPole;
+using helpers::write_bytes;
+using markdown::shell_quote;
+
+struct Outcome {
+    int status = -1;  // the exit code
+    std::string out, err;
+};
+
+class Cli : public TempDir {
+protected:
+    int runs = 0;
+    const char* program = PPO_CARTPOLE_BIN;  // the program run() runs
+    // Runs the program with `args`; stdout and stderr go to files (or both to one, `merged`).
+    Outcome run(const std::string& args, bool merged = false) {
+        const std::string n = std::to_string(runs++);
+        const std::string out = path("stdout" + n), err = path("stderr" + n);
+        const std::string command = shell_quote(program) + " " + args + " > " + shell_quote(out) +
+                                    (merged ? " 2>&1" : " 2> " + shell_quote(err)) + " < /dev/null";
+        const int raw = std::system(command.c_str());
+        Outcome o;
+        EXPECT_TRUE(WIFEXITED(raw)) << command;
+        o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        o.out = read_text(out);
+        o.err = merged ? o.out : read_text(err);
+        return o;
+    }
+};
+
+// "result k1=v1 k2=v2 ..." -> the keys in order, and their values.
+std::vector<std::pair<std::string, std::string>> tokens_of(const std::string& line) {
+    std::vector<std::pair<std::string, std::string>> kv;
+    std::istringstream in(line);
+    std::string word;
+    in >> word;  // "result"
+    while (in >> word) {
+        const std::size_t eq = word.find('=');
+        kv.emplace_back(word.substr(0, eq), eq == std::string::npos ? "" : word.substr(eq + 1));
+    }
+    return kv;
+}
+
+bool is_timing(const std::string& key) { return key == "train_seconds" || key.find("_us_") != std::string::npos; }
+
+TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"--bogus", "--bogus"},
+        {"--seed", "--seed"},
+        {"--seed abc", "--seed"},
+        {"--steps -5", "--steps"},
+        {"--eval-episodes 0", "--eval-episodes"},
+        {"--steps 12x", "--steps"},
+        {"--quiet --load", "--load"},
+        // An empty name is refused, not taken for "not given" (--load "$UNSET" must not train).
+        {"--load ''", "--load needs a file name"},
+        {"--save ''", "--save needs a file name"},
+        {"--csv ''", "--csv needs a file name"},
+        {"--plot ''", "--plot needs a file name"},
+        {"--replay ''", "--replay needs a file name"},
+        {"--live-replay ''", "--live-replay needs a file name"},
+        {"--replay x.svg --live-replay x.svg", "--replay and --live-replay name the same file"},
+        {"--load x.ckpt --live-replay y.svg", "--live-replay does nothing with --load"},
+        // Two outputs naming one file would destroy it; so would a file and another's temporary.
+        {"--save x.out --csv x.out", "--save and --csv name the same file"},
+        {"--save x.out --plot x.out", "--save and --plot name the same file"},
+        {"--csv x.out --plot x.out", "--csv and --plot name the same file"},
+        {"--plot x.out --replay x.out", "--plot and --replay name the same file"},
+        {"--load x.out --replay x.out", "--load and --replay name the same file"},
+        {"--load x.out --save y.out --plot x.out", "--plot does nothing with --load"},
+        // Flags that would do nothing with --load are refused, not ignored.
+        {"--load a.ckpt --steps 100", "--steps does nothing with --load"},
+        {"--load a.ckpt --no-early-stop", "--no-early-stop does nothing with --load"},
+        {"--load a.ckpt --csv c.csv", "--csv does nothing with --load"},
+        {"--load a.ckpt --stats s.csv", "--stats does nothing with --load"},
+        {"--csv x.out --stats x.out", "--csv and --stats name the same file"},
+        // An output that is not a regular file, or in no folder, is refused before training.
+        {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
+        {"--replay /dev/null", "--replay: /dev/null exists and is not a regular file"},
+        {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
+        // A repeated flag is refused (which value was meant?), and so are flags that contradict.
+        {"--seed 1 --seed 2", "--seed is given twice"},
+        {"--quiet --quiet", "--quiet is given twice"},
+        {"--render --quiet", "--render draws the episode, --quiet prints only the result line"},
+    };
+    for (const auto& [args, flag] : cases) {
+        SCOPED_TRACE(args);
+        const Outcome o = run(args, true);
+        EXPECT_EQ(o.status, 2) << o.out;
+        EXPECT_NE(o.out.find(flag), std::string::npos) << o.out;
+        EXPECT_NE(o.out.find("usage:"), std::string::npos) << o.out;
+        EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
+    }
+    // The message goes to stderr, not stdout.
+    const Outcome split = run("--bogus");
+    EXPECT_EQ(split.status, 2);
+    EXPECT_EQ(split.out, "");
+    EXPECT_NE(split.err.find("--bogus"), std::string::npos) << split.err;
+}
+
+TEST_F(Cli, HelpExitsZeroAndPrintsUsage) {
+    const Outcome o = run("--help");
+    EXPECT_EQ(o.status, 0);
+    EXPECT_EQ(o.out.rfind("usage:", 0), 0u) << o.out;
+    // The budget is the configuration's number, the preset's with --preset (it said "the program's").
+    EXPECT_NE(o.out.find("(default 500000, rounded up\n                      to whole rollouts of 512 steps)"), std::string::npos) << o.out;
+    const Outcome preset = run("--preset cleanrl --help");
+    EXPECT_EQ(preset.status, 0);
+    EXPECT_NE(preset.out.find("(default 499712, rounded up"), std::string::npos) << preset.out;
+    for (const char* flag : {"--seed", "--steps", "--eval-episodes", "--save", "--load", "--csv", "--plot", "--replay", "--live-replay", "--no-early-stop", "--quiet"})
+        EXPECT_NE(o.out.find(flag), std::string::npos) << flag;
+    EXPECT_EQ(o.err, "");
+}
+
+TEST_F(Cli, LoadingAMissingFileExits1) {
+    const std::string missing = path("nonexistent.ckpt");
+    const Outcome o = run("--quiet --load " + shell_quote(missing));
+    EXPECT_EQ(o.status, 1);
+    EXPECT_NE(o.err.find("error"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find(missing), std::string::npos) << o.err;
+    EXPECT_EQ(o.out.find("result env="), std::string::npos) << o.out;
+    if (!fs::exists("/nonexistent")) {  // the conventional path that never exists
+        const Outcome root = run("--load /nonexistent");
+        EXPECT_EQ(root.status, 1);
+        EXPECT_NE(root.err.find("/nonexistent"), std::string::npos) << root.err;
+        EXPECT_NE(root.err.find("cannot open"), std::string::npos) << root.err;
+    }
+}
+
+// Standard output that cannot be written (a full disk) is a failure, not a silent success.
+TEST_F(Cli, AFailedWriteOfTheResultExits1) {
+    if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full here";
+    const std::string err = path("stderr_full");
+    const int raw = std::system((shell_quote(PPO_CARTPOLE_BIN) + " --steps 512 --eval-episodes 1 --quiet > /dev/full 2> " + shell_quote(err)).c_str());
+    ASSERT_TRUE(WIFEXITED(raw));
+    EXPECT_EQ(WEXITSTATUS(raw), 1);
+    EXPECT_NE(read_text(err).find("writing the output failed"), std::string::npos) << read_text(err);
+}
+
+// Two different names of one existing file (a hard link, a symbolic link) are one file too.
+TEST_F(Cli, TwoNamesOfOneFileAreRefused) {
+    const std::string original = path("curve.csv"), hard = path("hard.csv"), soft = path("soft.csv");
+    write_bytes(original, {'x'});
+    fs::create_hard_link(original, hard);
+    fs::create_symlink(original, soft);
+    const Outcome by_hard_link = run("--csv " + shell_quote(original) + " --plot " + shell_quote(hard), true);
+    EXPECT_EQ(by_hard_link.status, 2);
+    EXPECT_NE(by_hard_link.out.find("--csv and --plot name the same file"), std::string::npos) << by_hard_link.out;
+    const Outcome by_symlink = run("--save " + shell_quote(soft) + " --csv " + shell_quote(original), true);
+    EXPECT_EQ(by_symlink.status, 2);
+    EXPECT_NE(by_symlink.out.find("--save and --csv name the same file"), std::string::npos) << by_symlink.out;
+    EXPECT_EQ(read_bytes(original), std::vector<char>{'x'});  // untouched
+}
+
+// Two spellings of one file that does not exist yet are one file too (issue 20: --save ck.bin
+// --csv ./ck.bin wrote the CSV over the agent): ./, a folder's .., absolute against relative, a
+// folder reached through a link.
+TEST_F(Cli, TwoSpellingsOfOneNewFileAreRefused) {
+    fs::create_directories(path("dir/sub"));
+    fs::create_directory_symlink(path("dir"), path("link"));
+    const std::string relative = fs::relative(path("dir/ck.bin")).string();
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"--save " + shell_quote(path("dir/ck.bin")) + " --csv " + shell_quote(path("dir/./ck.bin")), "--save and --csv"},
+        {"--save " + shell_quote(path("dir/ck.bin")) + " --plot " + shell_quote(path("dir/sub/../ck.bin")), "--save and --plot"},
+        {"--save " + shell_quote(relative) + " --stats " + shell_quote(path("dir/ck.bin")), "--save and --stats"},
+        {"--csv " + shell_quote(path("link/ck.bin")) + " --replay " + shell_quote(path("dir/ck.bin")), "--csv and --replay"},
+        {"--dashboard " + shell_quote(path("dir//ck.bin")) + " --live-replay " + shell_quote(path("dir/ck.bin")), "--dashboard and --live-replay"},
+    };
+    for (const auto& [args, flags] : cases) {
+        SCOPED_TRACE(args);
+        const Outcome o = run(args, true);
+        EXPECT_EQ(o.status, 2) << o.out;
+        EXPECT_NE(o.out.find(flags + " name the same file"), std::string::npos) << o.out;
+        EXPECT_FALSE(fs::exists(path("dir/ck.bin")));
+    }
+}
+
+// An output's name of 235 to 255 bytes is legal; its temporary, 21 characters longer, is not, and
+// the save failed with "File name too long" (issue 20). Its temporary now keeps what fits.
+TEST_F(Cli, ALongestLegalNameIsWritten) {
+    for (std::size_t length : {235u, 250u, 255u}) {
+        const std::string name = path(std::string(length - 4, 'n') + ".bin"), csv = path(std::string(length - 4, 'c') + ".csv");
+        const Outcome o = run("--steps 512 --eval-episodes 1 --quiet --save " + shell_quote(name) + " --csv " + shell_quote(csv));
+        EXPECT_EQ(o.status, 0) << length << ": " << o.err;
+        EXPECT_TRUE(fs::exists(name)) << length;
+        EXPECT_TRUE(fs::exists(csv)) << length;
+        for (const auto& entry : fs::directory_iterator(dir))
+            EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "left behind: " << entry.path();
+        fs::remove(name);
+        fs::remove(csv);
+    }
+}
+
+// A file replaced keeps its mode: a 0600 checkpoint stayed private only until the next save made
+// it 0644 (issue 20).
+TEST_F(Cli, AReplacedFileKeepsItsMode) {
+    const std::string name = path("private.bin");
+    write_bytes(name, {'x'});
+    fs::permissions(name, fs::perms::owner_read | fs::perms::owner_write);
+    const Outcome o = run("--steps 512 --eval-episodes 1 --quiet --save " + shell_quote(name));
+    ASSERT_EQ(o.status, 0) << o.err;
+    EXPECT_GT(fs::file_size(name), 1u);
+    EXPECT_EQ(fs::status(name).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+}
+
+// --render into a file (not a terminal): the frames one after another, without escape codes.
+TEST_F(Cli, RenderIntoAFileWritesPlainFrames) {
+    const Outcome o = run("--steps 512 --eval-episodes 1 --render --no-early-stop");
+    ASSERT_EQ(o.status, 0) << o.err;
+    EXPECT_EQ(o.out.find("\033["), std::string::npos) << "escape codes in a file";
+    EXPECT_NE(o.out.find("step   1 "), std::string::npos);
+    EXPECT_NE(o.out.find("step   2 "), std::string::npos);
+}
+
+TEST_F(Cli, LoadAndSaveTheSameFileIsRefused) {
+    const Outcome o = run("--load " + shell_quote(path("a.ckpt")) + " --save " + shell_quote(path("a.ckpt")), true);
+    EXPECT_EQ(o.status, 2);
+    EXPECT_NE(o.out.find("same file"), std::string::npos) << o.out;
+}
+
+const char* const kShortRun = "--steps 2048 --no-early-stop --quiet --eval-episodes 3 --seed 3";
+
+TEST_F(Cli, ShortRunPrintsOneReproducibleResultLine) {
+    const Outcome first = run(kShortRun);
+    ASSERT_EQ(first.status, 0) << first.err;
+    EXPECT_EQ(first.err, "");
+    const std::vector<std::string> lines = lines_of(first.out);
+    ASSERT_EQ(lines.size(), 1u) << first.out;
+    const std::string& line = lines[0];
+    EXPECT_EQ(line.rfind("result env=CartPole-v1 seed=3 ", 0), 0u) << line;
+
+    std::map<std::string, std::string> kv;
+    for (const auto& [k, v] : tokens_of(line)) kv[k] = v;
+    for (const char* key : {"env", "seed", "env_steps", "updates", "train_seconds", "solved", "eval_episodes", "eval_mean", "eval_std"})
+        EXPECT_EQ(kv.count(key), 1u) << "missing " << key << " in " << line;
+    EXPECT_EQ(kv["eval_episodes"], "3");
+    const long long env_steps = std::atoll(kv["env_steps"].c_str());
+    const int updates = std::atoi(kv["updates"].c_str());
+    // --no-early-stop: the whole budget, rounded up to whole rollouts of env_steps / updates steps.
+    EXPECT_GE(updates, 1);
+    EXPECT_EQ(env_steps % updates, 0);
+    EXPECT_GE(env_steps, 2048);
+    EXPECT_LT(env_steps - 2048, env_steps / updates);
+    const double mean = std::atof(kv["eval_mean"].c_str());
+    EXPECT_GE(mean, 1.0);
+    EXPECT_LE(mean, 500.0);
+    EXPECT_GE(std::atof(kv["eval_std"].c_str()), 0.0);
+    EXPECT_TRUE(kv["solved"] == "0" || kv["solved"] == "1") << kv["solved"];
+    EXPECT_EQ(kv["solved"] == "1", mean >= 475.0);
+
+    // Again: the same line, but for the timings.
+    const Outcome second = run(kShortRun);
+    ASSERT_EQ(second.status, 0) << second.err;
+    const std::vector<std::string> again = lines_of(second.out);
+    ASSERT_EQ(again.size(), 1u) << second.out;
+    auto without_timings = [](const std::string& l) {
+        std::vector<std::pair<std::string, std::string>> kept;
+        for (const auto& t : tokens_of(l))
+            if (!is_timing(t.first)) kept.push_back(t);
+        return kept;
+    };
+    EXPECT_EQ(without_timings(line), without_timings(again[0])) << line << "\n" << again[0];
+    EXPECT_GE(without_timings(line).size(), 8u);  // env, seed, env_steps, updates, solved, eval_*
+}
+
+// What `make run` does: the program with its default constants and seed solves CartPole-v1,
+// stopping early, well within its budget.
+TEST_F(Cli, TheDefaultsSolveCartPole) {
+    const Outcome o = run("--quiet");
+    ASSERT_EQ(o.status, 0) << o.err;
+    std::map<std::string, std::string> kv;
+    for (const auto& [k, v] : tokens_of(o.out)) kv[k] = v;
+    EXPECT_EQ(kv["solved"], "1") << o.out;
+    EXPECT_GE(std::atof(kv["eval_mean"].c_str()), 475.0) << o.out;
+    EXPECT_EQ(kv["eval_episodes"], "100");
+    EXPECT_LT(std::atoll(kv["env_steps"].c_str()), 500000) << "it should stop early, not use the whole budget";
+}
+
+#ifdef PPO_ACROBOT_BIN
+// What `make run-acrobot` does: ppo_acrobot with its defaults and seed 1 solves Acrobot-v1 (the
+// final 100-episode evaluation's mean return at least -100), stopping early. About a second.
+TEST_F(Cli, TheDefaultsSolveAcrobot) {
+    program = PPO_ACROBOT_BIN;
+    const Outcome o = run("--seed 1 --quiet");
+    ASSERT_EQ(o.status, 0) << o.err;
+    std::map<std::string, std::string> kv;
+    for (const auto& [k, v] : tokens_of(o.out)) kv[k] = v;
+    EXPECT_EQ(kv["env"], "Acrobot-v1") << o.out;
+    EXPECT_EQ(kv["solved"], "1") << o.out;
+    EXPECT_GE(std::atof(kv["eval_mean"].c_str()), -100.0) << o.out;
+    EXPECT_EQ(kv["eval_episodes"], "100");
+    EXPECT_LT(std::atoll(kv["env_steps"].c_str()), 500000) << "it should stop early, not use the whole budget";
+}
+
+// A program without presets says so (it said "unknown flag '--preset'").
+TEST_F(Cli, APresetOnAProgramWithoutPresetsIsNamed) {
+    program = PPO_ACROBOT_BIN;
+    const Outcome o = run("--preset cleanrl");
+    EXPECT_EQ(o.status, 2);
+    EXPECT_NE(o.err.find("--preset: this program has no presets"), std::string::npos) << o.err;
+}
+#endif
+
+TEST_F(Cli, SaveThenLoadGivesTheSameEvaluation) {
+    const std::string ckpt = path("agent.ckpt");
+    const Outcome saved = run(std::string(kShortRun) + " --save " + shell_quote(ckpt));
+    ASSERT_EQ(saved.status, 0) << saved.err;
+    ASSERT_TRUE(fs::exists(ckpt));
+    for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    const Outcome loaded = run("--quiet --eval-episodes 3 --seed 3 --load " + shell_quote(ckpt));
+    ASSERT_EQ(loaded.status, 0) << loaded.err;
+    std::map<std::string, std::string> a, b;
+    for (const auto& [k, v] : tokens_of(lines_of(saved.out).at(0))) a[k] = v;
+    for (const auto& [k, v] : tokens_of(lines_of(loaded.out).at(0))) b[k] = v;
+    ASSERT_EQ(a.count("eval_mean"), 1u);
+    EXPECT_EQ(a["eval_mean"], b["eval_mean"]);
+    EXPECT_EQ(a["eval_std"], b["eval_std"]);
+    EXPECT_EQ(b["env_steps"], "0");  // nothing was trained
+    EXPECT_EQ(b["updates"], "0");
+    // The program's checkpoint is refused by a configuration of other sizes, as in (b).
+    ppo::Agent<TinyCartPole> tiny(1);
+    EXPECT_EQ(int(ppo::load_agent(tiny, ckpt).status), int(ppo::LoadStatus::OtherSizes));
+    // A damaged checkpoint makes the program exit 1 and say why.
+    std::vector<char> bytes = read_bytes(ckpt);
+    bytes[bytes.size() / 2] ^= 0x40;
+    write_bytes(ckpt, bytes);
+    const Outcome damaged = run("--quiet --eval-episodes 3 --seed 3 --load " + shell_quote(ckpt));
+    EXPECT_EQ(damaged.status, 1);
+    EXPECT_NE(damaged.err.find("checksum"), std::string::npos) << damaged.err;
+}
+
+TEST_F(Cli, CsvAndPlot) {
+    const std::string csv = path("curve.csv"), svg = path("curve.svg");
+    const Outcome o = run(std::string(kShortRun) + " --csv " + shell_quote(csv) + " --plot " + shell_quote(svg));
+    ASSERT_EQ(o.status, 0) << o.err;
+    const std::vector<std::string> rows = lines_of(read_text(csv));
+    ASSERT_GE(rows.size(), 2u);
+    EXPECT_EQ(rows[0], "env_steps,episode,return");
+    long long previous_steps = 0;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+        long long steps = 0;
+        int episode = 0;
+        double ret = 0;
+        char tail = 0;
+        ASSERT_EQ(std::sscanf(rows[i].c_str(), "%lld,%d,%lf%c", &steps, &episode, &ret, &tail), 3) << rows[i];
+        EXPECT_EQ(episode, int(i));
+        EXPECT_GE(steps, previous_steps);
+        EXPECT_GE(ret, 1.0);
+        EXPECT_LE(ret, 500.0);
+        previous_steps = steps;
+    }
+    const std::string plot = read_text(svg);
+    EXPECT_EQ(plot.rfind("<svg", 0), 0u) << plot.substr(0, 80);
+    EXPECT_NE(plot.find("</svg>"), std::string::npos);
+    EXPECT_NE(plot.find("<polyline"), std::string::npos);
+    EXPECT_NE(plot.find("CartPole-v1"), std::string::npos);
+    // --stats and --dashboard: one row per update, and one panel per statistic beside the returns.
+    const std::string stats = path("stats.csv"), dashboard = path("dashboard.svg");
+    const Outcome with_stats = run(std::string(kShortRun) + " --stats " + shell_quote(stats) + " --dashboard " + shell_quote(dashboard));
+    ASSERT_EQ(with_stats.status, 0) << with_stats.err;
+    EXPECT_EQ(lines_of(read_text(stats)).size(), 1u + 2048 / 512);  // the header, then 4 updates
+    const std::string panels = read_text(dashboard);
+    EXPECT_EQ(panels.rfind("<svg", 0), 0u);
+    EXPECT_NE(panels.find("</svg>"), std::string::npos);
+    std::size_t count = 0;
+    for (std::size_t at = panels.find("<rect x="); at != std::string::npos; at = panels.find("<rect x=", at + 1)) ++count;
+    EXPECT_EQ(count, 10u) << "the return curve and 9 statistics (no policy std: categorical)";
+    for (const char* name : {"pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac", "explained_variance", "grad_norm", "learning rate"})
+        EXPECT_NE(panels.find(name), std::string::npos) << name;
+    // An output in a missing folder is refused before training (exit 2), not found out after it.
+    const Outcome bad = run(std::string(kShortRun) + " --csv " + shell_quote(path("missing/curve.csv")));
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("missing does not exist"), std::string::npos) << bad.err;
+    EXPECT_EQ(bad.out.find("result env="), std::string::npos) << "it must not have trained: " << bad.out;
+}
+
+// --replay writes the final evaluation's first episode (tests/replay_test.cpp checks its frames);
+// a saved agent, loaded with the same seed, plays the same episode, so the file is the same.
+TEST_F(Cli, ReplayWritesTheFirstEvaluationEpisodeAlsoWithLoad) {
+    const std::string ckpt = path("agent.ckpt"), trained = path("trained.svg"), loaded = path("loaded.svg");
+    const Outcome o = run(std::string(kShortRun) + " --save " + shell_quote(ckpt) + " --replay " + shell_quote(trained));
+    ASSERT_EQ(o.status, 0) << o.err;
+    const std::string svg = read_text(trained);
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << svg.substr(0, 80);
+    EXPECT_NE(svg.find("<animateTransform"), std::string::npos);
+    EXPECT_NE(svg.find("CartPole-v1, seed 3"), std::string::npos);
+    for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    const Outcome again = run("--quiet --eval-episodes 3 --seed 3 --load " + shell_quote(ckpt) + " --replay " + shell_quote(loaded));
+    ASSERT_EQ(again.status, 0) << again.err;
+    EXPECT_EQ(read_text(loaded), svg) << "the loaded agent replays the same episode";
+    // An unusable --replay is refused before training (exit 2), not found out after it.
+    const Outcome bad = run(std::string(kShortRun) + " --replay " + shell_quote(path("missing/replay.svg")));
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("--replay: the folder"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find("missing does not exist"), std::string::npos) << bad.err;
+    EXPECT_EQ(bad.out.find("result env="), std::string::npos) << "it must not have trained: " << bad.out;
+    EXPECT_FALSE(fs::exists(path("missing")));
+}
+
+}  // namespace
