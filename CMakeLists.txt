@@ -32,6 +32,8 @@ endforeach()
 
 enable_testing()
 find_package(GTest REQUIRED)
+# The GoogleTest files, each named after the sections of ppo.hpp it proves. README.md's table says
+# which; a file without a row there fails TutorialFiles.ReadmeTestCommandsRunTheTestsTheyName.
 file(GLOB PPO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
 add_executable(ppo_tests ${PPO_TEST_SOURCES})
 target_include_directories(ppo_tests PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests)

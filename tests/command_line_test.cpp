@@ -401,7 +401,7 @@ TEST_F(Cli, CsvAndPlot) {
     EXPECT_EQ(bad.out.find("result env="), std::string::npos) << "it must not have trained: " << bad.out;
 }
 
-// --replay writes the final evaluation's first episode (tests/replay_test.cpp checks its frames);
+// --replay writes the final evaluation's first episode (tests/pictures_test.cpp checks its frames);
 // a saved agent, loaded with the same seed, plays the same episode, so the file is the same.
 TEST_F(Cli, ReplayWritesTheFirstEvaluationEpisodeAlsoWithLoad) {
     const std::string ckpt = path("agent.ckpt"), trained = path("trained.svg"), loaded = path("loaded.svg");

@@ -1,4 +1,4 @@
-// gradcheck.hpp: what the gradient checks share, the GoogleTest ones (tests/autograd_test.cpp) and
+// gradcheck.hpp: what the gradient checks share, the GoogleTest ones (tests/test_helpers.hpp) and
 // the program a learner runs (examples/gradcheck.cpp, `make gradcheck`): the central difference
 // on a tape, the distance of a network's point from relu's kinks, and a PPO minibatch built so that
 // every branch of the loss is taken and none sits on a kink. Why h = 1e-6 and a tolerance of 1e-6:

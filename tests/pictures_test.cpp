@@ -13,8 +13,6 @@
 #include "ppo.hpp"
 #include "test_helpers.hpp"
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -29,16 +27,9 @@ namespace fs = std::filesystem;
 using ppo::Activation;
 using helpers::read_text;
 
-struct TinyCartPole : ppo::Defaults {
-    using Env = ppo::CartPole;
-    using Actor = ppo::Mlp<4, 2, Activation::Tanh, 32>;
-    using Critic = ppo::Mlp<4, 1, Activation::Tanh, 32>;
-    using Policy = ppo::Categorical<2>;
+// test_helpers.hpp's, trained for a tenth of its steps and evaluated on 5 episodes.
+struct TinyCartPole : helpers::TinyCartPole {
     static constexpr long long total_steps = 4096;
-    static constexpr int num_steps = 64;
-    static constexpr double learning_rate_actor = 2.5e-3, learning_rate_critic = 2.5e-3;
-    static constexpr bool orthogonal_init = false;
-    static constexpr double actor_last_layer_scale = 1.0;
     static constexpr int periodic_eval_episodes = 5;
 };
 
@@ -209,20 +200,8 @@ void expect_replay_of(const std::string& svg, const ppo::PlayedEpisode<Env>& pla
     }
 }
 
-class Replay : public testing::Test {
+class Replay : public helpers::TempDir {
 protected:
-    fs::path dir;
-    void SetUp() override {
-        dir = fs::path(testing::TempDir()) / ("ppo_replay_test_" + std::to_string(getpid()) + "_" +
-                                              testing::UnitTest::GetInstance()->current_test_info()->name());
-        fs::remove_all(dir);
-        ASSERT_TRUE(fs::create_directories(dir));
-    }
-    void TearDown() override {
-        std::error_code ignored;
-        fs::remove_all(dir, ignored);
-    }
-
     // Trains briefly through ppo::run, as the programs do, with --save and --replay; then loads
     // the saved agent and plays the final evaluation's first episode here.
     template <class Config>
