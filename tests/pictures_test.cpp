@@ -1,4 +1,6 @@
-// replay_test.cpp: --replay draws the episode it says it draws.
+// pictures_test.cpp: the pictures of ppo.hpp appendix B; here --replay, which draws the episode it says
+// it draws. (The CSV, the curve and the dashboard are checked through the command line, in
+// command_line_test.cpp, and the statistics they hold in training_test.cpp.)
 //
 // The animated SVG is read back (its <animateTransform> lists, the text strip) and compared, frame
 // by frame, with an episode played here independently: the same agent, the same seed as the final
@@ -9,8 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "ppo.hpp"
-
-#include <unistd.h>
+#include "test_helpers.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -24,17 +25,11 @@ namespace {
 
 namespace fs = std::filesystem;
 using ppo::Activation;
+using helpers::read_text;
 
-struct TinyCartPole : ppo::Defaults {
-    using Env = ppo::CartPole;
-    using Actor = ppo::Mlp<4, 2, Activation::Tanh, 32>;
-    using Critic = ppo::Mlp<4, 1, Activation::Tanh, 32>;
-    using Policy = ppo::Categorical<2>;
+// test_helpers.hpp's, trained for a tenth of its steps and evaluated on 5 episodes.
+struct TinyCartPole : helpers::TinyCartPole {
     static constexpr long long total_steps = 4096;
-    static constexpr int num_steps = 64;
-    static constexpr double learning_rate_actor = 2.5e-3, learning_rate_critic = 2.5e-3;
-    static constexpr bool orthogonal_init = false;
-    static constexpr double actor_last_layer_scale = 1.0;
     static constexpr int periodic_eval_episodes = 5;
 };
 
@@ -89,13 +84,6 @@ ppo::PlayedEpisode<typename Config::Env> play(ppo::Agent<Config>& agent, std::ui
         if (step.terminated || step.truncated) break;
     }
     return played;
-}
-
-std::string read_text(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
 }
 
 // The value of attribute `name` in the tag starting at `at` (quoted with ' as the file writes).
@@ -212,20 +200,8 @@ void expect_replay_of(const std::string& svg, const ppo::PlayedEpisode<Env>& pla
     }
 }
 
-class Replay : public testing::Test {
+class Replay : public helpers::TempDir {
 protected:
-    fs::path dir;
-    void SetUp() override {
-        dir = fs::path(testing::TempDir()) / ("ppo_replay_test_" + std::to_string(getpid()) + "_" +
-                                              testing::UnitTest::GetInstance()->current_test_info()->name());
-        fs::remove_all(dir);
-        ASSERT_TRUE(fs::create_directories(dir));
-    }
-    void TearDown() override {
-        std::error_code ignored;
-        fs::remove_all(dir, ignored);
-    }
-
     // Trains briefly through ppo::run, as the programs do, with --save and --replay; then loads
     // the saved agent and plays the final evaluation's first episode here.
     template <class Config>
