@@ -141,7 +141,7 @@ constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C+
 // an FMA-compiled variant at run time on CPUs that have FMA, and other libraries round otherwise.
 // A difference in one last bit of one step grows until two machines train different agents. These
 // use only +, -, *, / and exact bit operations, so they round the same everywhere; the tests check
-// each against the correctly rounded value and against std:: (tests/autograd_test.cpp).
+// each against the correctly rounded value and against std:: (tests/math_test.cpp).
 
 namespace portable {  // appendix D: how each is computed, and why it rounds the same everywhere
 inline double exp(double x);
@@ -3869,8 +3869,8 @@ void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, double* g
 // Householder QR (the QR with a positive diagonal is unique). In floating point Gram-Schmidt
 // loses orthogonality when columns are nearly dependent (an error near 1e-16 times the matrix's
 // condition number), so the subtraction is done twice: the second pass removes what rounding
-// left of the first ("twice is enough", Giraud et al. 2005). Over 200 random 64 x 64 matrices the
-// worst |Q^T Q - I| is 2e-12 with one pass and 1e-15 with two (tests/init_test.cpp checks 1e-14).
+// left of the first ("twice is enough", Giraud et al. 2005). tests/networks_test.cpp checks that
+// |Q^T Q - I| stays below 1e-14 over random matrices.
 // Sums in source order, and of <cmath> only sqrt (correctly rounded by IEEE 754): the same matrix
 // on every machine. The normals are Rng::normal's, drawn row after row of W as torch fills it
 // (the numbers differ from torch's all the same, since the generator does).
