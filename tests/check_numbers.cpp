@@ -354,9 +354,11 @@ int main(int argc, char** argv) {
     unsetenv("MAKELEVEL");
     int jobs = 1, first_file = 1;
     if (argc > 2 && std::string(argv[1]) == "-j") {
-        jobs = std::atoi(argv[2]);
+        char* end = nullptr;
+        const long asked = std::strtol(argv[2], &end, 10);  // atoi would take 4294967297 for 1 and 2x for 2
+        jobs = end != argv[2] && *end == '\0' && asked >= 1 && asked <= 64 ? int(asked) : 0;
         first_file = 3;
-        if (jobs < 1 || jobs > 64) { std::fprintf(stderr, "check_numbers: -j needs a number of jobs from 1 to 64, not '%s'\n", argv[2]); return 2; }
+        if (jobs < 1) { std::fprintf(stderr, "check_numbers: -j needs a number of jobs from 1 to 64, not '%s'\n", argv[2]); return 2; }
     }
     std::vector<std::string> problems;
     std::vector<Check> checks;

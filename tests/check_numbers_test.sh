@@ -75,7 +75,10 @@ MD
 "$checker" -j 2 parallel.md > out.txt 2>&1 || fail "parallel.md did not pass with -j 2"
 grep -q '4 quoted commands in 1 file(s), 3 run' out.txt || fail "the identical command did not run once with -j 2"
 rm -f second.flag count.txt
-if "$checker" -j 0 pass.md > out.txt 2>&1; then fail "-j 0 was accepted"; fi
+for j in 0 65 2x '' 4294967297 18446744073709551617; do
+  if "$checker" -j "$j" pass.md > out.txt 2>&1; then fail "-j '$j' was accepted"; fi
+  grep -q "from 1 to 64, not '$j'" out.txt || fail "-j '$j': no reason given"
+done
 
 # Huge lines get an answer, not a crash (issue 20: std::regex overflowed the stack): a quoted line
 # of 70,000 characters that matches and one that does not, a line of 2,000 … against 100,000

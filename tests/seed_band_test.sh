@@ -61,5 +61,18 @@ grep -q 'fifo.csv: not a regular file' out.txt || fail "fifo.csv (hung, or said:
 for t in nan 1e999 '' inf; do
   if "$band" "T" "$t" bad.svg a1.csv > out.txt 2>&1; then fail "the threshold '$t' was accepted"; fi
 done
+# Counts a double cannot hold exactly (above 2^53) are refused, naming the limit: they were read as
+# 2^63 - 1 and printed as negative counts (issue 20). 2^53 itself is read and printed as it is.
+limit=$((1 << 53))
+for steps in $((limit + 1)) 9223372036854775807 9223372036854775808 99999999999999999999; do
+  printf 'env_steps,episode,return\n25,1,3\n%s,2,4\n' "$steps" > big.csv
+  if "$band" "T" 30 bad.svg big.csv > out.txt 2>&1; then fail "env_steps $steps was accepted"; fi
+  grep -q "big.csv:3: .*above 2^53 = $limit" out.txt || fail "env_steps $steps: no limit named"
+done
 [ ! -e bad.svg ] || fail "a refused command wrote its figure"
+printf 'env_steps,episode,return\n25,1,3\n%s,2,4\n' "$limit" > exact.csv
+"$band" "T" 30 exact.svg exact.csv > out.txt
+grep -q "at $((limit / 4)) steps median 3.0 .* at $limit steps median 3.5 " out.txt || fail "2^53 steps"
+grep -q "$limit environment steps" exact.svg || fail "2^53 steps in the figure"
+if grep -q -- '-[0-9]* \(environment \)\{0,1\}steps' out.txt exact.svg; then fail "a negative count printed"; fi
 echo "seed_band: all checks passed"

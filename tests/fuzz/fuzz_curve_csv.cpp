@@ -20,9 +20,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         return 0;
     }
     if (episodes.empty()) std::abort();  // accepted: at least one episode,
-    for (std::size_t i = 0; i < episodes.size(); ++i) {  // finite, of a sensible size, in order
+    for (std::size_t i = 0; i < episodes.size(); ++i) {  // finite, of a sensible size, in order, exact
         if (!std::isfinite(episodes[i].episode_return) || std::fabs(episodes[i].episode_return) > 1e300) std::abort();
-        if (episodes[i].env_steps < 0 || (i > 0 && episodes[i].env_steps < episodes[i - 1].env_steps)) std::abort();
+        if (episodes[i].env_steps < 0 || episodes[i].env_steps > double(max_curve_steps) ||
+            (i > 0 && episodes[i].env_steps < episodes[i - 1].env_steps))
+            std::abort();
     }
     return 0;
 }
