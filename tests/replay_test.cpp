@@ -270,6 +270,33 @@ TEST_F(Replay, LiveReplayIsTheCurrentPolicysEpisodeAndChangesNothing) {
     EXPECT_NE(live.find("after update " + std::to_string(Config::eval_every_updates * 2)), std::string::npos);
 }
 
+// The cadence --help and chapter 4 give: a rewrite after update 1 and after every
+// eval_every_updates-th update, and after no other. A run of U updates leaves the file of its last
+// rewrite, whose title names its update: for U = 1, 2, ... that is the latest update of the cadence
+// up to U, which pins down every rewrite (one after every update, or fewer, would name another).
+struct EveryThirdUpdate : TinyCartPole {
+    static constexpr int eval_every_updates = 3;
+};
+TEST_F(Replay, ALiveReplayIsRewrittenAfterUpdateOneAndEveryEvalEveryUpdates) {
+    using Config = EveryThirdUpdate;
+    const int every = Config::eval_every_updates;
+    for (int updates = 1; updates <= 3 * every + 1; ++updates) {
+        ppo::Options options;
+        options.seed = 4;
+        options.quiet = true;
+        options.early_stop = false;
+        options.eval_episodes = 1;
+        options.steps = ppo::Agent<Config>::batch_size * updates;
+        options.live_replay_path = (dir / ("live" + std::to_string(updates) + ".svg")).string();
+        ASSERT_EQ(ppo::run<Config>(options), 0);
+        const int latest = updates < every ? 1 : updates / every * every;
+        const std::string live = read_text(options.live_replay_path);
+        const std::size_t from = live.find(", after update "), to = live.find("</text>", from);
+        const std::string named = from == std::string::npos || to == std::string::npos ? "no title" : live.substr(from, to - from);
+        EXPECT_EQ(named, ", after update " + std::to_string(latest)) << "the file left by a run of " << updates << " updates";
+    }
+}
+
 // A --live-replay that cannot be written (here a folder stands at its name) is reported at each
 // rewrite and training goes on, but the run ends with exit status 1, not 0 (issue 20), and trains
 // the same agent.
