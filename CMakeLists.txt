@@ -62,6 +62,9 @@ add_test(NAME SeedBand.MedianAndQuartilesOfEachGroup COMMAND sh ${CMAKE_SOURCE_D
 # An output that another user owns in a sticky folder: refused before training; a trained agent
 # whose rename fails is kept (as nobody, run by root; skipped otherwise).
 add_test(NAME Outputs.StickyFolderRefusedBeforeTrainingAndTheAgentKept COMMAND sh ${CMAKE_SOURCE_DIR}/tests/sticky_folder_test.sh $<TARGET_FILE:ppo_cartpole>)
+# A save killed before its rename leaves its temporary: the next save of the same path removes
+# it, and nothing that is not provably one (as nobody, run by root; skipped otherwise).
+add_test(NAME Outputs.ALeftoverTemporaryIsRemovedByTheNextSaveAndNothingElse COMMAND sh ${CMAKE_SOURCE_DIR}/tests/stale_temporary_test.sh $<TARGET_FILE:ppo_cartpole>)
 
 # tutorial/experiment.sh takes names and values literally, or refuses them (nothing is run).
 add_test(NAME Experiment.ValuesAreTakenLiterallyOrRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/experiment_values_test.sh ${CMAKE_SOURCE_DIR})

@@ -115,6 +115,9 @@
 #include <thread>      // the tools only: --render's frame rate
 #endif
 #if __has_include(<unistd.h>)
+#include <fcntl.h>     // open: a leftover temporary, without following a link
+#include <signal.h>    // kill(pid, 0): is a temporary's writer still running
+#include <sys/file.h>  // flock: a temporary is locked while it is written
 #include <sys/stat.h>  // stat: who owns an output, and its mode
 #include <unistd.h>    // fsync, isatty, geteuid (POSIX), the only functions here that are not standard C++
 #define PPO_HAVE_POSIX 1
@@ -2951,11 +2954,12 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
 }
 
 #if PPO_DEFINE_TOOLS  // the files a run writes: plain functions (PPO_TOOL, at the top)
-// The temporary is PATH.tmp-<16 hex digits>, a name of this write's own, created exclusively ("x":
-// it fails rather than open anything already there, a link included), so two runs saving to one
-// path, or a link planted at the name, cannot make it write anywhere else. A name must fit the
-// folder's limit (255 bytes on most systems): for an output whose name is too long to take the
-// 21 characters more, the temporary keeps only as much of its start as fits.
+// The temporary is PATH.tmp-<writer's pid>-<16 hex digits> (PATH.tmp-<16 hex digits> without
+// POSIX), a name of this write's own, created exclusively ("x": it fails rather than open anything
+// already there, a link included), so two runs saving to one path, or a link planted at the name,
+// cannot make it write anywhere else. A name must fit the folder's limit (255 bytes on most
+// systems): for an output whose name is too long to take the suffix, the temporary keeps only as
+// much of its start as fits.
 inline std::FILE* create_temporary(const std::string& path, std::string& temporary) {
     static std::uint64_t counter = 0;
     const auto now = std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
@@ -2965,17 +2969,32 @@ inline std::FILE* create_temporary(const std::string& path, std::string& tempora
 #ifdef PPO_HAVE_POSIX
     const long limit = pathconf(start == 0 ? "." : path.substr(0, start).c_str(), _PC_NAME_MAX);
     if (limit > 0) name_max = std::size_t(limit);
+    const std::string marker = ".tmp-" + std::to_string(getpid()) + "-";
+#else
+    const std::string marker = ".tmp-";
 #endif
-    constexpr std::size_t suffix_length = 21;  // ".tmp-" and 16 hex digits
+    const std::size_t suffix_length = marker.size() + 16;  // the marker and 16 hex digits
     const std::string stem = path.size() - start + suffix_length <= name_max || name_max <= suffix_length
                                  ? path
                                  : path.substr(0, start + name_max - suffix_length);
     for (int attempt = 0; attempt < 16; ++attempt) {
-        char suffix[24];
-        std::snprintf(suffix, sizeof suffix, ".tmp-%016llx", (unsigned long long)rng.next());
-        temporary = stem + suffix;
-        if (std::FILE* file = std::fopen(temporary.c_str(), "wbx")) return file;
-        if (errno != EEXIST) return nullptr;
+        char digits[17];
+        std::snprintf(digits, sizeof digits, "%016llx", (unsigned long long)rng.next());
+        temporary = stem + marker + digits;
+        std::FILE* file = std::fopen(temporary.c_str(), "wbx");
+        if (!file && errno != EEXIST) return nullptr;
+        if (!file) continue;
+#ifdef PPO_HAVE_POSIX
+        // Locked until it is closed: remove_stale_temporaries leaves a locked temporary alone, which
+        // protects a writer it cannot see by its pid (another machine or pid namespace sharing the
+        // folder). One removed in the instant before the lock is given up for a new name.
+        struct stat info {};
+        if (flock(fileno(file), LOCK_EX) == 0 && fstat(fileno(file), &info) == 0 && info.st_nlink == 0) {
+            std::fclose(file);
+            continue;
+        }
+#endif
+        return file;
     }
     return nullptr;
 }
@@ -3034,6 +3053,42 @@ inline std::string check_output(const std::string& path) {
     return "";
 }
 
+#ifdef PPO_HAVE_POSIX
+// A save killed before its rename (kill -9, a power cut) leaves its temporary behind, whole or not.
+// The next save of the same PATH, once its own rename has succeeded, removes such leftovers, only
+// what is provably one: a name of PATH's temporaries (as create_temporary makes them, with a pid,
+// PATH whole), a regular file (not a link) of this user, whose writer is gone (no process has its
+// pid, and nothing holds its lock). Anything else is left as it is.
+inline void remove_stale_temporaries(const std::string& path) {
+    const std::size_t slash = path.rfind('/'), start = slash == std::string::npos ? 0 : slash + 1;
+    const std::string folder = start == 0 ? "." : path.substr(0, start), hex = "0123456789abcdef";
+    std::error_code error;
+    for (std::filesystem::directory_iterator it(folder, error), end; !error && it != end; it.increment(error)) {
+        const std::string name = it->path().filename().string();
+        const std::size_t marker = name.rfind(".tmp-");  // then <pid>-<16 digits>
+        if (marker == std::string::npos || name.size() < marker + 7 + 16 || name[name.size() - 17] != '-') continue;
+        const std::size_t digits = name.size() - 16;
+        const std::string pid = name.substr(marker + 5, digits - 1 - (marker + 5));
+        if (pid.size() > 9 || pid[0] == '0' || pid.find_first_not_of("0123456789") != std::string::npos ||
+            name.find_first_not_of(hex, digits) != std::string::npos)
+            continue;
+        // Another output's, or PATH's cut short (which another output's may be too): left alone.
+        if (name.compare(0, marker, path, start, std::string::npos) != 0) continue;
+        const std::string temporary = path + name.substr(marker);
+        if (std::stol(pid) == getpid() || kill(pid_t(std::stol(pid)), 0) == 0 || errno != ESRCH) continue;  // its writer runs
+        struct stat named {}, opened {};
+        if (lstat(temporary.c_str(), &named) != 0 || !S_ISREG(named.st_mode) || named.st_uid != geteuid()) continue;
+        const int file = open(temporary.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+        if (file < 0) continue;
+        // Removed while locked, and only if the name still is the file looked at.
+        if (fstat(file, &opened) == 0 && opened.st_dev == named.st_dev && opened.st_ino == named.st_ino &&
+            flock(file, LOCK_EX | LOCK_NB) == 0)
+            unlink(temporary.c_str());
+        close(file);
+    }
+}
+#endif
+
 // Every file the programs write (checkpoint, CSV, SVG) goes through here: written to a temporary,
 // then renamed over PATH. Returns an empty string on success, else what went wrong. With
 // `keep_if_not_renamed` (a trained agent, the only copy) a temporary that was written whole but
@@ -3064,10 +3119,25 @@ inline std::string write_file(const std::string& path, const void* data, std::si
     }
     if (std::rename(temporary.c_str(), path.c_str()) != 0) {
         const std::string why = std::strerror(errno);
-        if (keep_if_not_renamed) return "cannot rename " + temporary + " to " + path + ": " + why + "; what it holds is kept in " + temporary;
-        std::remove(temporary.c_str());
-        return "cannot rename " + temporary + " to " + path + ": " + why;
+        if (!keep_if_not_renamed) {
+            std::remove(temporary.c_str());
+            return "cannot rename " + temporary + " to " + path + ": " + why;
+        }
+        std::string kept = temporary;
+#ifdef PPO_HAVE_POSIX
+        // Kept under a name that no later save takes for a leftover temporary: PATH.kept-<digits>
+        // (link, unlike rename, never replaces a file already there).
+        const std::string other = temporary.substr(0, temporary.rfind(".tmp-")) + ".kept-" + temporary.substr(temporary.size() - 16);
+        if (link(temporary.c_str(), other.c_str()) == 0) {
+            unlink(temporary.c_str());
+            kept = other;
+        }
+#endif
+        return "cannot rename " + temporary + " to " + path + ": " + why + "; what it holds is kept in " + kept;
     }
+#ifdef PPO_HAVE_POSIX
+    remove_stale_temporaries(path);
+#endif
     return "";
 }
 inline std::string write_file(const std::string& path, const std::string& text) {

@@ -36,4 +36,11 @@ kept=$(sed -n 's/.*what it holds is kept in \(.*\)$/\1/p' "$dir/out.txt")
 [ -f "$kept" ] || fail "the kept file $kept does not exist"
 [ "$(cat "$dir/agent.bin")" = "root's" ] || fail "root's file was changed"
 "$dir/ppo_cartpole" --load "$kept" --eval-episodes 1 --quiet > "$dir/load.txt" 2>&1 || fail "the kept agent does not load: $(cat "$dir/load.txt")"
+# 3. Kept under a name of its own, which a later save of the same path does not take for a
+# leftover temporary and remove.
+case "$kept" in "$dir/agent.bin.kept-"*) ;; *) fail "kept as $kept, not as agent.bin.kept-..." ;; esac
+rm "$dir/agent.bin"
+runuser -u nobody -- "$dir/ppo_cartpole" --steps 512 --eval-episodes 1 --quiet --save "$dir/agent.bin" > "$dir/out.txt" 2>&1 \
+  || fail "the save after root's file was gone"
+[ -f "$kept" ] || fail "a later save removed the kept agent"
 echo "sticky folder: all checks passed"
