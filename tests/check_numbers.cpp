@@ -40,6 +40,7 @@
 #include <cstdio>
 #include <cstring>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -114,7 +115,15 @@ std::vector<Check> checks_in(const std::string& text, const std::string& path, s
     return checks;
 }
 
+// A folder would read as a file without checks (it passed), a FIFO would block the read: each is
+// refused before it is opened.
 std::vector<Check> checks_of(const std::string& path, std::vector<std::string>& problems) {
+    std::error_code error;
+    const auto status = std::filesystem::status(path, error);
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+        problems.push_back(path + ": not a regular file (a folder, a FIFO or a device)");
+        return {};
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) { problems.push_back(path + ": cannot open"); return {}; }
     std::stringstream all;
@@ -359,6 +368,10 @@ int main(int argc, char** argv) {
         jobs = end != argv[2] && *end == '\0' && asked >= 1 && asked <= 64 ? int(asked) : 0;
         first_file = 3;
         if (jobs < 1) { std::fprintf(stderr, "check_numbers: -j needs a number of jobs from 1 to 64, not '%s'\n", argv[2]); return 2; }
+    }
+    if (first_file >= argc) {  // nothing to check is not a pass
+        std::fprintf(stderr, "usage: check_numbers [-j JOBS] FILE.md...\n");
+        return 2;
     }
     std::vector<std::string> problems;
     std::vector<Check> checks;

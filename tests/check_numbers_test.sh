@@ -75,6 +75,17 @@ MD
 "$checker" -j 2 parallel.md > out.txt 2>&1 || fail "parallel.md did not pass with -j 2"
 grep -q '4 quoted commands in 1 file(s), 3 run' out.txt || fail "the identical command did not run once with -j 2"
 rm -f second.flag count.txt
+# What is not a markdown file is a problem, not a pass of nothing, and a FIFO does not hang the
+# checker (issue 20); no file at all is a usage error.
+mkdir folder.md
+mkfifo fifo.md
+for f in folder.md fifo.md; do
+  if timeout 10 "$checker" $f > out.txt 2>&1; then fail "$f was accepted"; fi
+  grep -q "$f: not a regular file" out.txt || fail "$f: no reason given (or it hung)"
+done
+if "$checker" > out.txt 2>&1; then fail "no file at all passed"; fi
+grep -q 'usage' out.txt || fail "no usage without a file"
+if "$checker" -j 2 > out.txt 2>&1; then fail "-j 2 without a file passed"; fi
 for j in 0 65 2x '' 4294967297 18446744073709551617; do
   if "$checker" -j "$j" pass.md > out.txt 2>&1; then fail "-j '$j' was accepted"; fi
   grep -q "from 1 to 64, not '$j'" out.txt || fail "-j '$j': no reason given"
