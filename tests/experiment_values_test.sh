@@ -1,7 +1,8 @@
 #!/bin/sh
 # tutorial/experiment.sh takes names and values literally or refuses them (issue 20): a value that
-# would run a command through sed, an & that sed would expand, a name that is a pattern. Each is
-# refused with exit 2 before anything is built, and nothing is run or changed.
+# would run a command through sed, an & that sed would expand, a name that is a pattern; and a
+# BUILD_ONLY that is not an output (a source file). Each is refused with exit 2 before anything is
+# built, and nothing is run or changed.
 # usage: tests/experiment_values_test.sh PROJECT_DIR
 set -eu
 cd "$1"
@@ -16,5 +17,16 @@ for arg in "gamma=1;touch $dir/pwned #/e;#" 'gamma=0.9&' 'gamma=$(touch '"$dir"'
   grep -q "not a value experiment.sh takes\|is not the name of a constant" "$dir/out.txt" || fail "'$arg': no reason given"
 done
 [ ! -e "$dir/pwned" ] && [ ! -e "$dir/pwned2" ] || fail "a value ran a command"
+# BUILD_ONLY names an output: a source file there (cp wrote the binary over it), a folder, a link
+# or a missing folder is refused before the build, exit 2, and nothing is changed.
+mkdir "$dir/folder"
+ln -s "$PWD/ppo_cartpole.cpp" "$dir/link"
+for out in ppo_cartpole.cpp "$dir/folder" "$dir/link" "$dir/missing/program"; do
+  status=0
+  BUILD_ONLY=$out tutorial/experiment.sh ppo_cartpole.cpp gamma=0.9 > "$dir/out.txt" 2>&1 || status=$?
+  [ "$status" = 2 ] || fail "BUILD_ONLY=$out: exit status $status, not 2"
+  grep -q "is not a program built before\|does not exist" "$dir/out.txt" || fail "BUILD_ONLY=$out: no reason given"
+done
+[ -z "$(ls -A "$dir/folder")" ] || fail "something was written into the folder"
 [ "$(cksum < ppo_cartpole.cpp)" = "$before" ] || fail "ppo_cartpole.cpp was changed"
 echo "experiment.sh values: all checks passed"

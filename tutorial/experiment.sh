@@ -30,6 +30,18 @@ case "$program" in
   ppo_cartpole.cpp|ppo_pendulum.cpp|examples/ppo_acrobot.cpp) ;;
   *) echo "experiment.sh: '$program' is none of ppo_cartpole.cpp, ppo_pendulum.cpp, examples/ppo_acrobot.cpp" >&2; exit 2 ;;
 esac
+# BUILD_ONLY is an output: a program built before may be replaced, nothing else (cp would write
+# the binary over a source file), and its folder must exist. Both are checked before the build.
+if [ -n "${BUILD_ONLY:-}" ]; then
+  if [ -e "$BUILD_ONLY" ] || [ -L "$BUILD_ONLY" ]; then
+    if [ -L "$BUILD_ONLY" ] || [ ! -f "$BUILD_ONLY" ] || [ "$(head -c 4 "$BUILD_ONLY")" != $'\x7fELF' ]; then
+      echo "experiment.sh: BUILD_ONLY '$BUILD_ONLY' exists and is not a program built before: it is not replaced" >&2; exit 2
+    fi
+  fi
+  if [ ! -d "$(dirname "$BUILD_ONLY")" ]; then
+    echo "experiment.sh: BUILD_ONLY '$BUILD_ONLY': the folder $(dirname "$BUILD_ONLY") does not exist" >&2; exit 2
+  fi
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cp "$here/$program" "$work/program.cpp"
@@ -78,6 +90,10 @@ done
 # (A make of its own, two jobs at a time, whatever make runs this script: MAKEFLAGS unset.)
 env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -C "$here" experiment-build EXPERIMENT_PROGRAM="$(basename "$program" .cpp)" \
   EXPERIMENT_SOURCE="$work/program.cpp" EXPERIMENT_OUTPUT="$work/program"
-if [ -n "${BUILD_ONLY:-}" ]; then cp "$work/program" "$BUILD_ONLY"; exit 0; fi
+if [ -n "${BUILD_ONLY:-}" ]; then  # whole or not at all: copied beside it, then renamed
+  cp "$work/program" "$BUILD_ONLY.tmp-$$" && mv -f "$BUILD_ONLY.tmp-$$" "$BUILD_ONLY" ||
+    { rm -f "$BUILD_ONLY.tmp-$$"; echo "experiment.sh: cannot write BUILD_ONLY '$BUILD_ONLY'" >&2; exit 1; }
+  exit 0
+fi
 echo "$program ${changes[*]-(defaults)} ${flags[*]-}"
 "$here/tests/bench.sh" "$work/program" ${SEEDS:-1 2 3 4 5} -- ${flags[@]+"${flags[@]}"} | if [ -n "${VERBOSE:-}" ]; then cat; else tail -n 5; fi
