@@ -3049,6 +3049,12 @@ inline std::string check_output(const std::string& path) {
         (folder_info.st_mode & S_ISVTX) != 0 && geteuid() != 0 && file_info.st_uid != geteuid() &&
         folder_info.st_uid != geteuid())
         return path + " belongs to another user, in a folder where only its owner may replace it (sticky: " + folder.string() + ")";
+    // A file marked immutable or append-only (chattr +i, +a) cannot be replaced either; opening it
+    // for writing (nothing is written) is refused with EPERM alone, where a file that is merely
+    // read-only gives EACCES and can be replaced.
+    const int existing = open(path.c_str(), O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+    if (existing >= 0) close(existing);
+    else if (errno == EPERM) return path + " is marked immutable or append-only (chattr): it cannot be replaced";
 #endif
     return "";
 }

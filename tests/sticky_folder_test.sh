@@ -1,7 +1,7 @@
 #!/bin/sh
 # An output in a sticky folder (as /tmp) that belongs to another user cannot be replaced: refused
 # before training, not after (issue 20); and if it appears only during training, the trained agent
-# is kept in its temporary and the message says where. Needs root (to own the files) and runuser
+# is kept and the message says where. So is a file marked immutable or append-only. Needs root (to own the files) and runuser
 # (to train as nobody); skipped without them. usage: tests/sticky_folder_test.sh PPO_CARTPOLE
 set -eu
 program=$1
@@ -43,4 +43,17 @@ rm "$dir/agent.bin"
 runuser -u nobody -- "$dir/ppo_cartpole" --steps 512 --eval-episodes 1 --quiet --save "$dir/agent.bin" > "$dir/out.txt" 2>&1 \
   || fail "the save after root's file was gone"
 [ -f "$kept" ] || fail "a later save removed the kept agent"
+# 4. A file of nobody's marked immutable or append-only cannot be replaced either: refused before
+# training, not after it (where the filesystem has the marks).
+for mark in +i +a; do
+  runuser -u nobody -- sh -c "echo nobody\'s > '$dir/marked.bin'"
+  chattr "$mark" "$dir/marked.bin" 2> /dev/null || { rm -f "$dir/marked.bin"; echo "chattr $mark: not here, skipped"; continue; }
+  status=0
+  runuser -u nobody -- "$dir/ppo_cartpole" --steps 512 --eval-episodes 1 --quiet --save "$dir/marked.bin" > "$dir/out.txt" 2>&1 || status=$?
+  chattr -i -a "$dir/marked.bin"
+  [ "$status" = 2 ] || fail "chattr $mark: exit status $status, not 2"
+  grep -q 'immutable or append-only' "$dir/out.txt" || fail "chattr $mark: no reason given"
+  grep -q 'result env=' "$dir/out.txt" && fail "chattr $mark: it trained before refusing"
+  rm -f "$dir/marked.bin"
+done
 echo "sticky folder: all checks passed"
