@@ -59,8 +59,8 @@ add_test(NAME GradCheck.EveryOpLayerNetworkPolicyAndTheLoss COMMAND gradcheck)
 add_executable(seed_band examples/seed_band.cpp)
 target_include_directories(seed_band PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME SeedBand.MedianAndQuartilesOfEachGroup COMMAND sh ${CMAKE_SOURCE_DIR}/tests/seed_band_test.sh $<TARGET_FILE:seed_band>)
-# An output that another user owns in a sticky folder: refused before training; a trained agent
-# whose rename fails is kept (as nobody, run by root; skipped otherwise).
+# An output that another user owns in a sticky folder, or one marked immutable: refused before
+# training; a trained agent whose rename fails is kept (as nobody, run by root; skipped otherwise).
 add_test(NAME Outputs.StickyFolderRefusedBeforeTrainingAndTheAgentKept COMMAND sh ${CMAKE_SOURCE_DIR}/tests/sticky_folder_test.sh $<TARGET_FILE:ppo_cartpole>)
 # A save killed before its rename leaves its temporary: the next save of the same path removes
 # it, and nothing that is not provably one (as nobody, run by root; skipped otherwise).
