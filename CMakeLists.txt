@@ -54,6 +54,7 @@ add_dependencies(ppo_tests ppo_cartpole ppo_pendulum ppo_acrobot)
 add_executable(gradcheck examples/gradcheck.cpp)
 target_include_directories(gradcheck PRIVATE ${CMAKE_SOURCE_DIR})
 add_test(NAME GradCheck.EveryOpLayerNetworkPolicyAndTheLoss COMMAND gradcheck)
+add_test(NAME GradCheck.AnArgumentIsRefused COMMAND sh -c "\"$1\" --quick 2> /dev/null; [ $? = 2 ]" sh $<TARGET_FILE:gradcheck>)
 
 # The seed bands of `make figures` (examples/seed_band): what it prints is what it computes.
 add_executable(seed_band examples/seed_band.cpp)

@@ -300,7 +300,11 @@ void check_loss(Summary& s, const std::string& name, const std::string& policy, 
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+    if (argc > 1) {  // it takes nothing: an argument would be ignored, as if it had been heard
+        std::fprintf(stderr, "usage: %s (no arguments: it runs every check)\n", argv[0]);
+        return 2;
+    }
     std::printf("Gradient check: backward's gradients against central differences (L(x+h) - L(x-h)) / 2h,\n"
                 "h = %.0e; error = |analytic - numeric| / (1 + |numeric|); PASS: worst error < %.0e.\n\n",
                 gradcheck::step, gradcheck::tolerance);
