@@ -1,7 +1,8 @@
 #!/bin/sh
 # tutorial/experiment.sh takes names and values literally or refuses them (issue 20): a value that
 # would run a command through sed, an & that sed would expand, a name that is a pattern; and a
-# BUILD_ONLY that is not an output (a source file). Each is refused with exit 2 before anything is
+# BUILD_ONLY that is not an output (a source file); patched-experiment.sh's sed commands that run,
+# read or write, and a PROGRAM outside the project. Each is refused with exit 2 before anything is
 # built, and nothing is run or changed.
 # usage: tests/experiment_values_test.sh PROJECT_DIR
 set -eu
@@ -28,5 +29,20 @@ for out in ppo_cartpole.cpp "$dir/folder" "$dir/link" "$dir/missing/program"; do
   grep -q "is not a program built before\|does not exist" "$dir/out.txt" || fail "BUILD_ONLY=$out: no reason given"
 done
 [ -z "$(ls -A "$dir/folder")" ] || fail "something was written into the folder"
+# tutorial/patched-experiment.sh: its sed expression may change the copy of ppo.hpp and nothing
+# else (sed's e, r, w run a command, read or write a file), and PROGRAM must be one of the three
+# (../ reached outside the copy). Each refused with exit 2, nothing run or written.
+header=$(cksum < ppo.hpp)
+for case in "1s/.*/touch $dir\/pwned3/e|ppo_cartpole.cpp" "1w $dir/written|ppo_cartpole.cpp" \
+    "1r /etc/hostname|ppo_cartpole.cpp" "s/a/b/|../../tmp/x.cpp" "s/a/b/w $dir/written2|ppo_cartpole.cpp"; do
+  status=0
+  tutorial/patched-experiment.sh "${case%|*}" "${case##*|}" > "$dir/out.txt" 2>&1 || status=$?
+  [ "$status" = 2 ] || fail "patched-experiment.sh '${case%|*}' ${case##*|}: exit status $status, not 2"
+  grep -q "did not take\|is none of" "$dir/out.txt" || fail "patched-experiment.sh '${case%|*}': no reason given"
+done
+status=0; tutorial/patched-experiment.sh 's/a/b/' > "$dir/out.txt" 2>&1 || status=$?
+[ "$status" = 2 ] && grep -q usage "$dir/out.txt" || fail "patched-experiment.sh without PROGRAM: exit status $status, no usage"
+[ ! -e "$dir/pwned3" ] && [ ! -e "$dir/written" ] && [ ! -e "$dir/written2" ] || fail "a sed expression ran a command or wrote a file"
+[ "$(cksum < ppo.hpp)" = "$header" ] || fail "ppo.hpp was changed"
 [ "$(cksum < ppo_cartpole.cpp)" = "$before" ] || fail "ppo_cartpole.cpp was changed"
 echo "experiment.sh values: all checks passed"

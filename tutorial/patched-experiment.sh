@@ -7,10 +7,17 @@
 #   tutorial/patched-experiment.sh 'SED-EXPRESSION' PROGRAM NAME=VALUE... [-- FLAGS]
 #   tutorial/patched-experiment.sh 's/= step.terminated;/= step.terminated || step.truncated;/' ppo_pendulum.cpp
 #
-# Exit 2 if the expression changed nothing (a typo, or ppo.hpp moved on).
+# Exit 2 if the expression changed nothing (a typo, or ppo.hpp moved on), or if it would run a
+# command or read or write a file (sed's e, r and w: --sandbox), or PROGRAM is none of the three.
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
+if [ $# -lt 2 ]; then echo "usage: tutorial/patched-experiment.sh 'SED-EXPRESSION' PROGRAM NAME=VALUE... [-- FLAGS]" >&2; exit 2; fi
 expression=$1; program=$2; shift 2
+# Checked before it names a path under the copy (../ would reach outside it).
+case "$program" in
+  ppo_cartpole.cpp|ppo_pendulum.cpp|examples/ppo_acrobot.cpp) ;;
+  *) echo "patched-experiment.sh: '$program' is none of ppo_cartpole.cpp, ppo_pendulum.cpp, examples/ppo_acrobot.cpp" >&2; exit 2 ;;
+esac
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$work/tutorial" "$work/tests" "$work/examples" "$work/$(dirname "$program")"
@@ -19,7 +26,9 @@ cp -r "$here/examples/prebuilt" "$work/examples/"
 cp "$here/tutorial/experiment.sh" "$work/tutorial/experiment.sh"
 cp "$here/tests/bench.sh" "$work/tests/bench.sh"
 cp "$here/$program" "$work/$program"
-sed -i -e "$expression" "$work/ppo.hpp"
+if ! sed --sandbox -i -e "$expression" "$work/ppo.hpp"; then
+  echo "patched-experiment.sh: sed did not take '$expression' (an expression that runs a command or reads or writes a file is refused)" >&2; exit 2
+fi
 if cmp -s "$here/ppo.hpp" "$work/ppo.hpp"; then
   echo "patched-experiment.sh: '$expression' changed nothing in ppo.hpp" >&2; exit 2
 fi
