@@ -2503,8 +2503,8 @@ EvalResult evaluate(AgentOf<S>& agent, int episodes, std::uint64_t seed, bool re
 //     uint32 count, then count uint32s   the shape: policy kind, sizes, widths, activations
 //     doubles                            parameters, then the observation statistics
 //     uint64                             FNV-1a checksum of every byte before it
-// A save writes a temporary of its own, PATH.tmp-<random>, and renames it over PATH: rename is
-// atomic, so a crash leaves either the old checkpoint or the new one, never half of one.
+// A save writes a temporary of its own, PATH.tmp-<pid>-<random>, and renames it over PATH: rename
+// is atomic, so a crash leaves either the old checkpoint or the new one, never half of one.
 
 enum class LoadStatus { Ok, Missing, Truncated, NotACheckpoint, WrongVersion, Corrupted, OtherSizes };
 
