@@ -3873,6 +3873,7 @@ void add_input_gradient_rows(const double* wt, const double* dz_rows, int sample
 }
 
 // The networks' minibatch passes (section 3): each layer over all the samples, with the kernels above.
+// (`inline`, as they were when defined inside Mlp: g++ then inlines one layer's pass into the next.)
 template <int In, int Out, Activation Act, int... Hidden>
 struct Mlp<In, Out, Act, Hidden...>::Rows {  // y[l]: layer l's inputs, [sample][widths[l]]; y[num_layers]: outputs
     std::array<AlignedDoubles, num_layers + 1> y, grad;  // grad: d loss / d y, the same shapes
@@ -3886,7 +3887,7 @@ struct Mlp<In, Out, Act, Hidden...>::Rows {  // y[l]: layer l's inputs, [sample]
 };
 template <int In, int Out, Activation Act, int... Hidden>
 template <int L>
-void Mlp<In, Out, Act, Hidden...>::forward_rows(const double* params, Rows& rows, int samples) {
+inline void Mlp<In, Out, Act, Hidden...>::forward_rows(const double* params, Rows& rows, int samples) {
     constexpr int in = widths[L], out = widths[L + 1];
     const double* w = params + offsets[L];
     const double* x = rows.y[L].data();
@@ -3897,7 +3898,7 @@ void Mlp<In, Out, Act, Hidden...>::forward_rows(const double* params, Rows& rows
 }
 template <int In, int Out, Activation Act, int... Hidden>
 template <int L>
-void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, double* grads, Rows& rows, int samples) {
+inline void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, double* grads, Rows& rows, int samples) {
     constexpr int in = widths[L], out = widths[L + 1];
     const double* w = params + offsets[L];
     double* grad_w = grads + offsets[L];
