@@ -3260,9 +3260,121 @@ inline double nice_step(double span, int target) {
     return 10.0 * power;
 }
 
+// The round step after `step`: 1 -> 2 -> 5 -> 10 times the same power of ten.
+inline double next_nice_step(double step) {
+    const double power = std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    const double m = std::round(step / power);
+    return (m < 1.5 ? 2.0 : m < 3.5 ? 5.0 : 10.0) * power;
+}
+
+// A label's width, at most: the pictures place their labels by it, so that none runs past the edge
+// of its panel, where a browser cuts it off. The viewer picks the font; these bounds (in ems, per
+// class of characters) hold for DejaVu Sans Bold, the sans-serif most Linux systems fall back to,
+// which is wider than its regular face and than Arial or Helvetica. Markup inside the text (a
+// <tspan>) takes no room, an entity (&amp;) is one character, and any non-ASCII one counts widest.
+inline double svg_text_width(const std::string& text, double font_size) {
+    double ems = 0;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const unsigned char c = static_cast<unsigned char>(text[i]);
+        if (c == '<' || c == '&') {
+            i = text.find(c == '<' ? '>' : ';', i);
+            if (c == '&') ems += 0.9;
+            if (i == std::string::npos) break;
+        } else if (c >= 0x80) {
+            if ((c & 0xC0) != 0x80) ems += 1.1;  // the first byte of a UTF-8 character, not the rest
+        } else if (std::strchr(" !'(),-./:;I[\\]fijlrt|", c)) {
+            ems += 0.5;
+        } else if (std::strchr("%@MWmw", c)) {
+            ems += 1.1;
+        } else if ((c >= 'A' && c <= 'Z') || std::strchr("#&+<=>^~", c)) {
+            ems += 0.9;
+        } else {
+            ems += 0.72;
+        }
+    }
+    return ems * font_size;
+}
+
+// A tick's label, with the decimals its step needs (ticks 0.00094 and 0.00096 must not both read
+// 0.001), and for the very large and very small a short exponent (1e-5, 2e6, as C++ writes them).
+inline std::string svg_tick_text(double value, double step) {
+    if (std::abs(value) < 1e-9 * step) return "0";
+    char buf[48];
+    const int step_power = int(std::floor(std::log10(step) + 1e-9));
+    if (std::abs(value) >= 1e-4 && std::abs(value) < 1e6) {
+        std::snprintf(buf, sizeof buf, "%.*f", std::max(0, -step_power), value);
+        return buf;
+    }
+    const int digits = std::clamp(int(std::floor(std::log10(std::abs(value)) + 1e-9)) - step_power, 0, 16);
+    std::snprintf(buf, sizeof buf, "%.*e", digits, value);
+    const std::string text = buf;
+    const std::size_t e = text.find('e');
+    return text.substr(0, e + 1) + std::to_string(std::atoi(text.c_str() + e + 1));
+}
+
+// A panel's vertical axis, from lo to hi: 3 to 5 ticks at round numbers, the first and the last at
+// the axis' ends, so that every value is inside. Values that are all positive and span more than a
+// factor of 100 get a log axis, its ticks at powers of ten: on a linear one, all that is under a
+// hundredth of the largest value lies on the floor, and a learner cannot read it (chapter 10's
+// approx_kl, in the thousands at update 1, beside a peak a hundred times higher). A panel with 0
+// or a negative value stays linear, since a log axis has no place for them; its 0 is then a tick.
+struct SvgAxis {
+    double lo = 0, hi = 1;
+    bool log = false;
+    std::vector<double> ticks;
+    std::vector<std::string> labels;
+    double fraction(double v) const {  // 0 at lo, 1 at hi
+        return log ? (std::log10(v) - std::log10(lo)) / (std::log10(hi) - std::log10(lo)) : (v - lo) / (hi - lo);
+    }
+};
+
+inline SvgAxis svg_axis(double lo, double hi) {
+    SvgAxis axis;
+    if (!(lo <= hi)) { lo = 0; hi = 1; }
+    if (hi - lo <= 1e-12 * std::max(1.0, std::abs(hi))) {  // one value: room around it
+        const double pad = hi != 0 ? 0.1 * std::abs(hi) : 0.5;
+        lo -= pad;
+        hi += pad;
+    }
+    if (lo > 0 && hi > 100 * lo) {
+        axis.log = true;
+        const int low = int(std::floor(std::log10(lo) + 1e-9)), high = int(std::ceil(std::log10(hi) - 1e-9));
+        auto down = [](int e, int every) { return (e >= 0 ? e / every : -((-e + every - 1) / every)) * every; };
+        auto up = [&](int e, int every) { return -down(-e, every); };
+        int every = 1;  // decades from one tick to the next
+        while ((up(high, every) - down(low, every)) / every > 4) ++every;
+        const int first = down(low, every), last = up(high, every);
+        axis.lo = std::pow(10.0, first);
+        axis.hi = std::pow(10.0, last);
+        for (int e = first; e <= last; e += every) {
+            axis.ticks.push_back(std::pow(10.0, e));
+            axis.labels.push_back(svg_tick_text(axis.ticks.back(), axis.ticks.back()));
+        }
+        return axis;
+    }
+    // A little room beyond the values (not across 0), so that no line runs along the frame.
+    const double pad = 0.05 * (hi - lo);
+    lo = lo >= 0 ? std::max(0.0, lo - pad) : lo - pad;
+    hi = hi <= 0 ? std::min(0.0, hi + pad) : hi + pad;
+    double step = nice_step(hi - lo, 4);
+    long long k0 = 0, k1 = 0;
+    for (;;) {
+        k0 = (long long)std::floor(lo / step + 1e-9);
+        k1 = std::max(k0 + 1, (long long)std::ceil(hi / step - 1e-9));
+        if (k1 - k0 <= 4) break;
+        step = next_nice_step(step);
+    }
+    axis.lo = double(k0) * step;
+    axis.hi = double(k1) * step;
+    for (long long k = k0; k <= k1; ++k) {
+        axis.ticks.push_back(double(k) * step);
+        axis.labels.push_back(svg_tick_text(axis.ticks.back(), step));
+    }
+    return axis;
+}
+
 inline std::string svg_plot(const TrainResult& result, double threshold, const std::string& title) {
     const std::vector<CurvePoint>& curve = result.curve;
-    const double width = 720, height = 440, left = 70, right = 20, top = 60, bottom = 50;
     double x_max = 1, y_min = threshold, y_max = threshold;
     auto include = [&](long long env_steps, double episode_return) {
         x_max = std::max(x_max, double(env_steps));
@@ -3272,23 +3384,27 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
     for (const CurvePoint& p : curve) include(p.env_steps, p.episode_return);
     for (const EvaluationPoint& p : result.evaluations) include(p.env_steps, p.mean_return);
     if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
+    const double xs = nice_step(x_max, 6), ys = nice_step(y_max - y_min, 6);
+    // The last step label is centred on its tick, which may be at the right edge: leave it room.
+    const double last_tick = std::floor(x_max / xs + 1e-9) * xs;
+    const double width = 720, height = 440, left = 70, top = 60, bottom = 50;
+    const double right = std::max(20.0, svg_text_width(svg_tick_text(last_tick, xs), 12) / 2 + 4);
     auto sx = [&](double x) { return left + x / x_max * (width - left - right); };
     auto sy = [&](double y) { return top + (y_max - y) / (y_max - y_min) * (height - top - bottom); };
     std::string s;
-    char buf[256];
+    char buf[512];
     std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"12\">\n"
                   "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">%s</text>\n",
                   width, height, width / 2, title.c_str());
     s += buf;
-    const double xs = nice_step(x_max, 6), ys = nice_step(y_max - y_min, 6);
     for (double x = 0; x <= x_max + 1e-9; x += xs) {
-        std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%g\" x2=\"%.1f\" y2=\"%g\" stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%g</text>\n",
-                      sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, x);
+        std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%g\" x2=\"%.1f\" y2=\"%g\" stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%s</text>\n",
+                      sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, svg_tick_text(x, xs).c_str());
         s += buf;
     }
     for (double y = std::ceil(y_min / ys) * ys; y <= y_max + 1e-9; y += ys) {
-        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n",
-                      left, sy(y), width - right, sy(y), left - 6, sy(y) + 4, y);
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
+                      left, sy(y), width - right, sy(y), left - 6, sy(y) + 4, svg_tick_text(y, ys).c_str());
         s += buf;
     }
     std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">environment steps</text>\n"
@@ -3322,56 +3438,134 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
         std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"#e6550d\"/>\n", sx(double(p.env_steps)), sy(p.mean_return));
         s += buf;
     }
+    // The legend, above the plot where no data can run into it: the threshold's entry is a piece of
+    // its dashed line and its value.
+    const char* mean_text = "training episodes: mean of last 20";
+    const char* evals_text = "deterministic evaluations";
+    char solved_text[48];
+    std::snprintf(solved_text, sizeof solved_text, "solved: %g", threshold);
+    const double evals_x = left + svg_text_width(mean_text, 12) + 20, solved_x = evals_x + svg_text_width(evals_text, 12) + 20;
     std::snprintf(buf, sizeof buf,
-                  "<text x=\"%g\" y=\"%g\" fill=\"#08519c\">training episodes: mean of last 20</text>\n"
-                  "<text x=\"%g\" y=\"%g\" fill=\"#e6550d\">deterministic evaluations</text>\n"
-                  "<text x=\"%g\" y=\"%.1f\" fill=\"#777\" text-anchor=\"end\">solved: %g</text>\n",
-                  left, top - 12, left + 260, top - 12, width - right - 4, sy(threshold) - 4, threshold);
+                  "<text x=\"%g\" y=\"%g\" fill=\"#08519c\">%s</text>\n<text x=\"%g\" y=\"%g\" fill=\"#e6550d\">%s</text>\n"
+                  "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>"
+                  "<text x=\"%g\" y=\"%g\" fill=\"#777\">%s</text>\n",
+                  left, top - 12, mean_text, evals_x, top - 12, evals_text, solved_x, top - 16, solved_x + 26, top - 16,
+                  solved_x + 30, top - 12, solved_text);
     return s + buf + "</svg>\n";
 }
 
 // The dashboard (--dashboard): every statistic of --stats as a small panel against environment
 // steps, beside the return curve, so that one picture shows how an update went wrong (chapter 6
-// reads it). Each panel scales to its own range; a dashed line marks 0 where 0 is in range.
+// reads it). Each panel scales to its own range (svg_axis: a log one where it spans more than
+// 100x, said on the panel), and a dashed line marks 0 where 0 is inside it.
 struct Series {
     std::vector<std::pair<double, double>> points;  // (env steps, value)
     const char* color;
 };
 
-inline void svg_panel(std::string& s, double x0, double y0, double w, double h, const std::string& title,
-                      const std::vector<Series>& series, double x_max) {
+// One panel, in its own <svg> (a viewport: what would fall outside is cut, so nothing may), with
+// a dashed level line across it when `threshold` is a number (the return's solved threshold).
+inline void svg_panel_with_threshold(std::string& s, double x0, double y0, double w, double h, const std::string& title,
+                                     const std::vector<Series>& series, double x_max, double threshold) {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (const Series& one : series)
         for (const auto& p : one.points)
             if (std::isfinite(p.second)) { lo = std::min(lo, p.second); hi = std::max(hi, p.second); }
-    if (!(lo <= hi)) { lo = 0; hi = 1; }
-    if (hi - lo < 1e-12 * std::max(1.0, std::abs(hi))) { lo -= 0.5; hi += 0.5; }
-    const double left = x0 + 48, right = x0 + w - 8, top = y0 + 22, bottom = y0 + h - 20;
+    if (std::isfinite(threshold)) { lo = std::min(lo, threshold); hi = std::max(hi, threshold); }
+    const SvgAxis axis = svg_axis(lo, hi);
+    const double font = 10;  // the ticks' labels
+    const double x_step = nice_step(x_max, 4);
+    std::vector<double> x_ticks;
+    for (double k = 0; k * x_step <= x_max * (1 + 1e-12); ++k) x_ticks.push_back(k * x_step);
+    // Room for the widest value label on the left, and for half the last step label on the right.
+    double widest = 0;
+    for (const std::string& label : axis.labels) widest = std::max(widest, svg_text_width(label, font));
+    const double left = 8 + widest + 6, top = 26, bottom = h - 16;
+    const double right = w - std::max(8.0, svg_text_width(svg_tick_text(x_ticks.back(), x_step), font) / 2 + 4);
     auto sx = [&](double x) { return left + x / x_max * (right - left); };
-    auto sy = [&](double y) { return bottom - (y - lo) / (hi - lo) * (bottom - top); };
-    char buf[768];
-    std::snprintf(buf, sizeof buf,
-                  "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"#ccc\"/>\n"
-                  "<text x=\"%g\" y=\"%g\" font-weight=\"bold\">%s</text>\n"
-                  "<text x=\"%g\" y=\"%.1f\" text-anchor=\"end\" fill=\"#777\">%.3g</text>\n"
-                  "<text x=\"%g\" y=\"%.1f\" text-anchor=\"end\" fill=\"#777\">%.3g</text>\n",
-                  left, top, right - left, bottom - top, x0 + 8, y0 + 15, title.c_str(), left - 4, top + 9, hi, left - 4,
-                  bottom, lo);
+    auto sy = [&](double y) { return bottom - axis.fraction(y) * (bottom - top); };
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "<svg x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\">\n<text x=\"8\" y=\"15\" font-weight=\"bold\">",
+                  x0, y0, w, h);
+    s += buf + title + "</text>\n";
+    if (axis.log) {
+        std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"15\" text-anchor=\"end\" font-size=\"%g\" fill=\"#777\">log scale</text>\n", w - 8, font);
+        s += buf;
+    }
+    std::string grid = "<path fill=\"none\" stroke=\"#eee\" d=\"";
+    std::string labels = "<g font-size=\"10\" fill=\"#777\" text-anchor=\"end\">";
+    for (std::size_t i = 0; i < axis.ticks.size(); ++i) {
+        std::snprintf(buf, sizeof buf, "M%g %.1fH%g", left, sy(axis.ticks[i]), right);
+        grid += buf;
+        std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%.1f\">%s</text>", left - 5, sy(axis.ticks[i]) + 3.5, axis.labels[i].c_str());
+        labels += buf;
+    }
+    labels += "</g>\n<g font-size=\"10\" fill=\"#777\" text-anchor=\"middle\">";
+    for (double x : x_ticks) {
+        std::snprintf(buf, sizeof buf, "M%.1f %gV%g", sx(x), top, bottom);
+        grid += buf;
+        std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%g\">%s</text>", sx(x), bottom + 12, svg_tick_text(x, x_step).c_str());
+        labels += buf;
+    }
+    s += grid + "\"/>\n" + labels + "</g>\n";
+    std::snprintf(buf, sizeof buf, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"#ccc\"/>\n", left, top,
+                  right - left, bottom - top);
     s += buf;
-    if (lo < 0 && hi > 0) {
-        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>\n",
+    if (!axis.log && axis.lo < 0 && axis.hi > 0) {  // the 0 tick's label names it
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#777\" stroke-dasharray=\"4 3\"/>\n",
                       left, sy(0), right, sy(0));
         s += buf;
     }
-    for (const Series& one : series) {
-        s += std::string("<polyline fill=\"none\" stroke=\"") + one.color + "\" stroke-width=\"1.5\" points=\"";
-        for (const auto& p : one.points) {
-            if (!std::isfinite(p.second)) continue;
-            std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(p.first), sy(p.second));
-            s += buf;
-        }
-        s += "\"/>\n";
+    if (std::isfinite(threshold)) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>\n",
+                      left, sy(threshold), right, sy(threshold));
+        s += buf;
     }
+    // A line drawn over another one where the two meet (the same step, less than a line's width
+    // apart) is dashed there, so that the one beneath shows through its gaps.
+    for (std::size_t j = 0; j < series.size(); ++j) {
+        const std::vector<std::pair<double, double>>& points = series[j].points;
+        std::vector<char> meets(points.size(), 0);
+        for (std::size_t k = 0; k < j; ++k)
+            if (series[k].points.size() == points.size())
+                for (std::size_t i = 0; i < points.size(); ++i) {
+                    const auto& below = series[k].points[i];
+                    if (below.first == points[i].first && std::isfinite(below.second) && std::isfinite(points[i].second) &&
+                        std::abs(sy(below.second) - sy(points[i].second)) < 1.5)
+                        meets[i] = 1;
+                }
+        std::string run, last;  // the points of the current run, and its last one
+        bool dashed = false;
+        std::size_t previous = points.size(), segments = 0;
+        auto emit = [&] {
+            s += std::string("<polyline fill=\"none\" stroke=\"") + series[j].color + "\" stroke-width=\"1.5\"" +
+                 (dashed ? " stroke-dasharray=\"4 3\"" : "") + " points=\"" + run + "\"/>\n";
+        };
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            if (!std::isfinite(points[i].second)) continue;
+            std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(points[i].first), sy(points[i].second));
+            if (previous != points.size()) {
+                const bool segment_dashed = meets[previous] && meets[i];
+                if (segments > 0 && segment_dashed != dashed) {  // a new run, from where the last one ends
+                    emit();
+                    run = last;
+                    segments = 0;
+                }
+                dashed = segment_dashed;
+                ++segments;
+            }
+            run += buf;
+            last = buf;
+            previous = i;
+        }
+        emit();
+    }
+    s += "</svg>\n";
+}
+
+inline void svg_panel(std::string& s, double x0, double y0, double w, double h, const std::string& title,
+                      const std::vector<Series>& series, double x_max) {
+    svg_panel_with_threshold(s, x0, y0, w, h, title, series, x_max, std::numeric_limits<double>::quiet_NaN());
 }
 
 inline std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title) {
@@ -3386,27 +3580,35 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
         return points;
     };
     // The return curve: training episodes (mean of the last 20) and the periodic evaluations.
-    Series training{{}, "#08519c"}, evaluations{{}, "#e6550d"}, solved{{{0.0, threshold}, {x_max, threshold}}, "#999"};
+    Series training{{}, "#08519c"}, evaluations{{}, "#e6550d"};
     double window_sum = 0;
     for (std::size_t i = 0; i < result.curve.size(); ++i) {
         window_sum += result.curve[i].episode_return - (i >= 20 ? result.curve[i - 20].episode_return : 0.0);
         training.points.emplace_back(double(result.curve[i].env_steps), window_sum / double(std::min<std::size_t>(i + 1, 20)));
     }
     for (const EvaluationPoint& p : result.evaluations) evaluations.points.emplace_back(double(p.env_steps), p.mean_return);
+    // A title names each line in the line's colour.
+    auto in = [](const char* color, const std::string& text) { return std::string("<tspan fill=\"") + color + "\">" + text + "</tspan>"; };
+    char solved[48];
+    std::snprintf(solved, sizeof solved, "solved: %g", threshold);
+    const std::string return_title = "return <tspan font-weight=\"normal\">" + in("#08519c", "training") + " " +
+                                     in("#e6550d", "evaluations") + " " + in("#777", solved) + "</tspan>";
     std::vector<std::pair<std::string, std::vector<Series>>> panels{
-        {"return (blue: training, orange: evaluations)", {solved, training, evaluations}},
+        {return_title, {training, evaluations}},
         {"pg_loss", {{of([](const UpdateRecord& u) { return u.stats.pg_loss; }), "#08519c"}}},
         {"v_loss", {{of([](const UpdateRecord& u) { return u.stats.v_loss; }), "#08519c"}}},
         {"entropy", {{of([](const UpdateRecord& u) { return u.stats.entropy; }), "#08519c"}}},
-        {"approx_kl (blue), old_approx_kl (grey)", {{of([](const UpdateRecord& u) { return u.stats.old_approx_kl; }), "#bbb"},
-                                                   {of([](const UpdateRecord& u) { return u.stats.approx_kl; }), "#08519c"}}},
+        // Two panels: approx_kl is never negative and may take a log axis; old_approx_kl may be.
+        {"approx_kl", {{of([](const UpdateRecord& u) { return u.stats.approx_kl; }), "#08519c"}}},
+        {"old_approx_kl", {{of([](const UpdateRecord& u) { return u.stats.old_approx_kl; }), "#08519c"}}},
         {"clipfrac", {{of([](const UpdateRecord& u) { return u.stats.clipfrac; }), "#08519c"}}},
         {"explained_variance", {{of([](const UpdateRecord& u) { return u.explained_variance; }), "#08519c"}}},
         {"grad_norm (before clipping)", {{of([](const UpdateRecord& u) { return u.grad_norm; }), "#08519c"}}},
-        {"learning rate: actor (blue), critic (grey)", {{of([](const UpdateRecord& u) { return u.learning_rate_critic; }), "#bbb"},
-                                                       {of([](const UpdateRecord& u) { return u.learning_rate_actor; }), "#08519c"}}},
-        {"mean value (blue), mean return (grey)", {{of([](const UpdateRecord& u) { return u.mean_return; }), "#bbb"},
-                                                  {of([](const UpdateRecord& u) { return u.mean_value; }), "#08519c"}}},
+        {"learning rate: " + in("#08519c", "actor") + ", " + in("#999", "critic"),
+         {{of([](const UpdateRecord& u) { return u.learning_rate_critic; }), "#bbb"},
+          {of([](const UpdateRecord& u) { return u.learning_rate_actor; }), "#08519c"}}},
+        {in("#08519c", "mean value") + ", " + in("#999", "mean return"),
+         {{of([](const UpdateRecord& u) { return u.mean_return; }), "#bbb"}, {of([](const UpdateRecord& u) { return u.mean_value; }), "#08519c"}}},
     };
     if (gaussian) panels.push_back({"policy std", {{of([](const UpdateRecord& u) { return u.policy_std; }), "#08519c"}}});
     const int rows = (int(panels.size()) + columns - 1) / columns;
@@ -3415,12 +3617,14 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
     std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"11\">\n"
                   "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
                   width, height, width / 2);
-    std::string s = buf + title;
-    std::snprintf(buf, sizeof buf, " (x: environment steps, 0 to %g)</text>\n", x_max);
-    s += buf;
-    for (std::size_t k = 0; k < panels.size(); ++k)
-        svg_panel(s, double(k % columns) * panel_w, 40 + double(k / columns) * panel_h, panel_w, panel_h, panels[k].first,
-                  panels[k].second, x_max);
+    std::string s = buf + title + ": every update, against environment steps</text>\n";
+    for (std::size_t k = 0; k < panels.size(); ++k) {
+        const double x0 = double(k % columns) * panel_w, y0 = 40 + double(k / columns) * panel_h;
+        if (k == 0)
+            svg_panel_with_threshold(s, x0, y0, panel_w, panel_h, panels[k].first, panels[k].second, x_max, threshold);
+        else
+            svg_panel(s, x0, y0, panel_w, panel_h, panels[k].first, panels[k].second, x_max);
+    }
     return s + "</svg>\n";
 }
 

@@ -1153,7 +1153,7 @@ TEST_F(Cli, CsvAndPlot) {
     EXPECT_NE(panels.find("</svg>"), std::string::npos);
     std::size_t count = 0;
     for (std::size_t at = panels.find("<rect x="); at != std::string::npos; at = panels.find("<rect x=", at + 1)) ++count;
-    EXPECT_EQ(count, 10u) << "the return curve and 9 statistics (no policy std: categorical)";
+    EXPECT_EQ(count, 11u) << "the return curve and 10 statistics (approx_kl and old_approx_kl apart; no policy std: categorical)";
     for (const char* name : {"pg_loss", "v_loss", "entropy", "approx_kl", "clipfrac", "explained_variance", "grad_norm", "learning rate"})
         EXPECT_NE(panels.find(name), std::string::npos) << name;
     // An output in a missing folder is refused before training (exit 2), not found out after it.

@@ -1,0 +1,358 @@
+// pictures_test.cpp: the training curve (--plot) and the dashboard (--dashboard) read at a glance.
+//
+// The SVG is read back here: its <svg> viewports (the picture, and each dashboard panel inside
+// it), and in each one its labels, lines and points. A label must lie inside its viewport (a
+// browser cuts off what falls outside, and a cut "-1.26e+03" reads 1.26e+03), must not overlap
+// another label or the data, and a negative value's label must show its minus sign. The pictures
+// are drawn from a made-up run with negative returns like Pendulum's, and the ones in
+// tutorial/figures/ are read as they are.
+#include <gtest/gtest.h>
+
+#include "ppo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+// A label's box is estimated from its position, font size and characters, and the estimate must
+// never be smaller than the drawn text, whatever sans-serif the viewer picks. Each character
+// counts as wide as the widest of its class in DejaVu Sans Bold (most Linux systems' sans-serif;
+// its bold face is wider than its regular one, and Arial and Helvetica are narrower): narrow
+// punctuation and i, j, l, f, t, r half an em, m, w, M, W, % and @ 1.1 em, other capitals and
+// symbols 0.9 em, the rest (lower case, digits) 0.72 em. Vertically the box runs from a whole em
+// above the baseline to a quarter em below it (the font's ascent and descent are less).
+double ems_of(char c) {
+    if (c != '\0' && std::strchr(" !'(),-./:;I[\\]fijlrt|", c)) return 0.5;
+    if (c != '\0' && std::strchr("%@MWmw", c)) return 1.1;
+    if ((c >= 'A' && c <= 'Z') || (c != '\0' && std::strchr("#&+<=>^~", c))) return 0.9;
+    if (static_cast<unsigned char>(c) >= 0x80) return 1.1;
+    return 0.72;
+}
+
+struct Box {
+    double x0, y0, x1, y1;
+    bool overlaps(const Box& o) const { return x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1; }
+};
+
+struct Label {
+    std::string text;
+    double x, y, size;
+    std::string anchor;
+    Box box, first;  // the whole label, and its first character
+    bool is_number;
+    double value;
+};
+
+struct Viewport {
+    double x, y, w, h;
+    std::vector<Label> labels;
+    std::vector<std::vector<std::pair<double, double>>> lines;  // polylines, in the viewport's coordinates
+    std::vector<bool> dashed;                                    // each polyline's
+    std::vector<Box> points;                                     // circles
+    std::vector<double> dashed_levels;                           // the y of each dashed horizontal <line>
+    std::string title() const { return labels.empty() ? "" : labels.front().text; }
+};
+
+std::string attribute(const std::string& tag, const std::string& name) {
+    const std::size_t at = tag.find(" " + name + "=\"");
+    if (at == std::string::npos) return "";
+    const std::size_t from = at + name.size() + 3;
+    return tag.substr(from, tag.find('"', from) - from);
+}
+
+double number(const std::string& tag, const std::string& name) { return std::atof(attribute(tag, name).c_str()); }
+
+// Markup removed, entities made one character.
+std::string plain_text(const std::string& inner) {
+    std::string text;
+    for (std::size_t i = 0; i < inner.size(); ++i) {
+        if (inner[i] == '<') {
+            i = inner.find('>', i);
+        } else if (inner[i] == '&') {
+            i = inner.find(';', i);
+            text += '&';
+        } else {
+            text += inner[i];
+        }
+        if (i == std::string::npos) break;
+    }
+    return text;
+}
+
+// The viewports of an SVG, the picture first. Font size and anchor are inherited from the
+// enclosing <svg> and <g> elements, as SVG does.
+std::vector<Viewport> read_svg(const std::string& svg) {
+    std::vector<Viewport> views;
+    struct Open { std::string name; double size; std::string anchor; std::size_t view; };
+    std::vector<Open> open{{"", 16, "start", 0}};
+    for (std::size_t at = svg.find('<'); at != std::string::npos; at = svg.find('<', at + 1)) {
+        const std::size_t end = svg.find('>', at);
+        if (end == std::string::npos) { ADD_FAILURE() << "an unclosed tag at " << at; break; }
+        const std::string tag = svg.substr(at, end - at + 1);
+        const bool closing = tag[1] == '/', empty = tag[tag.size() - 2] == '/';
+        const std::size_t from = closing ? 2 : 1;
+        const std::string name = tag.substr(from, tag.find_first_of(" />", from) - from);
+        if (closing) {
+            if (open.size() < 2 || open.back().name != name) { ADD_FAILURE() << "</" << name << "> closes nothing open"; break; }
+            open.pop_back();
+            continue;
+        }
+        Open here = open.back();
+        here.name = name;
+        if (!attribute(tag, "font-size").empty()) here.size = number(tag, "font-size");
+        if (!attribute(tag, "text-anchor").empty()) here.anchor = attribute(tag, "text-anchor");
+        if (name == "svg") {
+            const double w = number(tag, "width"), h = number(tag, "height");
+            if (views.empty()) {
+                views.push_back({0, 0, w, h, {}, {}, {}, {}, {}});
+            } else {
+                const Viewport& parent = views[open.back().view];
+                views.push_back({parent.x + number(tag, "x"), parent.y + number(tag, "y"), w, h, {}, {}, {}, {}, {}});
+            }
+            here.view = views.size() - 1;
+        }
+        if (views.empty()) continue;
+        Viewport& view = views[here.view];
+        if (name == "text") {
+            const std::size_t close = svg.find("</text>", end);
+            Label label{plain_text(svg.substr(end + 1, close - end - 1)), number(tag, "x"), number(tag, "y"), here.size, here.anchor,
+                        {}, {}, false, 0};
+            double width = 0;
+            for (char c : label.text) width += ems_of(c) * label.size;
+            const double start = label.anchor == "middle" ? label.x - width / 2 : label.anchor == "end" ? label.x - width : label.x;
+            const double above = label.size, below = 0.25 * label.size;
+            label.box = {start, label.y - above, start + width, label.y + below};
+            label.first = {start, label.y - above, start + (label.text.empty() ? 0 : ems_of(label.text[0]) * label.size), label.y + below};
+            const std::string transform = attribute(tag, "transform");
+            if (!transform.empty()) {
+                // Only the y axis' title is turned: a quarter turn back about its own anchor.
+                double angle = 0, cx = 0, cy = 0;
+                EXPECT_EQ(std::sscanf(transform.c_str(), "rotate(%lf %lf %lf)", &angle, &cx, &cy), 3) << transform;
+                EXPECT_TRUE(angle == -90 && cx == label.x && cy == label.y) << transform;
+                auto turn = [&](const Box& b) { return Box{cx + (b.y0 - cy), cy - (b.x1 - cx), cx + (b.y1 - cy), cy - (b.x0 - cx)}; };
+                label.box = turn(label.box);
+                label.first = turn(label.first);
+            }
+            char* rest = nullptr;
+            label.value = std::strtod(label.text.c_str(), &rest);
+            label.is_number = !label.text.empty() && *rest == '\0';
+            view.labels.push_back(label);
+            at = close;
+            continue;
+        }
+        if (name == "polyline") {
+            std::istringstream points(attribute(tag, "points"));
+            std::vector<std::pair<double, double>> line;
+            double px = 0, py = 0;
+            char comma = 0;
+            while (points >> px >> comma >> py) line.emplace_back(px, py);
+            view.lines.push_back(line);
+            view.dashed.push_back(!attribute(tag, "stroke-dasharray").empty());
+        }
+        if (name == "circle") {
+            const double cx = number(tag, "cx"), cy = number(tag, "cy"), r = number(tag, "r");
+            view.points.push_back({cx - r, cy - r, cx + r, cy + r});
+        }
+        if (name == "line" && !attribute(tag, "stroke-dasharray").empty() && number(tag, "y1") == number(tag, "y2"))
+            view.dashed_levels.push_back(number(tag, "y1"));
+        if (!empty) open.push_back(here);
+    }
+    EXPECT_EQ(open.size(), 1u) << "every element is closed";
+    return views;
+}
+
+// Does the segment from a to b pass through the box? (Cut it to the box's slab in x, then in y.)
+bool crosses(std::pair<double, double> a, std::pair<double, double> b, const Box& box) {
+    double t0 = 0, t1 = 1;
+    const double d[2] = {b.first - a.first, b.second - a.second}, p[2] = {a.first, a.second};
+    const double lo[2] = {box.x0, box.y0}, hi[2] = {box.x1, box.y1};
+    for (int k = 0; k < 2; ++k) {
+        if (d[k] == 0) {
+            if (p[k] < lo[k] || p[k] > hi[k]) return false;
+            continue;
+        }
+        double u0 = (lo[k] - p[k]) / d[k], u1 = (hi[k] - p[k]) / d[k];
+        if (u0 > u1) std::swap(u0, u1);
+        t0 = std::max(t0, u0);
+        t1 = std::min(t1, u1);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+bool inside(const Box& b, double w, double h) { return b.x0 >= 0 && b.y0 >= 0 && b.x1 <= w && b.y1 <= h; }
+
+// Every label inside its viewport and the picture, clear of the other labels and of the data; a
+// negative number's minus sign inside too.
+void expect_readable(const std::string& svg, const std::string& name) {
+    const std::vector<Viewport> views = read_svg(svg);
+    ASSERT_FALSE(views.empty()) << name;
+    const Viewport& picture = views[0];
+    for (const Viewport& view : views) {
+        EXPECT_TRUE(view.x >= 0 && view.y >= 0 && view.x + view.w <= picture.w && view.y + view.h <= picture.h)
+            << name << ": a panel outside the picture, at " << view.x << "," << view.y;
+        for (std::size_t i = 0; i < view.labels.size(); ++i) {
+            const Label& label = view.labels[i];
+            const Box& b = label.box;
+            EXPECT_TRUE(inside(b, view.w, view.h)) << name << ": \"" << label.text << "\" runs out of its panel \"" << view.title()
+                                                   << "\" (" << view.w << "x" << view.h << "): x " << b.x0 << " to " << b.x1
+                                                   << ", y " << b.y0 << " to " << b.y1;
+            if (label.is_number && label.value < 0) {
+                EXPECT_TRUE(label.text[0] == '-' && inside(label.first, view.w, view.h))
+                    << name << ": the minus sign of " << label.text << " (panel \"" << view.title() << "\") is cut off: it starts at x "
+                    << label.first.x0;
+            }
+            for (std::size_t j = 0; j < i; ++j)
+                EXPECT_FALSE(b.overlaps(view.labels[j].box))
+                    << name << ": \"" << label.text << "\" overlaps \"" << view.labels[j].text << "\" in panel \"" << view.title() << "\"";
+            for (const auto& line : view.lines)
+                for (std::size_t k = 1; k < line.size(); ++k)
+                    if (crosses(line[k - 1], line[k], b)) {
+                        ADD_FAILURE() << name << ": the data runs through \"" << label.text << "\" in panel \"" << view.title() << "\", at "
+                                      << line[k].first << "," << line[k].second;
+                        break;
+                    }
+            for (const Box& point : view.points)
+                EXPECT_FALSE(b.overlaps(point)) << name << ": a point lies on \"" << label.text << "\"";
+        }
+    }
+}
+
+// The numbers of a viewport with this anchor: its values' labels ("end", top to bottom) or its
+// steps' labels ("middle", left to right).
+std::vector<Label> numbers_anchored(const Viewport& view, const std::string& anchor) {
+    std::vector<Label> out;
+    for (const Label& label : view.labels)
+        if (label.is_number && label.anchor == anchor) out.push_back(label);
+    std::sort(out.begin(), out.end(), [](const Label& a, const Label& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+    return out;
+}
+
+// A made-up run: returns from -1260 up to -150 (Pendulum's range), and statistics that cross 0,
+// span many powers of ten, or coincide.
+ppo::TrainResult negative_run() {
+    ppo::TrainResult r;
+    for (int i = 0; i < 100; ++i) r.curve.push_back({200LL * (i + 1), i, -1260.0 + 11.1 * i + (i % 3 == 0 ? -40.0 : 25.0)});
+    for (int k = 1; k <= 10; ++k) r.evaluations.push_back({2000LL * k, k, -1200.0 + 100.0 * k, 50.0});
+    for (int u = 1; u <= 10; ++u) {
+        ppo::UpdateRecord rec{};
+        rec.update = u;
+        rec.env_steps = 2048LL * u;
+        rec.learning_rate_actor = rec.learning_rate_critic = 1e-3 * (1.0 - (u - 1) / 10.0);
+        rec.stats.pg_loss = 0.01 * std::sin(u);                       // both signs
+        rec.stats.v_loss = std::pow(10.0, 1.0 - 0.5 * u);             // 10 down to 1e-4
+        rec.stats.entropy = -1.08 - 0.004 * u;                        // negative and nearly flat
+        rec.stats.approx_kl = u == 8 ? 5.38e5 : u == 1 ? 4994 : 0.02; // a blow-up among small values
+        rec.stats.old_approx_kl = u % 2 ? -0.01 : 0.03;
+        rec.stats.clipfrac = u == 1 ? 0.0 : 0.98 / u;
+        rec.explained_variance = u == 1 ? -64.6 : 1.0 - 1.0 / u;
+        rec.grad_norm = 0.5 + u;
+        rec.policy_std = 0.08;
+        rec.mean_value = -3.0 + 0.2 * u;
+        rec.mean_return = -3.0 + 0.21 * u;
+        r.update_log.push_back(rec);
+    }
+    return r;
+}
+
+const Viewport* panel_titled(const std::vector<Viewport>& views, const std::string& start) {
+    for (std::size_t i = 1; i < views.size(); ++i)
+        if (views[i].title().rfind(start, 0) == 0) return &views[i];
+    return nullptr;
+}
+
+TEST(Pictures, ADashboardOfNegativeReturnsKeepsEveryLabelInItsPanelAndEveryMinusSign) {
+    const ppo::TrainResult run = negative_run();
+    const std::string svg = ppo::svg_dashboard(run, -200, true, "PPO on Pendulum-v1, seed 1");
+    expect_readable(svg, "the dashboard");
+    const std::vector<Viewport> views = read_svg(svg);
+    ASSERT_EQ(views.size(), 1u + 12u) << "the picture, the return and 11 statistics (with policy std: Gaussian)";
+    for (std::size_t i = 1; i < views.size(); ++i) {
+        const std::vector<Label> y = numbers_anchored(views[i], "end"), x = numbers_anchored(views[i], "middle");
+        EXPECT_GE(y.size(), 3u) << views[i].title();
+        EXPECT_LE(y.size(), 5u) << views[i].title();
+        // The values' labels, top to bottom, fall; so they cannot have lost a sign (-1260 drawn as 1260).
+        for (std::size_t k = 1; k < y.size(); ++k) EXPECT_LT(y[k].value, y[k - 1].value) << views[i].title() << ": " << y[k].text;
+        EXPECT_GE(x.size(), 2u) << views[i].title() << ": steps on the x axis";
+        for (std::size_t k = 0; k < x.size(); ++k) {
+            EXPECT_GE(x[k].value, 0) << views[i].title();
+            EXPECT_LE(x[k].value, 20480) << views[i].title() << ": the last update is at 20480 steps";
+        }
+    }
+    const Viewport* returns = panel_titled(views, "return");
+    ASSERT_NE(returns, nullptr);
+    const std::vector<Label> y = numbers_anchored(*returns, "end");
+    ASSERT_FALSE(y.empty());
+    EXPECT_LE(y.back().value, -1260 - 40) << "the lowest return is below the lowest label, " << y.back().text;
+    EXPECT_EQ(y.back().text[0], '-') << y.back().text;
+    // A log axis, said on the panel, where the values span more than 100x; a linear one elsewhere.
+    for (const char* title : {"v_loss", "approx_kl"}) {
+        const Viewport* view = panel_titled(views, title);
+        ASSERT_NE(view, nullptr) << title;
+        bool said = false;
+        for (const Label& label : view->labels) said = said || label.text == "log scale";
+        EXPECT_TRUE(said) << title;
+        const std::vector<Label> ticks = numbers_anchored(*view, "end");
+        for (std::size_t k = 1; k < ticks.size(); ++k) EXPECT_GE(ticks[k - 1].value / ticks[k].value, 10.0) << title << " " << ticks[k].text;
+    }
+    for (const char* title : {"pg_loss", "entropy", "clipfrac", "policy std"}) {
+        const Viewport* view = panel_titled(views, title);
+        ASSERT_NE(view, nullptr) << title;
+        for (const Label& label : view->labels) EXPECT_NE(label.text, "log scale") << title;
+    }
+    // A dashed zero line where 0 is inside, at the level of the label that reads 0.
+    for (const char* title : {"pg_loss", "old_approx_kl", "explained_variance"}) {
+        const Viewport* view = panel_titled(views, title);
+        ASSERT_NE(view, nullptr) << title;
+        bool labelled = false;
+        for (const Label& label : numbers_anchored(*view, "end"))
+            if (label.value == 0)
+                for (double level : view->dashed_levels) labelled = labelled || std::abs(level - (label.y - 3.5)) < 1;
+        EXPECT_TRUE(labelled) << title << ": no dashed line at its 0 label";
+    }
+    // The actor's and the critic's learning rates are the same: the one drawn on top is dashed.
+    const Viewport* rates = panel_titled(views, "learning rate");
+    ASSERT_NE(rates, nullptr);
+    ASSERT_EQ(rates->lines.size(), 2u);
+    EXPECT_FALSE(rates->dashed[0]);
+    EXPECT_TRUE(rates->dashed[1]) << "the actor's line would hide the critic's";
+}
+
+TEST(Pictures, TheCurveOfNegativeReturnsKeepsItsLabelsOffTheData) {
+    ppo::TrainResult run = negative_run();
+    // The return reaches the threshold at the right edge, where a label on the threshold line sat.
+    run.curve.push_back({20480, 100, -150});
+    run.evaluations.push_back({20480, 11, -150, 10});
+    const std::string svg = ppo::svg_plot(run, -200, "PPO on Pendulum-v1, seed 1");
+    expect_readable(svg, "the curve");
+    const std::vector<Viewport> views = read_svg(svg);
+    ASSERT_EQ(views.size(), 1u);
+    const std::vector<Label> y = numbers_anchored(views[0], "end");
+    ASSERT_GE(y.size(), 3u);
+    for (std::size_t k = 1; k < y.size(); ++k) EXPECT_LT(y[k].value, y[k - 1].value) << y[k].text;
+    EXPECT_LE(y.back().value, -1000) << y.back().text;
+    bool solved = false;
+    for (const Label& label : views[0].labels) solved = solved || label.text == "solved: -200";
+    EXPECT_TRUE(solved) << "the threshold is named, with its sign";
+}
+
+// The figures the README and the chapters show, as `make figures` drew them.
+TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
+    for (const char* name : {"cartpole.svg", "pendulum.svg", "cartpole_dashboard.svg", "pendulum_dashboard.svg", "diag_lr.svg", "diag_clip.svg",
+                             "diag_entropy.svg", "diag_critic.svg", "diag_no_norm.svg", "diag_truncation.svg"}) {
+        std::ifstream in(std::string(PPO_SOURCE_DIR) + "/tutorial/figures/" + name, std::ios::binary);
+        ASSERT_TRUE(in.good()) << name;
+        std::ostringstream text;
+        text << in.rdbuf();
+        expect_readable(text.str(), name);
+    }
+}
+
+}  // namespace
