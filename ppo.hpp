@@ -3314,10 +3314,11 @@ inline std::string svg_tick_text(double value, double step) {
 
 // A panel's vertical axis, from lo to hi: 3 to 5 ticks at round numbers, the first and the last at
 // the axis' ends, so that every value is inside. Values that are all positive and span more than a
-// factor of 100 get a log axis, its ticks at powers of ten: on a linear one, all that is under a
-// hundredth of the largest value lies on the floor, and a learner cannot read it (chapter 10's
-// approx_kl, in the thousands at update 1, beside a peak a hundred times higher). A panel with 0
-// or a negative value stays linear, since a log axis has no place for them; its 0 is then a tick.
+// factor of 100 get a log axis, its ticks at powers of ten (0.001 to 1000 written out, the others
+// as 1e4): on a linear one, all that is under a hundredth of the largest value lies on the floor,
+// and a learner cannot read it (chapter 10's approx_kl, in the thousands at update 1, beside a
+// peak a hundred times higher). A panel with 0 or a negative value stays linear, since a log axis
+// has no place for them; its 0 is then a tick.
 struct SvgAxis {
     double lo = 0, hi = 1;
     bool log = false;
@@ -3348,12 +3349,12 @@ inline SvgAxis svg_axis(double lo, double hi) {
         axis.hi = std::pow(10.0, last);
         for (int e = first; e <= last; e += every) {
             axis.ticks.push_back(std::pow(10.0, e));
-            axis.labels.push_back(svg_tick_text(axis.ticks.back(), axis.ticks.back()));
+            axis.labels.push_back(e >= -3 && e <= 3 ? svg_tick_text(axis.ticks.back(), axis.ticks.back()) : "1e" + std::to_string(e));
         }
         return axis;
     }
     // A little room beyond the values (not across 0), so that no line runs along the frame.
-    const double pad = 0.05 * (hi - lo);
+    const double pad = 0.01 * (hi - lo);
     lo = lo >= 0 ? std::max(0.0, lo - pad) : lo - pad;
     hi = hi <= 0 ? std::min(0.0, hi + pad) : hi + pad;
     double step = nice_step(hi - lo, 4);
@@ -3522,7 +3523,9 @@ inline void svg_panel_with_threshold(std::string& s, double x0, double y0, doubl
         s += buf;
     }
     // A line drawn over another one where the two meet (the same step, less than a line's width
-    // apart) is dashed there, so that the one beneath shows through its gaps.
+    // apart) is dashed there, so that the one beneath shows through its gaps. A stretch too short
+    // to show a dash (under 6 pixels) goes on as the one before it: a file of a few polylines, not
+    // one for each wiggle of a long run.
     for (std::size_t j = 0; j < series.size(); ++j) {
         const std::vector<std::pair<double, double>>& points = series[j].points;
         std::vector<char> meets(points.size(), 0);
@@ -3537,6 +3540,7 @@ inline void svg_panel_with_threshold(std::string& s, double x0, double y0, doubl
         std::string run, last;  // the points of the current run, and its last one
         bool dashed = false;
         std::size_t previous = points.size(), segments = 0;
+        double run_x = 0;  // where the current run starts
         auto emit = [&] {
             s += std::string("<polyline fill=\"none\" stroke=\"") + series[j].color + "\" stroke-width=\"1.5\"" +
                  (dashed ? " stroke-dasharray=\"4 3\"" : "") + " points=\"" + run + "\"/>\n";
@@ -3546,14 +3550,17 @@ inline void svg_panel_with_threshold(std::string& s, double x0, double y0, doubl
             std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(points[i].first), sy(points[i].second));
             if (previous != points.size()) {
                 const bool segment_dashed = meets[previous] && meets[i];
-                if (segments > 0 && segment_dashed != dashed) {  // a new run, from where the last one ends
-                    emit();
+                if (segments == 0) {
+                    dashed = segment_dashed;
+                } else if (segment_dashed != dashed && sx(points[previous].first) - run_x >= 6) {
+                    emit();  // and a new run, from where the last one ends
                     run = last;
-                    segments = 0;
+                    run_x = sx(points[previous].first);
+                    dashed = segment_dashed;
                 }
-                dashed = segment_dashed;
                 ++segments;
             }
+            if (previous == points.size()) run_x = sx(points[i].first);
             run += buf;
             last = buf;
             previous = i;
