@@ -3281,11 +3281,11 @@ inline double svg_text_width(const std::string& text, double font_size) {
             if (c == '&') ems += 0.9;
             if (i == std::string::npos) break;
         } else if (c >= 0x80) {
-            if ((c & 0xC0) != 0x80) ems += 1.1;  // the first byte of a UTF-8 character, not the rest
+            if ((c & 0xC0) != 0x80) ems += 1.15;  // the first byte of a UTF-8 character, not the rest
         } else if (std::strchr(" !'(),-./:;I[\\]fijlrt|", c)) {
             ems += 0.5;
         } else if (std::strchr("%@MWmw", c)) {
-            ems += 1.1;
+            ems += 1.15;
         } else if ((c >= 'A' && c <= 'Z') || std::strchr("#&+<=>^~", c)) {
             ems += 0.9;
         } else {
@@ -3296,12 +3296,13 @@ inline double svg_text_width(const std::string& text, double font_size) {
 }
 
 // A tick's label, with the decimals its step needs (ticks 0.00094 and 0.00096 must not both read
-// 0.001), and for the very large and very small a short exponent (1e-5, 2e6, as C++ writes them).
+// 0.001). Where the step is very small or very large, every tick of the axis takes a short
+// exponent instead (5e-5, 1e-4, as C++ writes them), so that no axis mixes the two ways.
 inline std::string svg_tick_text(double value, double step) {
     if (std::abs(value) < 1e-9 * step) return "0";
     char buf[48];
     const int step_power = int(std::floor(std::log10(step) + 1e-9));
-    if (std::abs(value) >= 1e-4 && std::abs(value) < 1e6) {
+    if (step > 0.99e-4 && step < 0.99e6) {
         std::snprintf(buf, sizeof buf, "%.*f", std::max(0, -step_power), value);
         return buf;
     }

@@ -22,17 +22,17 @@
 namespace {
 
 // A label's box is estimated from its position, font size and characters, and the estimate must
-// never be smaller than the drawn text, whatever sans-serif the viewer picks. Each character
+// never be smaller than the drawn text in the sans-serif fonts that viewers pick. Each character
 // counts as wide as the widest of its class in DejaVu Sans Bold (most Linux systems' sans-serif;
 // its bold face is wider than its regular one, and Arial and Helvetica are narrower): narrow
-// punctuation and i, j, l, f, t, r half an em, m, w, M, W, % and @ 1.1 em, other capitals and
+// punctuation and i, j, l, f, t, r half an em, m, w, M, W, % and @ 1.15 em, other capitals and
 // symbols 0.9 em, the rest (lower case, digits) 0.72 em. Vertically the box runs from a whole em
 // above the baseline to a quarter em below it (the font's ascent and descent are less).
 double ems_of(char c) {
     if (c != '\0' && std::strchr(" !'(),-./:;I[\\]fijlrt|", c)) return 0.5;
-    if (c != '\0' && std::strchr("%@MWmw", c)) return 1.1;
+    if (c != '\0' && std::strchr("%@MWmw", c)) return 1.15;
     if ((c >= 'A' && c <= 'Z') || (c != '\0' && std::strchr("#&+<=>^~", c))) return 0.9;
-    if (static_cast<unsigned char>(c) >= 0x80) return 1.1;
+    if (static_cast<unsigned char>(c) >= 0x80) return 1.15;
     return 0.72;
 }
 
