@@ -3286,7 +3286,7 @@ inline double svg_text_width(const std::string& text, double font_size) {
             ems += 0.5;
         } else if (std::strchr("%@MWmw", c)) {
             ems += 1.15;
-        } else if ((c >= 'A' && c <= 'Z') || std::strchr("#&+<=>^~", c)) {
+        } else if ((c >= 'A' && c <= 'Z') || std::strchr("#+=>^~", c)) {
             ems += 0.9;
         } else {
             ems += 0.72;
@@ -3606,7 +3606,7 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
         {"pg_loss", {{of([](const UpdateRecord& u) { return u.stats.pg_loss; }), "#08519c"}}},
         {"v_loss", {{of([](const UpdateRecord& u) { return u.stats.v_loss; }), "#08519c"}}},
         {"entropy", {{of([](const UpdateRecord& u) { return u.stats.entropy; }), "#08519c"}}},
-        // Two panels: approx_kl is never negative and may take a log axis; old_approx_kl may be.
+        // Two panels: approx_kl is never negative, so it may take a log axis; old_approx_kl can be.
         {"approx_kl", {{of([](const UpdateRecord& u) { return u.stats.approx_kl; }), "#08519c"}}},
         {"old_approx_kl", {{of([](const UpdateRecord& u) { return u.stats.old_approx_kl; }), "#08519c"}}},
         {"clipfrac", {{of([](const UpdateRecord& u) { return u.stats.clipfrac; }), "#08519c"}}},
