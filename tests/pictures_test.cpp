@@ -235,7 +235,7 @@ std::vector<Label> numbers_anchored(const Viewport& view, const std::string& anc
     return out;
 }
 
-// A made-up run: returns from -1260 up to -150 (Pendulum's range), and statistics that cross 0,
+// A made-up run: returns from -1300 up to about -150 (Pendulum's range), and statistics that cross 0,
 // span many powers of ten, or coincide.
 ppo::TrainResult negative_run() {
     ppo::TrainResult r;
@@ -290,7 +290,7 @@ TEST(Pictures, ADashboardOfNegativeReturnsKeepsEveryLabelInItsPanelAndEveryMinus
     ASSERT_NE(returns, nullptr);
     const std::vector<Label> y = numbers_anchored(*returns, "end");
     ASSERT_FALSE(y.empty());
-    EXPECT_LE(y.back().value, -1260 - 40) << "the lowest return is below the lowest label, " << y.back().text;
+    EXPECT_LE(y.back().value, -1260 - 40) << "the lowest label, " << y.back().text << ", is above the lowest return";
     EXPECT_EQ(y.back().text[0], '-') << y.back().text;
     // A log axis, said on the panel, where the values span more than 100x; a linear one elsewhere.
     for (const char* title : {"v_loss", "approx_kl"}) {
