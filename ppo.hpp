@@ -3055,6 +3055,19 @@ inline SvgAxis svg_axis(double lo, double hi) {
     return axis;
 }
 
+// A title as SVG text: &, < and > written as entities, so that any title (an environment's own name
+// in it, say) keeps the file valid XML and is shown as it reads.
+inline std::string svg_escaped(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        if (c == '&') out += "&amp;";
+        else if (c == '<') out += "&lt;";
+        else if (c == '>') out += "&gt;";
+        else out += c;
+    }
+    return out;
+}
+
 inline std::string svg_plot(const TrainResult& result, double threshold, const std::string& title) {
     const std::vector<CurvePoint>& curve = result.curve;
     double x_max = 1, y_min = threshold, y_max = threshold;
@@ -3076,9 +3089,9 @@ inline std::string svg_plot(const TrainResult& result, double threshold, const s
     std::string s;
     char buf[512];
     std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"12\">\n"
-                  "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">%s</text>\n",
-                  width, height, width / 2, title.c_str());
-    s += buf;
+                  "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
+                  width, height, width / 2);
+    s += buf + svg_escaped(title) + "</text>\n";  // (not through buf: a title may be longer than it)
     for (double x = 0; x <= x_max + 1e-9; x += xs) {
         std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%g\" x2=\"%.1f\" y2=\"%g\" stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%s</text>\n",
                       sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, svg_tick_text(x, xs).c_str());
@@ -3305,7 +3318,7 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
     std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"11\">\n"
                   "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
                   width, height, width / 2);
-    std::string s = buf + title + ": every update, against environment steps</text>\n";
+    std::string s = buf + svg_escaped(title) + ": every update, against environment steps</text>\n";
     for (std::size_t k = 0; k < panels.size(); ++k) {
         const double x0 = double(k % columns) * panel_w, y0 = 40 + double(k / columns) * panel_h;
         if (k == 0)
@@ -3391,9 +3404,9 @@ PPO_TOOL std::string svg_replay(const ReplayFrames& episode, const std::string& 
 
     // The title, then the strip of step counters: line i at 18 i pixels below the window, slid up
     // by 18 i pixels during frame i.
-    std::snprintf(buf, sizeof buf, "<text x='10' y='20' font-size='14'>%s</text>\n"
-                  "<clipPath id='window'><rect x='0' y='26' width='%d' height='20'/></clipPath>\n<g clip-path='url(#window)'>",
-                  title.c_str(), scene.width);
+    s += "<text x='10' y='20' font-size='14'>" + svg_escaped(title) + "</text>\n";  // (not through buf: it may be long)
+    std::snprintf(buf, sizeof buf, "<clipPath id='window'><rect x='0' y='26' width='%d' height='20'/></clipPath>\n<g clip-path='url(#window)'>",
+                  scene.width);
     s += buf;
     std::vector<std::string> offsets;
     for (std::size_t i = 0; i < frames; ++i) offsets.push_back("0 " + std::to_string(-18 * long(i)));

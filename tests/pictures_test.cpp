@@ -669,6 +669,29 @@ TEST(Pictures, TheCurveOfNegativeReturnsKeepsItsLabelsOffTheData) {
     EXPECT_TRUE(solved) << "the threshold is named, with its sign";
 }
 
+// A title is text, whatever it holds: &, < and > become entities, so the file stays XML (an
+// environment may be named "Cart & Pole <v1>"), and a long one is written whole, not cut at the
+// length of a formatting buffer, in each of the three pictures.
+TEST(Pictures, ATitleIsWrittenWholeAndEscapedInEveryPicture) {
+    const std::string tail(600, 'x');
+    const std::string title = "PPO on Cart & Pole <v1>, " + tail;
+    const std::string written = "PPO on Cart &amp; Pole &lt;v1&gt;, " + tail;
+    ppo::Agent<TinyCartPole> agent(5);
+    ppo::PlayedEpisode<ppo::CartPole> recorded;
+    ppo::evaluate(agent, 1, 77, false, &recorded);
+    const ppo::TrainResult run = negative_run();
+    const std::vector<std::pair<std::string, std::string>> pictures{
+        {"the curve", ppo::svg_plot(run, -200, title)},
+        {"the dashboard", ppo::svg_dashboard(run, -200, true, title)},
+        {"the replay", ppo::svg_replay(ppo::replay_frames(recorded), title)}};
+    for (const auto& [name, svg] : pictures) {
+        EXPECT_NE(svg.find(written), std::string::npos) << name << ": the title is not there whole and escaped";
+        EXPECT_EQ(svg.find("<v1>"), std::string::npos) << name << ": a < of the title is left as markup";
+        EXPECT_EQ(svg.find("Cart & Pole"), std::string::npos) << name << ": an & of the title is left bare";
+        EXPECT_EQ(svg.compare(svg.size() - 7, 7, "</svg>\n"), 0) << name << ": the file does not end as an SVG";
+    }
+}
+
 // The figures the README and the chapters show, as `make figures` drew them.
 TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
     for (const char* name : {"cartpole.svg", "pendulum.svg", "cartpole_dashboard.svg", "pendulum_dashboard.svg", "diag_lr.svg", "diag_clip.svg",
