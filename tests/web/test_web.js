@@ -189,6 +189,18 @@ async function browserTests() {
     }
     await page.close();
   }
+  // The seed field reaches the program as it was typed, so the program's own check answers a bad
+  // one as it does natively (exit 2, naming --seed); an empty field leaves the program's default.
+  // (It was parseInt(...) || 0: 1e30 ran seed 1 and an empty field seed 0, both silently.)
+  const page = await browser.newPage();
+  await page.goto(fileUrl);
+  for (const [typed, expected] of [['1e30', ['--seed', '1e30']], ['7', ['--seed', '7']], ['', []]]) {
+    const argv = await page.evaluate((value) => { document.getElementById('seed').value = value; return commandLine(); }, typed);
+    const seedFlags = argv.indexOf('--seed') >= 0 ? argv.slice(argv.indexOf('--seed'), argv.indexOf('--seed') + 2) : [];
+    check(JSON.stringify(seedFlags) === JSON.stringify(expected), `the seed field '${typed}' is passed as ${JSON.stringify(expected)}`,
+          JSON.stringify(argv));
+  }
+  await page.close();
   await browser.close();
   server.close();
 }
