@@ -3055,8 +3055,8 @@ inline SvgAxis svg_axis(double lo, double hi) {
     return axis;
 }
 
-// A title as SVG text: &, < and > written as entities, so that any title (an environment's own name
-// in it, say) keeps the file valid XML and is shown as it reads.
+// Text for an SVG (a title, a label): &, < and > written as entities, so that any text (an
+// environment's own name in it, say) keeps the file valid XML and is shown as it reads.
 inline std::string svg_escaped(const std::string& text) {
     std::string out;
     for (char c : text) {

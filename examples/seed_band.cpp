@@ -12,7 +12,7 @@
 // and 75th percentiles of those values (linear between order statistics, as numpy's default).
 // For each group it also prints those three numbers at a quarter, half and all of the steps, so
 // that a text can quote the figure and `make check-numbers` can check it.
-#include "ppo.hpp"  // for write_file (the figure is written whole or not at all) and one_file
+#include "ppo.hpp"  // for write_file (the figure is written whole or not at all), one_file and svg_escaped
 #include "examples/curve_csv.hpp"
 
 #include <algorithm>
@@ -80,13 +80,6 @@ bool band_at(const Group& group, double steps, double& low, double& mid, double&
     std::sort(values.begin(), values.end());
     low = quantile(values, 0.25), mid = quantile(values, 0.5), high = quantile(values, 0.75);
     return true;
-}
-
-// Text for the SVG: the title and labels come from the command line.
-std::string xml_escaped(const std::string& text) {
-    std::string out;
-    for (const char c : text) out += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
-    return out;
 }
 
 int main(int argc, char** argv) {
@@ -169,7 +162,7 @@ int main(int argc, char** argv) {
     svg.precision(1);
     svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
         << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-        << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">" << xml_escaped(title) << "</text>\n"
+        << "<text x=\"" << width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">" << ppo::svg_escaped(title) << "</text>\n"
         << "<text x=\"" << width / 2 << "\" y=\"44\" text-anchor=\"middle\">median of " << groups[0].runs.size()
         << " seeds (line) and their middle half (band): mean return of the last 20 training episodes</text>\n";
     svg << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << width - left - right << "\" height=\""
@@ -197,7 +190,7 @@ int main(int argc, char** argv) {
             const double x = left + 200.0 * double(g), y = height - bottom + 34;
             svg << "<line x1=\"" << x << "\" y1=\"" << y - 4 << "\" x2=\"" << x + 24 << "\" y2=\"" << y - 4
                 << "\" stroke=\"" << line_colors[g % 4] << "\" stroke-width=\"2\"/>\n<text x=\"" << x + 30 << "\" y=\""
-                << y << "\">" << xml_escaped(groups[g].label) << "</text>\n";
+                << y << "\">" << ppo::svg_escaped(groups[g].label) << "</text>\n";
         }
     }
     svg << "</svg>\n";
