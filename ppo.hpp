@@ -214,6 +214,10 @@ using BackwardRule = void (*)(Tape& tape, const Node& node, double g, double y);
 // The activation a neuron or a layer applies after its sum (2.2, 2.3).
 enum class Activation : std::uint8_t { Identity, Relu, Tanh };
 
+// What made a node: its op's name, for the picture of a graph (--graph, appendix B.2). Backward
+// never reads it; the rule does the work.
+enum class Op : std::uint8_t { Leaf, Constant, Add, Sub, Mul, Div, Neg, Exp, Log, Tanh, Relu, Square, Max, Min, Clamp, Dot, LogSumExp, Layer };
+
 // One node's record: its backward rule and which nodes it was made from.
 struct Node {
     BackwardRule backward = nullptr;  // none: a leaf (a parameter, an input, a constant)
@@ -222,7 +226,10 @@ struct Node {
     std::int32_t span = 1;            // consecutive nodes the record covers (a layer: its outputs)
     Activation activation = Activation::Identity;  // dot, layer: applied after the sum
     bool input_gradient = true;       // layer: false when its inputs need none (the observation)
+    Op op = Op::Leaf;                 // set by push; a leaf covered by a layer's record keeps Leaf
 };
+// The op's byte sits in what was padding: a record is still half a cache line.
+static_assert(sizeof(Node) == 32, "a node record is 32 bytes");
 
 // A handle to a node: the tape it lives on and its index. It is what a torch.Tensor of one
 // element is to PyTorch, and it is passed by value.
@@ -294,15 +301,17 @@ public:
         return first;
     }
     Node& record(int i) { return node_[i]; }
-    // Make one node: its record and its value. Its gradient is cleared later, by backward.
-    // (always_inline: g++ otherwise keeps this call in some ops, where it showed in a profile.)
-    [[gnu::always_inline]] Var push(const Node& record, double v) {
+    const Node& record(int i) const { return node_[std::size_t(i)]; }
+    // Make one node: what made it, its record and its value. Its gradient is cleared later, by
+    // backward. (always_inline: g++ otherwise keeps this call in some ops, where it showed in a profile.)
+    [[gnu::always_inline]] Var push(Op op, const Node& record, double v) {
         const int i = reserve(1);
         node_[i] = record;
+        node_[i].op = op;
         value(i) = v;
         return Var{this, i};
     }
-    Var constant(double v) { return push(Node{}, v); }
+    Var constant(double v) { return push(Op::Constant, Node{}, v); }
 
     // Everything pushed before the mark (the parameters) stays; `rewind` comes back to it.
     void set_mark() { mark_ = size_; }
@@ -355,13 +364,13 @@ inline void Tape::backward(Var root, double seed) {
 // y = a + b;  dy/da = 1, dy/db = 1
 inline Var operator+(Var a, Var b) {
     auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) += g; };
-    return a.tape->push({backward, a.index, b.index}, a.value() + b.value());
+    return a.tape->push(Op::Add, {backward, a.index, b.index}, a.value() + b.value());
 }
 
 // y = a - b;  dy/da = 1, dy/db = -1
 inline Var operator-(Var a, Var b) {
     auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += g; t.grad(n.b) -= g; };
-    return a.tape->push({backward, a.index, b.index}, a.value() - b.value());
+    return a.tape->push(Op::Sub, {backward, a.index, b.index}, a.value() - b.value());
 }
 
 // y = a * b;  dy/da = b, dy/db = a
@@ -370,7 +379,7 @@ inline Var operator*(Var a, Var b) {
         t.grad(n.a) += g * t.value(n.b);
         t.grad(n.b) += g * t.value(n.a);
     };
-    return a.tape->push({backward, a.index, b.index}, a.value() * b.value());
+    return a.tape->push(Op::Mul, {backward, a.index, b.index}, a.value() * b.value());
 }
 
 // y = a / b;  dy/da = 1/b, dy/db = -a/b^2
@@ -380,43 +389,43 @@ inline Var operator/(Var a, Var b) {
         t.grad(n.a) += g / b;
         t.grad(n.b) -= g * t.value(n.a) / (b * b);
     };
-    return a.tape->push({backward, a.index, b.index}, a.value() / b.value());
+    return a.tape->push(Op::Div, {backward, a.index, b.index}, a.value() / b.value());
 }
 
 // y = -a;  dy/da = -1
 inline Var operator-(Var a) {
     auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) -= g; };
-    return a.tape->push({backward, a.index}, -a.value());
+    return a.tape->push(Op::Neg, {backward, a.index}, -a.value());
 }
 
 // y = exp(a);  dy/da = exp(a) = y
 inline Var exp(Var a) {
     auto backward = [](Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * y; };
-    return a.tape->push({backward, a.index}, portable::exp(a.value()));
+    return a.tape->push(Op::Exp, {backward, a.index}, portable::exp(a.value()));
 }
 
 // y = log(a);  dy/da = 1/a
 inline Var log(Var a) {
     auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += g / t.value(n.a); };
-    return a.tape->push({backward, a.index}, portable::log(a.value()));
+    return a.tape->push(Op::Log, {backward, a.index}, portable::log(a.value()));
 }
 
 // y = tanh(a);  dy/da = 1 - y^2
 inline Var tanh(Var a) {
     auto backward = [](Tape& t, const Node& n, double g, double y) { t.grad(n.a) += g * (1.0 - y * y); };
-    return a.tape->push({backward, a.index}, portable::tanh(a.value()));
+    return a.tape->push(Op::Tanh, {backward, a.index}, portable::tanh(a.value()));
 }
 
 // y = max(a, 0);  dy/da = 1 where a > 0, else 0 (PyTorch's choice at a = 0)
 inline Var relu(Var a) {
     auto backward = [](Tape& t, const Node& n, double g, double y) { if (y > 0.0) t.grad(n.a) += g; };
-    return a.tape->push({backward, a.index}, a.value() > 0.0 ? a.value() : 0.0);
+    return a.tape->push(Op::Relu, {backward, a.index}, a.value() > 0.0 ? a.value() : 0.0);
 }
 
 // y = a^2;  dy/da = 2a
 inline Var square(Var a) {
     auto backward = [](Tape& t, const Node& n, double g, double) { t.grad(n.a) += 2.0 * g * t.value(n.a); };
-    return a.tape->push({backward, a.index}, a.value() * a.value());
+    return a.tape->push(Op::Square, {backward, a.index}, a.value() * a.value());
 }
 
 // y = max(a, b) and min(a, b): the gradient goes to the chosen input. On a tie PyTorch's
@@ -427,8 +436,8 @@ inline void backward_chosen(Tape& t, const Node& n, double g, double y) {
     if (a == b) { t.grad(n.a) += 0.5 * g; t.grad(n.b) += 0.5 * g; return; }
     t.grad(y == a ? n.a : n.b) += g;
 }
-inline Var max(Var a, Var b) { return a.tape->push({backward_chosen, a.index, b.index}, std::max(a.value(), b.value())); }
-inline Var min(Var a, Var b) { return a.tape->push({backward_chosen, a.index, b.index}, std::min(a.value(), b.value())); }
+inline Var max(Var a, Var b) { return a.tape->push(Op::Max, {backward_chosen, a.index, b.index}, std::max(a.value(), b.value())); }
+inline Var min(Var a, Var b) { return a.tape->push(Op::Min, {backward_chosen, a.index, b.index}, std::min(a.value(), b.value())); }
 
 // y = clamp(a, low, high);  dy/da = 1 where low <= a <= high (inclusive, as torch.clamp), else 0.
 // The bounds are constants, kept as leaf nodes so the node record stays three indices.
@@ -439,7 +448,7 @@ inline Var clamp(Var a, double low, double high) {
     };
     Tape& t = *a.tape;
     const Var lo = t.constant(low), hi = t.constant(high);
-    return t.push({backward, a.index, lo.index, hi.index}, std::min(std::max(a.value(), low), high));
+    return t.push(Op::Clamp, {backward, a.index, lo.index, hi.index}, std::min(std::max(a.value(), low), high));
 }
 
 // The activations, applied in place over n values, and their slopes in terms of the output y
@@ -476,7 +485,7 @@ inline Var dot(Tape& t, int w, int x, int count, int bias = -1, Activation activ
     double v = bias >= 0 ? t.value(bias) : 0.0;
     for (int i = 0; i < count; ++i) v += t.value(w + i) * t.value(x + i);
     activate(activation, &v, 1);
-    return t.push({backward, w, x, bias, count, 1, activation}, v);
+    return t.push(Op::Dot, {backward, w, x, bias, count, 1, activation}, v);
 }
 
 // y = log(sum_i exp(x[i])) over `count` consecutive nodes, computed as m + log(sum exp(x - m))
@@ -489,7 +498,7 @@ inline Var logsumexp(Tape& t, int x, int count) {
     const double m = *std::max_element(v, v + count);
     double sum = 0.0;
     for (int i = 0; i < count; ++i) sum += portable::exp(v[i] - m);
-    return t.push({backward, x, -1, -1, count}, m + portable::log(sum));
+    return t.push(Op::LogSumExp, {backward, x, -1, -1, count}, m + portable::log(sum));
 }
 
 // Mixed with plain numbers: the number becomes a constant leaf.
@@ -591,7 +600,7 @@ int layer(Tape& t, int weights, int x, Activation activation, bool input_gradien
     layer_forward<In, Out>(w, w + In * Out, &t.value(x), &t.value(first));
     activate(activation, &t.value(first), Out);
     for (int o = 0; o + 1 < Out; ++o) t.record(first + o) = Node{};  // leaves: the record below covers them
-    t.record(first + Out - 1) = Node{backward_layer<In, Out>, weights, x, first, In, Out, activation, input_gradient};
+    t.record(first + Out - 1) = Node{backward_layer<In, Out>, weights, x, first, In, Out, activation, input_gradient, Op::Layer};
     return first;
 }
 
@@ -761,6 +770,13 @@ private:
 // own it has (`num_own_params`: none, or log_std), and gives, on plain arrays: sample, log_prob,
 // the deterministic action; and on the tape: log_prob and entropy for the loss.
 
+// What a policy's log_prob_entropy makes on the tape: log pi(action) and the entropy, and where the
+// action's nodes start (-1 if the action is not a node: a categorical one picks a log-probability).
+struct PolicyTerms {
+    Var log_prob, entropy;
+    int first_action;
+};
+
 template <int NumActions>
 struct Categorical {
     static_assert(NumActions >= 2, "a categorical policy needs at least two actions");
@@ -814,14 +830,14 @@ struct Categorical {
     // On the tape: log pi(action) = logit[a] - lse, entropy = -sum_i p_i log p_i with
     // p_i = exp(log p_i). The log-probabilities and probabilities are laid out as two consecutive
     // runs so that the sum is one dot node.
-    static std::pair<Var, Var> log_prob_entropy(Tape& t, int logits, int, const double* action) {
+    static PolicyTerms log_prob_entropy(Tape& t, int logits, int, const double* action) {
         const Var lse = logsumexp(t, logits, NumActions);
         const int first_log_p = t.size();
         for (int i = 0; i < NumActions; ++i) t.var(logits + i) - lse;
         const int first_p = t.size();
         for (int i = 0; i < NumActions; ++i) exp(t.var(first_log_p + i));
         const Var entropy = -dot(t, first_p, first_log_p, NumActions);
-        return {t.var(first_log_p + int(action[0])), entropy};
+        return {t.var(first_log_p + int(action[0])), entropy, -1};  // the action picks a node: it is none
     }
 };
 
@@ -861,15 +877,17 @@ struct Gaussian {
         for (int j = 0; j < ActionDim; ++j) action[j] = mean[j];
     }
 
-    static std::pair<Var, Var> log_prob_entropy(Tape& t, int mean, int log_std, const double* action) {
+    static PolicyTerms log_prob_entropy(Tape& t, int mean, int log_std, const double* action) {
+        const int first_action = t.size();  // the action is an input: ActionDim leaves
+        for (int j = 0; j < ActionDim; ++j) t.constant(action[j]);
         Var log_p = t.constant(0.0), entropy = t.constant(0.0);
         for (int j = 0; j < ActionDim; ++j) {
             const Var ls = t.var(log_std + j);
-            const Var z = (t.constant(action[j]) - t.var(mean + j)) / exp(ls);
+            const Var z = (t.var(first_action + j) - t.var(mean + j)) / exp(ls);
             log_p = log_p + (-0.5 * square(z) - ls - half_log_two_pi);
             entropy = entropy + (ls + (0.5 + half_log_two_pi));
         }
-        return {log_p, entropy};
+        return {log_p, entropy, first_action};
     }
 };
 
@@ -1140,67 +1158,103 @@ struct Minibatch {
     const double* old_values;
 };
 
+// The advantages' mean and standard deviation over the minibatch, for their normalization
+// (0 and 1: none).
+struct AdvantageScale {
+    double mean = 0.0, std = 1.0;
+};
+inline AdvantageScale advantage_scale(const Minibatch& batch, const LossSettings& settings) {
+    AdvantageScale scale;
+    if (!settings.normalize_advantages) return scale;
+    for (int k = 0; k < batch.size; ++k) scale.mean += batch.advantages[batch.indices[k]];
+    scale.mean /= batch.size;
+    double sum_sq = 0.0;
+    for (int k = 0; k < batch.size; ++k) {
+        const double d = batch.advantages[batch.indices[k]] - scale.mean;
+        sum_sq += d * d;
+    }
+    // torch.std is unbiased (n - 1); RLtools divides by n.
+    scale.std = std::sqrt(sum_sq / (settings.advantage_std_unbiased ? batch.size - 1 : batch.size)) + 1e-8;
+    return scale;
+}
+
+// One sample's loss, built on the tape: every named node of the formulas above, which the
+// statistics read and the picture of the graph (--graph, appendix B.2) labels.
+struct SampleLoss {
+    int first_node;  // the sample's first node on the tape
+    int first_observation = -1;  // its observation's obs_dim leaves (-1: from the minibatch's pass)
+    int actor_out, critic_out;   // the networks' first outputs
+    PolicyTerms policy;          // log pi(action) and the entropy
+    Var old_log_prob, log_ratio, ratio, advantage, unclipped, clipped, pg_loss;
+    Var value, returns, v_loss, loss;
+};
+
+// Sample k of the minibatch: its loss on the tape, after the networks' outputs (from the
+// minibatch's pass, or with `layers_on_tape` the networks' forwards on the tape).
+template <class Model>
+SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale,
+                       bool layers_on_tape) {
+    Tape& tape = model.tape;
+    const int row = batch.indices[k];
+    const double clip = settings.clip_range;
+    SampleLoss s;
+    s.first_node = tape.size();
+    if (layers_on_tape) s.first_observation = tape.size();
+    const std::pair<int, int> outputs = model.outputs_on_tape(!layers_on_tape, k, batch.observations + row * Model::obs_dim);
+    s.actor_out = outputs.first;
+    s.critic_out = outputs.second;
+
+    // The policy term.
+    s.policy = Model::Policy::log_prob_entropy(tape, s.actor_out, Model::own_offset, batch.actions + row * Model::action_size);
+    s.old_log_prob = tape.constant(batch.old_log_probs[row]);
+    s.log_ratio = s.policy.log_prob - s.old_log_prob;
+    s.ratio = exp(s.log_ratio);
+    s.advantage = tape.constant((batch.advantages[row] - scale.mean) / scale.std);
+    const Var minus_advantage = -s.advantage;
+    s.unclipped = minus_advantage * s.ratio;
+    s.clipped = minus_advantage * clamp(s.ratio, 1.0 - clip, 1.0 + clip);
+    s.pg_loss = max(s.unclipped, s.clipped);
+
+    // The value term. Clipped, the new value may move at most `clip` from the old one before
+    // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
+    s.value = tape.var(s.critic_out);
+    s.returns = tape.constant(batch.returns[row]);
+    Var squared_error = square(s.value - s.returns);
+    if (settings.clip_value_loss) {
+        const Var old_value = tape.constant(batch.old_values[row]);
+        const Var clipped_value = clamp(s.value - old_value, -clip, clip) + old_value;
+        squared_error = max(squared_error, square(clipped_value - s.returns));
+    }
+    s.v_loss = 0.5 * squared_error;
+
+    s.loss = s.pg_loss - settings.entropy_coef * s.policy.entropy + settings.value_coef * s.v_loss;
+    return s;
+}
+
 // Compute the loss of a minibatch and leave d loss / d parameter in the model's gradients.
 template <class Model>
 LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSettings& settings) {
     Tape& tape = model.tape;
     std::fill(model.grads(), model.grads() + Model::num_params, 0.0);  // optimizer.zero_grad()
-
-    double adv_mean = 0.0, adv_std = 1.0;
-    if (settings.normalize_advantages) {
-        for (int k = 0; k < batch.size; ++k) adv_mean += batch.advantages[batch.indices[k]];
-        adv_mean /= batch.size;
-        double sum_sq = 0.0;
-        for (int k = 0; k < batch.size; ++k) {
-            const double d = batch.advantages[batch.indices[k]] - adv_mean;
-            sum_sq += d * d;
-        }
-        // torch.std is unbiased (n - 1); RLtools divides by n.
-        adv_std = std::sqrt(sum_sq / (settings.advantage_std_unbiased ? batch.size - 1 : batch.size)) + 1e-8;
-    }
-
-    const double clip = settings.clip_range;
+    const AdvantageScale scale = advantage_scale(batch, settings);
     const double weight = 1.0 / batch.size;
     // Both networks for the whole minibatch at once (section 5); each sample's graph starts at their outputs.
     if (settings.batched_layers) model.forward_minibatch(batch.observations, batch.indices, batch.size);
     LossStats stats;
     for (int k = 0; k < batch.size; ++k) {
-        const int row = batch.indices[k];
         tape.rewind();
-        const auto [actor_out, critic_out] =
-            model.outputs_on_tape(settings.batched_layers, k, batch.observations + row * Model::obs_dim);
+        const SampleLoss s = sample_loss(model, batch, k, settings, scale, !settings.batched_layers);
+        tape.backward(s.loss, weight);
+        if (settings.batched_layers) model.keep_output_gradients(k, s.actor_out, s.critic_out);
 
-        // The policy term.
-        const auto [log_prob, entropy] = Model::Policy::log_prob_entropy(
-            tape, actor_out, Model::own_offset, batch.actions + row * Model::action_size);
-        const Var log_ratio = log_prob - batch.old_log_probs[row];
-        const Var ratio = exp(log_ratio);
-        const double adv = (batch.advantages[row] - adv_mean) / adv_std;
-        const Var pg_loss = max(-adv * ratio, -adv * clamp(ratio, 1.0 - clip, 1.0 + clip));
-
-        // The value term. Clipped, the new value may move at most `clip` from the old one before
-        // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
-        const Var value = tape.var(critic_out);
-        Var squared_error = square(value - batch.returns[row]);
-        if (settings.clip_value_loss) {
-            const double old_value = batch.old_values[row];
-            const Var clipped = clamp(value - old_value, -clip, clip) + old_value;
-            squared_error = max(squared_error, square(clipped - batch.returns[row]));
-        }
-        const Var v_loss = 0.5 * squared_error;
-
-        const Var loss = pg_loss - settings.entropy_coef * entropy + settings.value_coef * v_loss;
-        tape.backward(loss, weight);
-        if (settings.batched_layers) model.keep_output_gradients(k, actor_out, critic_out);
-
-        const double r = ratio.value();
-        stats.pg_loss += weight * pg_loss.value();
-        stats.v_loss += weight * v_loss.value();
-        stats.entropy += weight * entropy.value();
-        stats.loss += weight * loss.value();
-        stats.approx_kl += weight * ((r - 1.0) - log_ratio.value());  // the k3 estimator of KL
-        stats.old_approx_kl -= weight * log_ratio.value();              // the plain one, -log r
-        stats.clipfrac += weight * (std::abs(r - 1.0) > clip ? 1.0 : 0.0);
+        const double r = s.ratio.value(), log_r = s.log_ratio.value();
+        stats.pg_loss += weight * s.pg_loss.value();
+        stats.v_loss += weight * s.v_loss.value();
+        stats.entropy += weight * s.policy.entropy.value();
+        stats.loss += weight * s.loss.value();
+        stats.approx_kl += weight * ((r - 1.0) - log_r);  // the k3 estimator of KL
+        stats.old_approx_kl -= weight * log_r;             // the plain one, -log r
+        stats.clipfrac += weight * (std::abs(r - 1.0) > settings.clip_range ? 1.0 : 0.0);
     }
     if (settings.batched_layers) model.backward_minibatch(batch.size);  // from the gradients kept at the outputs
     tape.rewind();

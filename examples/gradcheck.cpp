@@ -244,17 +244,17 @@ void check_policies(Summary& s) {
     const double action = 2;
     const std::vector<double> logits{0.4, -0.9, 1.3};
     report(s, "cat log_prob", "log pi(a = 2) = logit[2] - logsumexp(logits), 3 actions",
-           tape_gradients(logits, indexed("logit", 3), [action](Tape& t, Leaves v) { return Categorical::log_prob_entropy(t, v[0].index, 0, &action).first; }));
+           tape_gradients(logits, indexed("logit", 3), [action](Tape& t, Leaves v) { return Categorical::log_prob_entropy(t, v[0].index, 0, &action).log_prob; }));
     report(s, "cat entropy", "H = -sum_i p_i log p_i, 3 actions",
-           tape_gradients(logits, indexed("logit", 3), [action](Tape& t, Leaves v) { return Categorical::log_prob_entropy(t, v[0].index, 0, &action).second; }));
+           tape_gradients(logits, indexed("logit", 3), [action](Tape& t, Leaves v) { return Categorical::log_prob_entropy(t, v[0].index, 0, &action).entropy; }));
     using Gaussian = ppo::Gaussian<2>;
     const std::vector<double> mean_log_std{0.3, -0.6, -0.5, 0.2};
     const std::vector<std::string> names = joined<std::string>({indexed("mean", 2), indexed("log_std", 2)});
     const std::array<double, 2> a{0.9, -1.1};
     report(s, "gauss log_prob", "log N(a | mean, exp(log_std)), a = (0.9, -1.1), 2 dimensions",
-           tape_gradients(mean_log_std, names, [a](Tape& t, Leaves v) { return Gaussian::log_prob_entropy(t, v[0].index, v[2].index, a.data()).first; }));
+           tape_gradients(mean_log_std, names, [a](Tape& t, Leaves v) { return Gaussian::log_prob_entropy(t, v[0].index, v[2].index, a.data()).log_prob; }));
     report(s, "gauss entropy", "H = sum_j 0.5 + log sqrt(2 pi) + log_std[j], 2 dimensions",
-           tape_gradients(mean_log_std, names, [a](Tape& t, Leaves v) { return Gaussian::log_prob_entropy(t, v[0].index, v[2].index, a.data()).second; }));
+           tape_gradients(mean_log_std, names, [a](Tape& t, Leaves v) { return Gaussian::log_prob_entropy(t, v[0].index, v[2].index, a.data()).entropy; }));
 }
 
 // ---- 9 the whole PPO loss --------------------------------------------------------------------------

@@ -58,20 +58,20 @@ void check_categorical(std::uint64_t seed) {
             }
             const auto g_lp = check_gradients(
                 "log_prob " + what, logits,
-                [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, 0, &action).first; },
+                [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, 0, &action).log_prob; },
                 [action](const std::vector<double>& l) { return P::log_prob(l.data(), nullptr, &action); });
             for (int i = 0; i < N; ++i)  // d log p_a / d logit_i = [i == a] - p_i
                 EXPECT_NEAR(g_lp[std::size_t(i)], (i == a ? 1.0 : 0.0) - std::exp(logits[std::size_t(i)]) / z, 1e-12) << what;
             check_gradients(
                 "entropy " + what, logits,
-                [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, 0, &action).second; },
+                [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, 0, &action).entropy; },
                 [](const std::vector<double>& l) { return P::entropy(l.data(), nullptr); });
             // Both together, as the loss uses them.
             check_gradients(
                 "log_prob - 0.3 entropy " + what, logits,
                 [action](Tape& t, const std::vector<Var>& v) {
-                    const auto [lp, h] = P::log_prob_entropy(t, v[0].index, 0, &action);
-                    return lp - 0.3 * h;
+                    const ppo::PolicyTerms terms = P::log_prob_entropy(t, v[0].index, 0, &action);
+                    return terms.log_prob - 0.3 * terms.entropy;
                 },
                 [action](const std::vector<double>& l) { return P::log_prob(l.data(), nullptr, &action) - 0.3 * P::entropy(l.data(), nullptr); });
         }
@@ -110,11 +110,11 @@ TEST(AutogradPolicy, GaussianTwo) {
 
         check_gradients(
             "log_prob " + what, x,
-            [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, v[2].index, action.data()).first; },
+            [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, v[2].index, action.data()).log_prob; },
             [action](const std::vector<double>& p) { return P::log_prob(p.data(), p.data() + 2, action.data()); });
         const auto g_h = check_gradients(
             "entropy " + what, x,
-            [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, v[2].index, action.data()).second; },
+            [action](Tape& t, const std::vector<Var>& v) { return P::log_prob_entropy(t, v[0].index, v[2].index, action.data()).entropy; },
             [](const std::vector<double>& p) { return P::entropy(p.data(), p.data() + 2); });
         EXPECT_EQ(g_h[0], 0.0);  // the entropy does not depend on the mean
         EXPECT_EQ(g_h[1], 0.0);
@@ -123,8 +123,8 @@ TEST(AutogradPolicy, GaussianTwo) {
         check_gradients(
             "log_prob + 0.1 entropy " + what, x,
             [action](Tape& t, const std::vector<Var>& v) {
-                const auto [lp, h] = P::log_prob_entropy(t, v[0].index, v[2].index, action.data());
-                return lp + 0.1 * h;
+                const ppo::PolicyTerms terms = P::log_prob_entropy(t, v[0].index, v[2].index, action.data());
+                return terms.log_prob + 0.1 * terms.entropy;
             },
             [action](const std::vector<double>& p) { return P::log_prob(p.data(), p.data() + 2, action.data()) + 0.1 * P::entropy(p.data(), p.data() + 2); });
     }
