@@ -1187,6 +1187,7 @@ struct SampleLoss {
     PolicyTerms policy;          // log pi(action) and the entropy
     Var old_log_prob, log_ratio, ratio, advantage, unclipped, clipped, pg_loss;
     Var value, returns, v_loss, loss;
+    Var old_value{nullptr, -1};  // with the clipped value loss
 };
 
 // Sample k of the minibatch: its loss on the tape, after the networks' outputs (from the
@@ -1221,8 +1222,8 @@ SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSe
     s.returns = tape.constant(batch.returns[row]);
     Var squared_error = square(s.value - s.returns);
     if (settings.clip_value_loss) {
-        const Var old_value = tape.constant(batch.old_values[row]);
-        const Var clipped_value = clamp(s.value - old_value, -clip, clip) + old_value;
+        s.old_value = tape.constant(batch.old_values[row]);
+        const Var clipped_value = clamp(s.value - s.old_value, -clip, clip) + s.old_value;
         squared_error = max(squared_error, square(clipped_value - s.returns));
     }
     s.v_loss = 0.5 * squared_error;
@@ -1806,6 +1807,15 @@ struct ContinuousDefaults : Defaults {
                                                        // ours: true acts in [-1, 1], stretched to the bounds (RLtools)
 };
 
+// A minibatch of the update, and where it stands: minibatch `in_epoch` of `per_epoch` in epoch
+// `epoch` of update `update`, and `number` over the whole training (all from 1).
+struct MinibatchPlace {
+    const Minibatch& batch;
+    const LossSettings& settings;
+    long long update, number;
+    int epoch, in_epoch, per_epoch;
+};
+
 struct TrainOptions {
     std::uint64_t seed = 1;
     long long total_steps = 0;       // the budget of environment steps
@@ -1818,6 +1828,10 @@ struct TrainOptions {
     // header a third of a second to compile.)
     void (*after_update)(long long update, void* context) = nullptr;
     void* after_update_context = nullptr;
+    // Called before each minibatch's loss, with the minibatch and where it stands in training
+    // (--graph draws one of its samples with it). The same rule: it leaves the agent as it was.
+    void (*before_minibatch)(const MinibatchPlace& place, void* context) = nullptr;
+    void* before_minibatch_context = nullptr;
 };
 
 struct CurvePoint {
@@ -2181,7 +2195,7 @@ public:
             collect_rollout(result);
             const Clock::time_point update_start = Clock::now();
             compute_rollout_advantages();
-            const UpdateOutcome outcome = update_networks(learning_rate_fraction(h.anneal_lr, update, num_updates));
+            const UpdateOutcome outcome = update_networks(learning_rate_fraction(h.anneal_lr, update, num_updates), update, options);
             record_update(result, update, outcome, update_start);
             if (outcome.diverged) { keep_last_good_agent(result, outcome.what); break; }
             if (!options.quiet) log_progress(result);
@@ -2207,6 +2221,7 @@ private:
         const char* what = "";
     };
     int episodes_logged = 0;
+    long long minibatches_trained = 0;
     double recent_sum = 0;  // the sum of `recent`: the last 100 episodes' returns
     std::array<double, 100> recent{};
 
@@ -2309,7 +2324,7 @@ private:
     // ---- the update: epochs of shuffled minibatches, CleanRL's inner loop ----------------------
     // CleanRL's `loss.backward(); clip_grad_norm_(...); optimizer.step()` for each minibatch of
     // each epoch, stopping the epochs early when target_kl is set and exceeded.
-    UpdateOutcome update_networks(double lr_fraction) {
+    UpdateOutcome update_networks(double lr_fraction, long long update, const TrainOptions& options) {
         UpdateOutcome outcome;
         int minibatches = 0;
         outcome.learning_rate_actor = lr_fraction * h.learning_rate_actor;
@@ -2319,6 +2334,10 @@ private:
         for (int epoch = 0; epoch < h.update_epochs; ++epoch) {
             for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
             for (int start = 0; start < A::batch_size; start += minibatch_size) {
+                ++minibatches_trained;
+                if (options.before_minibatch)
+                    options.before_minibatch({minibatch(start), settings, update, minibatches_trained, epoch + 1,
+                                              start / minibatch_size + 1, h.num_minibatches}, options.before_minibatch_context);
                 outcome.last = loss_and_gradients(agent.model, minibatch(start), settings);  // loss.backward()
                 outcome.samples += minibatch_size;
                 const double norm = clip_gradients(agent.model.grads(), Model::num_params, h.max_grad_norm);
@@ -3473,6 +3492,374 @@ PPO_TOOL std::string svg_replay(const ReplayFrames& episode, const std::string& 
 }
 #endif
 
+// ---- B.2 One sample's graph: its loss as the tape holds it (--graph) ------------------------------
+// micrograd draws its graph with graphviz (draw_dot); we draw ours ourselves, the real one: one
+// sample's PPO loss, built as training builds it and backpropagated from that sample's loss alone
+// (seed 1; training seeds each sample with 1/B, so its gradients are these divided by B). Every
+// node of the sample is a box with its op, value and gradient, from the observation at the top to
+// the loss at the bottom; a layer is one box, as it is one record. The networks' layers go on the
+// tape here (the plain version, LossSettings::batched_layers false): the same bits as training's
+// minibatch passes, which keep only the outputs. A box whose gradient is exactly 0 is grey: nothing
+// flows back through it (a clipped ratio, the max's losing branch).
+
+// What the picture needs besides the tape: where the parameters are, and what the sample was.
+struct GraphFacts {
+    int own_offset = 0, num_own_params = 0, critic_offset = 0;  // the model's layout (section 5)
+    int obs_dim = 0, action_size = 0;
+    bool discrete = true;
+    double action = 0;    // a categorical action: the index that picks its log-probability
+    int minibatch_size = 0;
+    double clip_range = 0.2;
+    std::string title;    // "PPO on CartPole-v1, seed 1"
+    std::string where;    // "update 1, epoch 1, minibatch 1 of 4, sample 1 of 128 (rollout row 377)"
+};
+
+// The SVG of the tape's nodes after its mark, which hold one sample's loss `s`, backpropagated.
+PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphFacts& facts);
+
+// Sample k of the minibatch (k from 0), on the model's tape: builds its loss with the layers on the
+// tape, backpropagates it with seed 1 and draws it. With `clipped_only`, draws nothing and returns
+// an empty string unless the policy loss took its clipped term (-A clip(r) above -A r: no gradient
+// reaches the ratio through the policy loss). The tape and the gradients are left as they were.
+template <class Model>
+std::string draw_sample_graph(Model& model, const Minibatch& batch, const LossSettings& settings, int k, bool clipped_only,
+                              GraphFacts facts) {
+    Tape& tape = model.tape;
+    std::vector<double> kept_grads(model.grads(), model.grads() + Model::num_params);
+    tape.rewind();
+    const SampleLoss s = sample_loss(model, batch, k, settings, advantage_scale(batch, settings), true);
+    std::string svg;
+    if (!clipped_only || s.clipped.value() > s.unclipped.value()) {
+        tape.backward(s.loss, 1.0);
+        facts.action = batch.actions[batch.indices[k] * Model::action_size];
+        svg = svg_sample_graph(tape, s, facts);
+    }
+    std::copy(kept_grads.begin(), kept_grads.end(), model.grads());
+    tape.rewind();  // as loss_and_gradients leaves it: the parameters alone
+    return svg;
+}
+
+#if PPO_DEFINE_TOOLS
+namespace graph_picture {
+struct Box {
+    int first = 0, span = 1;       // the tape nodes it stands for; span 0: not a node (a parameter, the action)
+    std::string kind;              // "node", "layer", "input", "parameter", "action"
+    std::string name, op;          // what it is (may be empty) and what made it
+    std::vector<std::string> lines;  // the text under the first line
+    std::vector<int> inputs;       // boxes
+    int rank = 0;
+    double x = 0, y = 0, width = 150, height = 0, key = 0;
+    bool no_gradient = false;
+};
+
+inline const char* op_name(Op op) {
+    switch (op) {
+        case Op::Leaf: return "leaf";
+        case Op::Constant: return "constant";
+        case Op::Add: return "a + b";
+        case Op::Sub: return "a - b";
+        case Op::Mul: return "a * b";
+        case Op::Div: return "a / b";
+        case Op::Neg: return "neg";
+        case Op::Exp: return "exp";
+        case Op::Log: return "log";
+        case Op::Tanh: return "tanh";
+        case Op::Relu: return "relu";
+        case Op::Square: return "square";
+        case Op::Max: return "max";
+        case Op::Min: return "min";
+        case Op::Clamp: return "clamp";
+        case Op::Dot: return "dot";
+        case Op::LogSumExp: return "logsumexp";
+        case Op::Layer: return "layer";
+    }
+    return "?";
+}
+
+inline std::string number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", v);
+    return buf;
+}
+// Every value of a box, exactly (the tests read them back): space-separated, %.17g.
+inline std::string exact(const double* v, int n) {
+    std::string s;
+    char buf[32];
+    for (int i = 0; i < n; ++i) {
+        std::snprintf(buf, sizeof buf, "%s%.17g", i ? " " : "", v[i]);
+        s += buf;
+    }
+    return s;
+}
+// A box's values in one line: all of them when there are few, else their count and range.
+inline std::string summary(const char* what, const double* v, int n) {
+    if (n <= 3) {
+        std::string s = what;
+        for (int i = 0; i < n; ++i) s += (i ? ", " : " ") + number(v[i]);
+        return s;
+    }
+    const double lo = *std::min_element(v, v + n), hi = *std::max_element(v, v + n);
+    return std::string(what) + "s: " + std::to_string(n) + " in [" + number(lo) + ", " + number(hi) + "]";
+}
+}  // namespace graph_picture
+
+PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphFacts& facts) {
+    using graph_picture::Box;
+    const int mark = tape.mark(), end = tape.size();
+    std::vector<Box> boxes;
+    std::vector<int> box_of(std::size_t(end), -1);  // a node's box
+    // The boxes, in the tape's order (so every box's inputs come before it).
+    std::vector<int> layer_at(std::size_t(end), -1);  // a node covered by a layer: the layer's record
+    for (int i = mark; i < end; ++i)
+        if (tape.record(i).op == Op::Layer)
+            for (int j = i - tape.record(i).span + 1; j <= i; ++j) layer_at[std::size_t(j)] = i;
+    std::vector<std::pair<int, std::string>> names{
+        {s.policy.log_prob.index, facts.discrete ? "log-prob of action " + graph_picture::number(facts.action) : "log-prob of the action"},
+        {s.policy.entropy.index, "entropy"}, {s.old_log_prob.index, "old log-prob"}, {s.log_ratio.index, "log-ratio"},
+        {s.ratio.index, "ratio"}, {s.advantage.index, "advantage (normalized)"}, {s.unclipped.index, "unclipped: -A r"},
+        {s.clipped.index, "clipped: -A clamp(r)"}, {s.pg_loss.index, "policy loss"}, {s.returns.index, "return"},
+        {s.v_loss.index, "value loss"}, {s.loss.index, "loss"}};
+    if (s.old_value.tape) names.push_back({s.old_value.index, "old value"});
+    auto name_of = [&](int i) -> std::string {
+        for (const auto& n : names) if (n.first == i) return n.second;
+        return "";
+    };
+    int actor_layers = 0, critic_layers = 0;
+    for (int i = mark; i < end;) {
+        Box b;
+        b.first = i;
+        const Node& n = tape.record(i);
+        if (i == s.first_observation || i == s.policy.first_action) {
+            b.kind = "input";
+            b.span = i == s.first_observation ? facts.obs_dim : facts.action_size;
+            b.name = i == s.first_observation ? "observation" : "action";
+            b.op = "input";
+        } else if (layer_at[std::size_t(i)] >= 0) {
+            const int at = layer_at[std::size_t(i)];
+            const Node& layer = tape.record(at);
+            const bool actor = layer.a < facts.critic_offset;
+            const int number = actor ? ++actor_layers : ++critic_layers;
+            b.kind = "layer";
+            b.span = layer.span;
+            b.width = 190;
+            b.name = std::string(actor ? "actor" : "critic") + " layer " + std::to_string(number);
+            if (at - layer.span + 1 == s.actor_out) b.name += facts.discrete ? ": logits" : ": mean";
+            if (at == s.critic_out) b.name += ": value V(s)";
+            b.op = "layer " + std::to_string(layer.count) + " -> " + std::to_string(layer.span) + ", " + activation_name(layer.activation);
+            b.lines.push_back("W " + std::to_string(layer.count) + "x" + std::to_string(layer.span) + ", b " + std::to_string(layer.span));
+        } else {
+            b.kind = n.op == Op::Constant ? "input" : "node";
+            b.name = name_of(i);
+            b.op = graph_picture::op_name(n.op);
+            if (b.name.empty() && n.op == Op::Constant) b.name = "constant";
+        }
+        const double* v = tape.values() + i;
+        const double* g = tape.grads() + i;
+        b.lines.push_back(graph_picture::summary("value", v, b.span));
+        b.lines.push_back(graph_picture::summary("grad", g, b.span));
+        b.no_gradient = std::all_of(g, g + b.span, [](double x) { return x == 0.0; });
+        for (int j = i; j < i + b.span; ++j) box_of[std::size_t(j)] = int(boxes.size());
+        boxes.push_back(b);
+        i += b.span;
+    }
+    // Each box's inputs: the nodes its record reads (a layer: its inputs; its weights are in its box).
+    std::vector<int> parameter_box(std::size_t(mark), -1);
+    auto input = [&](Box& b, int node) {
+        int from;
+        if (node < mark) {  // a parameter read directly (a Gaussian's log_std)
+            if (parameter_box[std::size_t(node)] < 0) {
+                Box p;
+                p.first = node;
+                p.span = 0;
+                p.kind = "parameter";
+                const int own = node - facts.own_offset;
+                p.name = own >= 0 && own < facts.num_own_params ? "log_std[" + std::to_string(own) + "]" : "parameter " + std::to_string(node);
+                p.op = "parameter";
+                p.lines = {graph_picture::summary("value", tape.values() + node, 1)};  // its gradient sums every sample's: not drawn
+                parameter_box[std::size_t(node)] = int(boxes.size());
+                boxes.push_back(p);
+            }
+            from = parameter_box[std::size_t(node)];
+        } else {
+            from = box_of[std::size_t(node)];
+        }
+        if (std::find(b.inputs.begin(), b.inputs.end(), from) == b.inputs.end()) b.inputs.push_back(from);
+    };
+    const std::size_t tape_boxes = boxes.size();
+    for (std::size_t bi = 0; bi < tape_boxes; ++bi) {
+        if (boxes[bi].kind == "input") continue;
+        const int last = boxes[bi].first + boxes[bi].span - 1;
+        const Node& n = tape.record(last);
+        std::vector<int> reads;
+        switch (n.op) {
+            case Op::Add: case Op::Sub: case Op::Mul: case Op::Div: case Op::Max: case Op::Min: reads = {n.a, n.b}; break;
+            case Op::Clamp: reads = {n.a, n.b, n.c}; break;
+            case Op::Dot:
+                for (int j = 0; j < n.count; ++j) reads.push_back(n.a + j);
+                for (int j = 0; j < n.count; ++j) reads.push_back(n.b + j);
+                if (n.c >= 0) reads.push_back(n.c);
+                break;
+            case Op::LogSumExp: for (int j = 0; j < n.count; ++j) reads.push_back(n.a + j); break;
+            case Op::Layer: for (int j = 0; j < n.count; ++j) reads.push_back(n.b + j); break;
+            case Op::Leaf: case Op::Constant: break;
+            default: reads = {n.a}; break;  // the ops of one input
+        }
+        for (int node : reads) input(boxes[bi], node);
+    }
+    if (facts.discrete) {  // the action is no node: it picks which log-probability is the log-prob
+        Box a;
+        a.first = -1;
+        a.span = 0;
+        a.kind = "action";
+        a.name = "action";
+        a.op = "input, picks";
+        a.lines = {"value " + graph_picture::number(facts.action), "(an index: no gradient)"};
+        a.no_gradient = true;
+        const int action_box = int(boxes.size());
+        boxes.push_back(a);
+        boxes[std::size_t(box_of[std::size_t(s.policy.log_prob.index)])].inputs.push_back(action_box);
+    }
+
+    // Rows: a box one below its lowest input; a box with no inputs just above its first consumer.
+    const int count = int(boxes.size());
+    std::vector<std::vector<int>> consumers(boxes.size());
+    for (int b = 0; b < count; ++b)
+        for (int from : boxes[b].inputs) consumers[std::size_t(from)].push_back(b);
+    // (Boxes are made in the tape's order, so a box's inputs that are not leaves come before it.)
+    for (Box& b : boxes)
+        for (int from : b.inputs) b.rank = std::max(b.rank, boxes[std::size_t(from)].rank + 1);
+    for (int b = 0; b < count; ++b) {
+        if (!boxes[b].inputs.empty() || consumers[std::size_t(b)].empty()) continue;
+        int lowest = 1 << 30;
+        for (int c : consumers[std::size_t(b)]) lowest = std::min(lowest, boxes[c].rank);
+        boxes[b].rank = lowest - 1;
+    }
+    int rows = 0;
+    for (const Box& b : boxes) rows = std::max(rows, b.rank + 1);
+    std::vector<std::vector<int>> row(static_cast<std::size_t>(rows));
+    for (int b = 0; b < count; ++b) row[std::size_t(boxes[b].rank)].push_back(b);
+
+    // Within a row, each box near the mean place of the boxes it joins (a few sweeps, as a
+    // layered graph drawing does), then the row packed and centred.
+    const double gap = 16, row_gap = 34, margin = 20, top = 110;
+    double widest = 0;
+    auto place_row = [&](std::vector<int>& r) {
+        double w = -gap;
+        for (int b : r) w += boxes[b].width + gap;
+        widest = std::max(widest, w);
+        double x = -w / 2;
+        for (int b : r) {
+            boxes[b].x = x + boxes[b].width / 2;
+            x += boxes[b].width + gap;
+        }
+    };
+    for (Box& b : boxes) {  // wide enough for its text (a bound: no line runs out of its box)
+        double widest_line = std::max(svg_text_width(b.name, 11.0), svg_text_width(b.op, 11.0));
+        for (const std::string& line : b.lines) widest_line = std::max(widest_line, svg_text_width(line, 11.0));
+        b.width = std::max(b.width, std::ceil(widest_line) + 12);
+    }
+    for (auto& r : row) place_row(r);
+    for (int sweep = 0; sweep < 6; ++sweep) {
+        for (auto& r : row) {
+            for (int b : r) {
+                double sum = 0;
+                int n = 0;
+                for (int from : boxes[b].inputs) { sum += boxes[from].x; ++n; }
+                for (int c : consumers[std::size_t(b)]) { sum += boxes[c].x; ++n; }
+                boxes[b].key = n ? sum / n : boxes[b].x;
+            }
+            std::stable_sort(r.begin(), r.end(), [&](int x, int y) { return boxes[x].key < boxes[y].key; });
+            place_row(r);
+        }
+    }
+    double y = top;
+    for (auto& r : row) {
+        double tallest = 0;
+        for (int b : r) {
+            boxes[b].height = 16.0 + 13.0 * double(boxes[b].lines.size() + (boxes[b].name.empty() ? 0 : 1));
+            tallest = std::max(tallest, boxes[b].height);
+        }
+        for (int b : r) boxes[b].y = y;
+        y += tallest + row_gap;
+    }
+    const double width = std::max(widest + 2 * margin, 760.0), height = y - row_gap + margin;
+    const double centre = width / 2;
+
+    // The picture: the edges first (under the boxes), then the boxes, then the title and legend.
+    std::string svg;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "<svg xmlns='http://www.w3.org/2000/svg' width='%.0f' height='%.0f' font-family='sans-serif' font-size='11'>\n"
+                  "<rect width='100%%' height='100%%' fill='white'/>\n", width, height);
+    svg += buf;
+    for (int b = 0; b < count; ++b) {
+        const Box& to = boxes[b];
+        for (std::size_t k = 0; k < to.inputs.size(); ++k) {
+            const Box& from = boxes[to.inputs[k]];
+            const double x1 = centre + from.x, y1 = from.y + from.height;
+            const double x2 = centre + to.x + (double(k) - 0.5 * double(to.inputs.size() - 1)) * std::min(24.0, to.width / double(to.inputs.size() + 1));
+            const double y2 = to.y, mid = 0.5 * (y1 + y2);
+            std::snprintf(buf, sizeof buf, "<path d='M%.1f,%.1f C%.1f,%.1f %.1f,%.1f %.1f,%.1f' fill='none' stroke='%s' stroke-width='1.2'%s/>\n",
+                          x1, y1, x1, mid, x2, mid, x2, y2, from.kind == "action" ? "#888" : "#667",
+                          from.kind == "action" ? " stroke-dasharray='4 3'" : "");
+            svg += buf;
+        }
+    }
+    for (const Box& b : boxes) {
+        const char* fill = b.no_gradient && b.kind != "action" ? "#f0f0f0"
+                           : b.kind == "layer"     ? "#e3eefa"
+                           : b.kind == "input" || b.kind == "action" ? "#fff6d5"
+                           : b.kind == "parameter" ? "#efe3f7"
+                                                   : "#ffffff";
+        const bool named = !b.name.empty() && b.kind == "node";
+        std::snprintf(buf, sizeof buf, "<g class='%s' data-first='%d' data-span='%d' data-op='%s'", b.kind.c_str(), b.first, b.span,
+                      svg_escaped(b.op).c_str());
+        svg += buf;
+        if (b.span > 0)
+            svg += " data-value='" + graph_picture::exact(tape.values() + b.first, b.span) + "' data-grad='" +
+                   graph_picture::exact(tape.grads() + b.first, b.span) + "'";
+        svg += ">\n";
+        std::snprintf(buf, sizeof buf, "<rect x='%.1f' y='%.1f' width='%.0f' height='%.0f' rx='5' fill='%s' stroke='%s' stroke-width='%s'%s/>\n",
+                      centre + b.x - b.width / 2, b.y, b.width, b.height, fill, b.no_gradient ? "#999" : "#334",
+                      named ? "2" : "1", b.no_gradient ? " stroke-dasharray='3 2'" : "");
+        svg += buf;
+        std::vector<std::string> text;
+        if (!b.name.empty()) text.push_back("<tspan font-weight='bold'>" + svg_escaped(b.name) + "</tspan>");
+        text.push_back(svg_escaped(b.op));
+        for (const std::string& line : b.lines) text.push_back(svg_escaped(line));
+        if (b.kind == "input" && b.name == "constant") text.erase(text.begin() + 1);  // "constant" once
+        for (std::size_t l = 0; l < text.size(); ++l) {
+            std::snprintf(buf, sizeof buf, "<text x='%.1f' y='%.1f' text-anchor='middle' fill='%s'>", centre + b.x,
+                          b.y + 15 + 13 * double(l), b.no_gradient && b.kind != "action" ? "#777" : "#111");
+            svg += buf + text[l] + "</text>\n";
+        }
+        svg += "</g>\n";
+    }
+    int nodes = 0;
+    for (const Box& b : boxes) nodes += b.span;
+    svg += "<text x='12' y='22' font-size='15' font-weight='bold'>" + svg_escaped(facts.title + ": one sample's loss, as the tape holds it") + "</text>\n";
+    svg += "<text x='12' y='40' font-size='12'>" + svg_escaped(facts.where) + "</text>\n";
+    // Which term the policy loss took, and so where its gradient goes.
+    const double r = s.ratio.value(), lo = 1.0 - facts.clip_range, hi = 1.0 + facts.clip_range;
+    std::string taken = "ratio r = " + graph_picture::number(r) + ", clip range [" + graph_picture::number(lo) + ", " + graph_picture::number(hi) + "]: ";
+    if (s.clipped.value() > s.unclipped.value())
+        taken += "clipped. The policy loss took -A clamp(r), which is flat here: no gradient reaches the ratio through it.";
+    else if (s.clipped.value() == s.unclipped.value())
+        taken += r >= lo && r <= hi ? "not clipped. The two terms are equal; max splits its gradient between them, and both halves reach r."
+                                    : "clipped, but both terms are equal (the advantage is 0).";
+    else
+        taken += "outside the range, but the policy loss took -A r (the advantage pulls r back): the gradient reaches r.";
+    svg += "<text x='12' y='57' font-size='12'>" + svg_escaped(taken) + "</text>\n";
+    std::snprintf(buf, sizeof buf,
+                  "<text x='12' y='74' font-size='12'>%d nodes on the tape (a layer is one box for all its outputs). Each box: what it is, what made it, its value, "
+                  "and its gradient d loss / d it,</text>\n<text x='12' y='90' font-size='12'>for this sample's loss alone (training seeds "
+                  "each sample with 1/%d, so there every gradient is this one / %d). Grey: no gradient reaches it.</text>\n",
+                  nodes, facts.minibatch_size, facts.minibatch_size);
+    svg += buf;
+    return svg + "</svg>\n";
+}
+#endif
+
 // =================================================================================================
 // Appendix C. The command line
 // =================================================================================================
@@ -3485,6 +3872,9 @@ struct Options {
     int eval_episodes = 100;
     bool render = false, quiet = false, early_stop = true;
     std::string save_path, load_path, csv_path, plot_path, stats_path, dashboard_path, replay_path, live_replay_path, preset;
+    std::string graph_path;         // --graph: one sample's graph
+    long long graph_minibatch = 1;  // the minibatch it comes from, counted over training
+    int graph_sample = 1;           // the sample within it; 0: the first whose ratio was clipped
     // --help: run() prints the usage, with the configuration's budget, and returns 0.
     bool help = false;
     std::string program;               // argv[0], for the usage
@@ -3512,6 +3902,11 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --replay PATH       write the first evaluation episode as an animated SVG\n"
                  "  --live-replay PATH  while training, rewrite PATH with one episode of the current\n"
                  "                      policy as an animated SVG, after update 1 and every few updates\n"
+                 "  --graph PATH        draw one sample's loss as an SVG of its graph: the op, value and gradient\n"
+                 "                      of every node (sample 1 of minibatch 1; with --load, of a fresh rollout)\n"
+                 "  --graph-minibatch M the M-th minibatch of training instead (counted over epochs and updates)\n"
+                 "  --graph-sample K    the K-th sample of that minibatch instead, or 'clipped': the first\n"
+                 "                      sample from there on whose policy loss took the clipped term\n"
                  "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
                  "  --quiet             print only the final result line\n");
     if (!presets.empty()) {
@@ -3574,6 +3969,12 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--dashboard") o.dashboard_path = file_name(i);
         else if (flag == "--replay") o.replay_path = file_name(i);  // with --load too: watch a saved agent
         else if (flag == "--live-replay") o.live_replay_path = file_name(i);
+        else if (flag == "--graph") o.graph_path = file_name(i);
+        else if (flag == "--graph-minibatch") o.graph_minibatch = number(i, 1, 1LL << 40);
+        else if (flag == "--graph-sample") {
+            if (i + 1 < argc && std::string(argv[i + 1]) == "clipped") o.graph_sample = 0, ++i;
+            else o.graph_sample = int(number(i, 1, 1000000));
+        }
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
         else if (flag == "--preset" && !presets.empty()) {
@@ -3583,6 +3984,10 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else bad("unknown flag '" + flag + "'");
     }
     if (o.render && o.quiet) bad("--render draws the episode, --quiet prints only the result line: choose one");
+    const bool graph_sample_given = std::find(seen.begin(), seen.end(), "--graph-sample") != seen.end();
+    const bool graph_minibatch_given = std::find(seen.begin(), seen.end(), "--graph-minibatch") != seen.end();
+    if (o.graph_path.empty() && (graph_sample_given || graph_minibatch_given))
+        bad(std::string(graph_sample_given ? "--graph-sample" : "--graph-minibatch") + " chooses what --graph draws: give --graph PATH too");
     // --load evaluates a saved agent and trains nothing: the flags that shape training would do
     // nothing, so they are refused rather than silently ignored.
     if (!o.load_path.empty()) {
@@ -3594,13 +3999,17 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.dashboard_path.empty()) bad("--dashboard does nothing with --load (there are no updates)");
         if (!o.live_replay_path.empty()) bad("--live-replay does nothing with --load (there is no training to watch)");
         if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
+        if (graph_minibatch_given && o.graph_minibatch > 1)
+            bad("--graph-minibatch: with --load nothing is trained, so --graph draws from the fresh rollout's first minibatch");
+        if (o.graph_sample == 0)
+            bad("--graph-sample clipped: with --load nothing is trained, so every ratio of the fresh rollout is 1 and none is clipped");
     }
     // Two names for one file would overwrite each other (or the checkpoint being read): the same
     // name, or any two names that will be one file (one_file).
     const std::vector<std::pair<const char*, const std::string*>> files{
         {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
         {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path},
-        {"--live-replay", &o.live_replay_path}};
+        {"--live-replay", &o.live_replay_path}, {"--graph", &o.graph_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
         for (std::size_t j = i + 1; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
@@ -3705,6 +4114,86 @@ int write_live_replay(AgentOf<S>& agent, const Options& options, long long updat
     return write_live_replay(options, replay_frames(episode), run_title(Env::name, options.seed) + ", after update " + std::to_string(update));
 }
 
+// --graph: which sample to draw (Options), on whose tape, and the picture once drawn; it is
+// written with the other outputs, after training.
+template <class A>
+struct GraphRequest {
+    const Options* options;
+    A* agent;
+    GraphFacts facts;
+    std::string from;  // where the rollout came from, if not from training
+    std::string svg;
+    long long minibatches_seen = 0;
+};
+
+template <class A>
+GraphRequest<A> graph_request(const Options& options, A& agent) {
+    using Model = typename A::Model;
+    GraphRequest<A> g{&options, &agent, GraphFacts{}, "", "", 0};
+    g.facts.own_offset = Model::own_offset;
+    g.facts.num_own_params = A::Policy::num_own_params;
+    g.facts.critic_offset = Model::critic_offset;
+    g.facts.obs_dim = A::obs_dim;
+    g.facts.action_size = Model::action_size;
+    g.facts.discrete = A::Policy::discrete;
+    g.facts.minibatch_size = A::batch_size / agent.hyper.num_minibatches;
+    g.facts.clip_range = agent.hyper.clip_range;
+    g.facts.title = run_title(A::Env::name, options.seed);
+    return g;
+}
+
+// TrainOptions::before_minibatch for --graph: at the chosen minibatch, draws the chosen sample
+// (or, for 'clipped', the first clipped one from there on).
+template <class A>
+void draw_requested_graph(const MinibatchPlace& place, void* context) {
+    GraphRequest<A>& g = *static_cast<GraphRequest<A>*>(context);
+    g.minibatches_seen = place.number;
+    if (!g.svg.empty() || place.number < g.options->graph_minibatch) return;
+    const bool clipped_only = g.options->graph_sample == 0;
+    const int first = clipped_only ? 0 : g.options->graph_sample - 1, last = clipped_only ? place.batch.size - 1 : first;
+    for (int k = first; k <= last && g.svg.empty(); ++k) {
+        g.facts.where = g.from + "update " + std::to_string(place.update) + ", epoch " + std::to_string(place.epoch) + ", minibatch " +
+                        std::to_string(place.in_epoch) + " of " + std::to_string(place.per_epoch) + " (minibatch " +
+                        std::to_string(place.number) + " of training), sample " + std::to_string(k + 1) + " of " +
+                        std::to_string(place.batch.size) + " (rollout row " + std::to_string(place.batch.indices[k]) + ")";
+        g.svg = draw_sample_graph(g.agent->model, place.batch, place.settings, k, clipped_only, g.facts);
+    }
+}
+
+// --graph with --load: the loaded agent plays a fresh rollout (as training's first would) and its
+// first minibatch is drawn. A copy plays it, so the agent evaluated after is the one loaded.
+template <class S>
+void draw_graph_of_loaded(const AgentOf<S>& loaded, GraphRequest<AgentOf<S>>& graph) {
+    auto copy = std::make_unique<AgentOf<S>>(loaded);
+    copy->hyper.obs_stats_warmup_rollouts = 0;  // its statistics are the checkpoint's
+    graph.agent = copy.get();
+    graph.from = "a fresh rollout of " + graph.options->load_path + ": ";
+    TrainOptions train_options;
+    train_options.seed = graph.options->seed;
+    train_options.total_steps = 1;  // one rollout, one update
+    train_options.early_stop = false;
+    train_options.quiet = true;
+    train_options.before_minibatch = draw_requested_graph<AgentOf<S>>;
+    train_options.before_minibatch_context = &graph;
+    auto trainer = std::make_unique<TrainerOf<S>>(*copy, graph.options->seed);
+    trainer->train(train_options);
+}
+
+// --graph: writes the picture if it was drawn (`svg` not empty); returns whether it was.
+PPO_TOOL bool write_graph(const Options& o, const std::string& svg, long long minibatches_seen);
+#if PPO_DEFINE_TOOLS
+PPO_TOOL bool write_graph(const Options& o, const std::string& svg, long long minibatches_seen) {
+    if (svg.empty()) {
+        std::fprintf(stderr, "error: --graph: %s after %lld minibatches, %s; %s was not written\n",
+                     o.load_path.empty() ? "training ended" : "the fresh rollout's update ended", minibatches_seen,
+                     o.graph_sample == 0 ? "and no sample from the chosen minibatch on was clipped" : "before the chosen minibatch",
+                     o.graph_path.c_str());
+        return false;
+    }
+    return report_error(write_file(o.graph_path, svg));
+}
+#endif
+
 // Train (or load), evaluate, save, write the curve, and print the result line. Returns the exit code.
 // Compiled once per shape (the programs' shapes once for all, examples/prebuilt/); `run` below is
 // what a program calls.
@@ -3721,14 +4210,21 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
                      options.replay_path.empty() ? "live-replay" : "replay", Env::name);  // before any training
         return 2;
     }
+    if (!options.graph_path.empty() && options.graph_sample > A::batch_size / hyper.num_minibatches) {
+        std::fprintf(stderr, "error: --graph-sample %d: a minibatch has %d samples\n", options.graph_sample,
+                     A::batch_size / hyper.num_minibatches);  // before any training
+        return 2;
+    }
     auto agent = std::make_unique<A>(hyper, options.seed);  // large (the tape, the buffers): heap, once
     TrainResult result;
+    GraphRequest<A> graph = graph_request(options, *agent);
     struct LiveReplay { A* agent; const Options* options; int written = 0, failed = 0; };
     [[maybe_unused]] LiveReplay live{agent.get(), &options};  // what --live-replay's function is given
     if (!options.load_path.empty()) {
         const LoadResult loaded = load_agent(*agent, options.load_path);
         if (loaded.status != LoadStatus::Ok) { std::fprintf(stderr, "error: %s\n", loaded.message.c_str()); return 1; }
         if (!options.quiet) std::printf("loaded %s\n", options.load_path.c_str());
+        if (!options.graph_path.empty()) draw_graph_of_loaded<S>(*agent, graph);
     } else {
         TrainOptions train_options;
         train_options.seed = options.seed;
@@ -3744,6 +4240,10 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
                 };
                 train_options.after_update_context = &live;
             }
+        if (!options.graph_path.empty()) {
+            train_options.before_minibatch = draw_requested_graph<A>;
+            train_options.before_minibatch_context = &graph;
+        }
         auto trainer = std::make_unique<TrainerOf<S>>(*agent, options.seed);
         result = trainer->train(train_options);
         if (!options.quiet && result.env_steps > train_options.total_steps)
@@ -3762,6 +4262,7 @@ int run_shape(const Hyperparameters& hyper, const Options& options) {
     }
     if (!options.save_path.empty()) ok = report_error(save_agent(*agent, options.save_path)) && ok;
     ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, run_title(Env::name, options.seed)) && ok;
+    if (!options.graph_path.empty()) ok = write_graph(options, graph.svg, graph.minibatches_seen) && ok;
 
     // Fresh episodes: seeds that training and the periodic evaluations never used (a large prime
     // times seed + 1 lies far above both). The first one is kept for --replay.
