@@ -1181,55 +1181,55 @@ inline AdvantageScale advantage_scale(const Minibatch& batch, const LossSettings
 // One sample's loss, built on the tape: every named node of the formulas above, which the
 // statistics read and the picture of the graph (--graph, appendix B.2) labels.
 struct SampleLoss {
-    int first_node;  // the sample's first node on the tape
-    int first_observation = -1;  // its observation's obs_dim leaves (-1: from the minibatch's pass)
+    int first_node;         // the sample's first node on the tape
+    int first_observation;  // its observation's obs_dim leaves (-1: from the minibatch's pass)
     int actor_out, critic_out;   // the networks' first outputs
     PolicyTerms policy;          // log pi(action) and the entropy
     Var old_log_prob, log_ratio, ratio, advantage, unclipped, clipped, pg_loss;
     Var value, returns, v_loss, loss;
-    Var old_value{nullptr, -1};  // with the clipped value loss
+    Var old_value;  // with the clipped value loss (else its tape is null)
 };
 
 // Sample k of the minibatch: its loss on the tape, after the networks' outputs (from the
-// minibatch's pass, or with `layers_on_tape` the networks' forwards on the tape).
-template <class Model>
-SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale,
-                       bool layers_on_tape) {
+// minibatch's pass, or with `layers_on_tape` the networks' forwards on the tape: a template
+// argument, so that training's copy holds no layer). (flatten: every op is inlined into it; g++
+// otherwise kept some as calls here, and the update was slower.)
+template <bool layers_on_tape, class Model>
+[[gnu::flatten]] SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
     Tape& tape = model.tape;
     const int row = batch.indices[k];
     const double clip = settings.clip_range;
-    SampleLoss s;
-    s.first_node = tape.size();
-    if (layers_on_tape) s.first_observation = tape.size();
+    const int first_node = tape.size();
     const std::pair<int, int> outputs = model.outputs_on_tape(!layers_on_tape, k, batch.observations + row * Model::obs_dim);
-    s.actor_out = outputs.first;
-    s.critic_out = outputs.second;
+    const int actor_out = outputs.first, critic_out = outputs.second;
 
     // The policy term.
-    s.policy = Model::Policy::log_prob_entropy(tape, s.actor_out, Model::own_offset, batch.actions + row * Model::action_size);
-    s.old_log_prob = tape.constant(batch.old_log_probs[row]);
-    s.log_ratio = s.policy.log_prob - s.old_log_prob;
-    s.ratio = exp(s.log_ratio);
-    s.advantage = tape.constant((batch.advantages[row] - scale.mean) / scale.std);
-    const Var minus_advantage = -s.advantage;
-    s.unclipped = minus_advantage * s.ratio;
-    s.clipped = minus_advantage * clamp(s.ratio, 1.0 - clip, 1.0 + clip);
-    s.pg_loss = max(s.unclipped, s.clipped);
+    const PolicyTerms policy = Model::Policy::log_prob_entropy(tape, actor_out, Model::own_offset, batch.actions + row * Model::action_size);
+    const Var old_log_prob = tape.constant(batch.old_log_probs[row]);
+    const Var log_ratio = policy.log_prob - old_log_prob;
+    const Var ratio = exp(log_ratio);
+    const Var advantage = tape.constant((batch.advantages[row] - scale.mean) / scale.std);
+    const Var minus_advantage = -advantage;
+    const Var unclipped = minus_advantage * ratio;
+    const Var clipped = minus_advantage * clamp(ratio, 1.0 - clip, 1.0 + clip);
+    const Var pg_loss = max(unclipped, clipped);
 
     // The value term. Clipped, the new value may move at most `clip` from the old one before
     // the loss stops rewarding it; the max keeps whichever error is larger (pessimistic).
-    s.value = tape.var(s.critic_out);
-    s.returns = tape.constant(batch.returns[row]);
-    Var squared_error = square(s.value - s.returns);
+    const Var value = tape.var(critic_out);
+    const Var returns = tape.constant(batch.returns[row]);
+    Var squared_error = square(value - returns);
+    Var old_value{nullptr, -1};
     if (settings.clip_value_loss) {
-        s.old_value = tape.constant(batch.old_values[row]);
-        const Var clipped_value = clamp(s.value - s.old_value, -clip, clip) + s.old_value;
-        squared_error = max(squared_error, square(clipped_value - s.returns));
+        old_value = tape.constant(batch.old_values[row]);
+        const Var clipped_value = clamp(value - old_value, -clip, clip) + old_value;
+        squared_error = max(squared_error, square(clipped_value - returns));
     }
-    s.v_loss = 0.5 * squared_error;
+    const Var v_loss = 0.5 * squared_error;
 
-    s.loss = s.pg_loss - settings.entropy_coef * s.policy.entropy + settings.value_coef * s.v_loss;
-    return s;
+    const Var loss = pg_loss - settings.entropy_coef * policy.entropy + settings.value_coef * v_loss;
+    return {first_node, layers_on_tape ? first_node : -1, actor_out, critic_out, policy, old_log_prob, log_ratio, ratio, advantage,
+            unclipped, clipped, pg_loss, value, returns, v_loss, loss, old_value};
 }
 
 // Compute the loss of a minibatch and leave d loss / d parameter in the model's gradients.
@@ -1244,7 +1244,8 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     LossStats stats;
     for (int k = 0; k < batch.size; ++k) {
         tape.rewind();
-        const SampleLoss s = sample_loss(model, batch, k, settings, scale, !settings.batched_layers);
+        const SampleLoss s = settings.batched_layers ? sample_loss<false>(model, batch, k, settings, scale)
+                                                     : sample_loss<true>(model, batch, k, settings, scale);
         tape.backward(s.loss, weight);
         if (settings.batched_layers) model.keep_output_gradients(k, s.actor_out, s.critic_out);
 
@@ -3527,7 +3528,7 @@ std::string draw_sample_graph(Model& model, const Minibatch& batch, const LossSe
     Tape& tape = model.tape;
     std::vector<double> kept_grads(model.grads(), model.grads() + Model::num_params);
     tape.rewind();
-    const SampleLoss s = sample_loss(model, batch, k, settings, advantage_scale(batch, settings), true);
+    const SampleLoss s = sample_loss<true>(model, batch, k, settings, advantage_scale(batch, settings));
     std::string svg;
     if (!clipped_only || s.clipped.value() > s.unclipped.value()) {
         tape.backward(s.loss, 1.0);
