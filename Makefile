@@ -167,6 +167,8 @@ figures: ppo_cartpole ppo_pendulum
 	./ppo_pendulum --seed 1 --quiet --plot tutorial/figures/pendulum.svg --csv tutorial/figures/pendulum.csv \
 	  --stats tutorial/figures/pendulum_stats.csv --dashboard tutorial/figures/pendulum_dashboard.svg \
 	  --replay tutorial/figures/pendulum_replay.svg
+	./ppo_cartpole --seed 1 --quiet --graph tutorial/figures/cartpole_graph.svg
+	./ppo_cartpole --seed 1 --quiet --graph tutorial/figures/cartpole_graph_clipped.svg --graph-sample clipped
 	$(MAKE) seed-bands
 	$(MAKE) tuning-bands
 	$(MAKE) figures-diagnose
