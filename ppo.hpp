@@ -61,7 +61,8 @@
 //   evaluate_agent(), render                 14. evaluation and rendering
 //   ---------------------------------------  the PPO ends there; the appendices are machinery:
 //   torch.save / load_state_dict             A. saving and loading (the checkpoint's bytes)
-//   plt.plot(rewards), env.render()          B. pictures: the curve, the dashboard, a replay
+//   plt.plot(rewards), env.render()          B. pictures: the curve, the dashboard, a replay,
+//   (micrograd's draw_dot)                      and one sample's graph (--graph)
 //   main()                                   C. the command line
 //   (torch's own kernels and math library)   D. portable math   E. the fast layer kernels
 //   nn.init.orthogonal_                      F. orthogonal initialization
@@ -2972,7 +2973,7 @@ LoadResult load_agent(AgentOf<S>& agent, const std::string& path) {
 
 // =================================================================================================
 // Appendix B. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV
-//     and a dashboard), and the replay (an animated SVG)
+//     and a dashboard), the replay (an animated SVG) and one sample's graph (B.2)
 // =================================================================================================
 // The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
 // (plain text, opens in any browser): each training episode's return as a light line, the mean
