@@ -705,3 +705,577 @@ TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
 }
 
 }  // namespace labels
+
+// ---- one sample's graph (--graph, appendix B.2): the picture is the tape -------------------------
+// draw_sample_graph's SVG is read back box by box (<g class='KIND' data-first data-span data-op
+// data-value data-grad>) and compared with the same sample built here independently, on a copy of
+// the model: sample_loss with the layers on the tape, backward seeded with 1. Every drawn value and
+// gradient must be the tape's, bit for bit; the boxes must cover the sample's nodes once each; each
+// box must name the op its record says; the inputs must be labelled; a box without gradient must be
+// grey. The samples are made here (a Categorical and a Gaussian model, with old log-probabilities
+// set so that one ratio is clipped) and taken from training (TrainOptions::before_minibatch).
+namespace {
+namespace graph {
+
+// The value loss clipped: the old value is an input. Its training's ratios leave the clip range.
+struct Categorical : TinyCartPole {
+    using LearningFaster = TinyCartPole;
+};
+// The value loss not clipped; log_std is read directly from the parameters.
+struct Gaussian : TinyPendulum {
+    struct LearningFaster : TinyPendulum {  // so that some ratios leave the clip range
+        static constexpr double learning_rate_actor = 1e-2;
+        static constexpr int update_epochs = 4;
+    };
+};
+static_assert(Categorical::Policy::discrete && !Gaussian::Policy::discrete);
+static_assert(ppo::Defaults::clip_value_loss && !Gaussian::clip_value_loss);
+
+// A tag's attribute (quoted with ', as the picture writes them), its entities made characters.
+std::string attribute_of(const std::string& tag, const std::string& name) {
+    const std::size_t at = tag.find(" " + name + "='");
+    if (at == std::string::npos) return "";
+    const std::size_t from = at + name.size() + 3;
+    std::string v = tag.substr(from, tag.find('\'', from) - from);
+    for (const auto& [entity, c] : std::vector<std::pair<std::string, std::string>>{{"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
+        for (std::size_t p = v.find(entity); p != std::string::npos; p = v.find(entity, p + 1)) v.replace(p, entity.size(), c);
+    return v;
+}
+
+std::vector<double> doubles_of(const std::string& list) {
+    std::vector<double> out;
+    std::istringstream in(list);
+    for (std::string word; in >> word;) {
+        char* end = nullptr;
+        out.push_back(std::strtod(word.c_str(), &end));
+        if (*end != '\0') ADD_FAILURE() << "not a number: '" << word << "'";
+    }
+    return out;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+struct Drawn {
+    std::string kind, op, name;  // name: the bold line, if any
+    int first = 0, span = 0;
+    bool has_numbers = false;
+    std::vector<double> value, grad;
+    std::string fill, dash;  // the box's rect
+};
+
+std::vector<Drawn> drawn_boxes(const std::string& svg) {
+    std::vector<Drawn> boxes;
+    for (std::size_t at = svg.find("<g class='"); at != std::string::npos; at = svg.find("<g class='", at + 1)) {
+        const std::string tag = svg.substr(at, svg.find('>', at) - at + 1);
+        const std::size_t close = svg.find("</g>", at);
+        const std::string inner = svg.substr(at, close - at);
+        Drawn b;
+        b.kind = attribute_of(tag, "class");
+        b.op = attribute_of(tag, "data-op");
+        b.first = std::atoi(attribute_of(tag, "data-first").c_str());
+        b.span = std::atoi(attribute_of(tag, "data-span").c_str());
+        b.has_numbers = tag.find(" data-value='") != std::string::npos;
+        b.value = doubles_of(attribute_of(tag, "data-value"));
+        b.grad = doubles_of(attribute_of(tag, "data-grad"));
+        const std::size_t rect = inner.find("<rect");
+        const std::string rect_tag = rect == std::string::npos ? "" : inner.substr(rect, inner.find('>', rect) - rect + 1);
+        b.fill = attribute_of(rect_tag, "fill");
+        b.dash = attribute_of(rect_tag, "stroke-dasharray");
+        const std::string bold = "<tspan font-weight='bold'>";
+        const std::size_t name = inner.find(bold);
+        if (name != std::string::npos) {
+            const std::size_t from = name + bold.size();
+            b.name = attribute_of(" n='" + inner.substr(from, inner.find("</tspan>", from) - from) + "'", "n");
+        }
+        boxes.push_back(b);
+    }
+    return boxes;
+}
+
+// What each op is called in the picture (written out here, not taken from graph_picture).
+std::string op_text(ppo::Op op) {
+    using ppo::Op;
+    switch (op) {
+        case Op::Leaf: return "leaf";
+        case Op::Constant: return "constant";
+        case Op::Add: return "a + b";
+        case Op::Sub: return "a - b";
+        case Op::Mul: return "a * b";
+        case Op::Div: return "a / b";
+        case Op::Neg: return "neg";
+        case Op::Exp: return "exp";
+        case Op::Log: return "log";
+        case Op::Tanh: return "tanh";
+        case Op::Relu: return "relu";
+        case Op::Square: return "square";
+        case Op::Max: return "max";
+        case Op::Min: return "min";
+        case Op::Clamp: return "clamp";
+        case Op::Dot: return "dot";
+        case Op::LogSumExp: return "logsumexp";
+        case Op::Layer: return "layer";
+    }
+    return "?";
+}
+
+const Drawn* box_named(const std::vector<Drawn>& boxes, const std::string& name) {
+    const Drawn* found = nullptr;
+    for (const Drawn& b : boxes)
+        if (b.name == name) {
+            EXPECT_EQ(found, nullptr) << "two boxes named " << name;
+            found = &b;
+        }
+    return found;
+}
+
+// A minibatch made here: every array of it, rows 0..n-1 in order.
+struct Samples {
+    int n = 0;
+    std::vector<int> indices;
+    std::vector<double> observations, actions, old_log_probs, advantages, returns, old_values;
+    ppo::Minibatch batch() const {
+        return {n, indices.data(), observations.data(), actions.data(), old_log_probs.data(), advantages.data(), returns.data(),
+                old_values.data()};
+    }
+};
+
+// Four samples of the model's current policy whose old log-probabilities are off by `shifts`:
+// sample 0's ratio is e^2 with a positive advantage (the policy loss takes the clipped term),
+// sample 1's e^-0.05 (inside the clip range), sample 2's e^-2 with a positive advantage and
+// sample 3's e^2 with a negative one (outside the range, but the unclipped term is taken).
+template <class Config>
+Samples four_samples(const ppo::Agent<Config>& agent) {
+    using Model = typename ppo::Agent<Config>::Model;
+    Samples s;
+    s.n = 4;
+    const double shifts[4] = {-2.0, 0.05, 2.0, -2.0};
+    s.advantages = {1.5, -0.5, 0.8, -1.2};  // mean 0.15: normalized, samples 0 and 2 positive, 3 negative
+    s.returns = {0.5, -0.3, 1.0, 0.2};
+    for (int k = 0; k < s.n; ++k) {
+        s.indices.push_back(k);
+        double obs[Model::obs_dim], out[Config::Policy::actor_outputs];
+        for (int i = 0; i < Model::obs_dim; ++i) obs[i] = 0.1 * (k + 1) * (i % 2 ? -1.0 : 1.0) + 0.03 * i;
+        s.observations.insert(s.observations.end(), obs, obs + Model::obs_dim);
+        double action[Model::action_size];
+        for (int j = 0; j < Model::action_size; ++j) action[j] = Config::Policy::discrete ? double(k % 2) : 0.3 * k - 0.5 + 0.1 * j;
+        s.actions.insert(s.actions.end(), action, action + Model::action_size);
+        agent.model.actor_outputs(obs, out);
+        s.old_log_probs.push_back(Config::Policy::log_prob(out, agent.model.own_params(), action) + shifts[k]);
+        s.old_values.push_back(agent.model.value(obs) + (k == 0 ? 0.5 : k == 1 ? -0.5 : 0.01));
+    }
+    return s;
+}
+
+template <class Config>
+ppo::LossSettings settings_of() {
+    ppo::LossSettings settings;
+    settings.clip_range = Config::clip_range;
+    settings.value_coef = Config::value_coef;
+    settings.entropy_coef = Config::entropy_coef;
+    settings.clip_value_loss = Config::clip_value_loss;
+    settings.normalize_advantages = Config::normalize_advantages;
+    settings.advantage_std_unbiased = Config::advantage_std_unbiased;
+    return settings;
+}
+
+template <class Config>
+ppo::GraphFacts facts_of(ppo::Agent<Config>& agent) {
+    const ppo::Options options;
+    return ppo::graph_request(options, agent).facts;
+}
+
+// The same sample on a copy of the model, built here: what every box must show.
+template <class Model>
+struct Twin {
+    std::unique_ptr<Model> model;
+    ppo::SampleLoss s;
+    int mark = 0, end = 0;
+    Twin(const Model& original, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k)
+        : model(std::make_unique<Model>(original)) {
+        ppo::Tape& tape = model->tape;
+        tape.rewind();
+        s = ppo::sample_loss(*model, batch, k, settings, ppo::advantage_scale(batch, settings), true);
+        tape.backward(s.loss, 1.0);
+        mark = tape.mark();
+        end = tape.size();
+    }
+    const ppo::Tape& tape() const { return model->tape; }
+};
+
+// Draws sample k on `model` and checks every box's value and gradient against the twin, bit for bit.
+template <class Model>
+void expect_values_and_gradients_are_the_tapes(Model& model, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k,
+                                               const ppo::GraphFacts& facts) {
+    const Twin<Model> twin(model, batch, settings, k);
+    const std::vector<Drawn> boxes = drawn_boxes(ppo::draw_sample_graph(model, batch, settings, k, false, facts));
+    ASSERT_GT(boxes.size(), 10u);
+    int checked = 0;
+    for (const Drawn& b : boxes) {
+        if (b.span == 0) continue;  // a parameter, the categorical action: no node of the sample
+        SCOPED_TRACE("box " + b.kind + " '" + b.name + "' (" + b.op + ") at " + std::to_string(b.first));
+        ASSERT_TRUE(b.first >= twin.mark && b.first + b.span <= twin.end);
+        ASSERT_EQ(b.value.size(), std::size_t(b.span));
+        ASSERT_EQ(b.grad.size(), std::size_t(b.span));
+        for (int j = 0; j < b.span; ++j) {
+            EXPECT_TRUE(same_bits(b.value[std::size_t(j)], twin.tape().values()[b.first + j]))
+                << "node " << b.first + j << ": drawn value " << b.value[std::size_t(j)] << ", the tape's " << twin.tape().values()[b.first + j];
+            EXPECT_TRUE(same_bits(b.grad[std::size_t(j)], twin.tape().grads()[b.first + j]))
+                << "node " << b.first + j << ": drawn gradient " << b.grad[std::size_t(j)] << ", the tape's " << twin.tape().grads()[b.first + j];
+            ++checked;
+        }
+        // Grey exactly when no gradient reaches the box.
+        const bool none = std::all_of(b.grad.begin(), b.grad.end(), [](double g) { return g == 0.0; });
+        EXPECT_EQ(b.fill == "#f0f0f0" && !b.dash.empty(), none) << "fill " << b.fill << ", dash '" << b.dash << "'";
+    }
+    EXPECT_EQ(checked, twin.end - twin.mark) << "every node's value and gradient";
+    // The loss is the last node, and its gradient the seed.
+    EXPECT_EQ(twin.s.loss.index, twin.end - 1);
+    EXPECT_EQ(twin.tape().grads()[twin.s.loss.index], 1.0);
+}
+
+// Trains Config for `updates` updates and calls `check(agent, place)` before each minibatch from
+// minibatch `number` on (a later epoch's: its ratios are not all 1), on the agent training uses,
+// until it returns true.
+template <class Config, class Check>
+void at_training_minibatch(long long number, const Check& check, int updates = 1) {
+    auto agent = std::make_unique<ppo::Agent<Config>>(7);
+    auto trainer = std::make_unique<ppo::Trainer<Config>>(*agent, 7);
+    struct Context {
+        ppo::Agent<Config>* agent;
+        long long number;
+        const Check* check;
+        bool done = false;
+    } context{agent.get(), number, &check};
+    ppo::TrainOptions options;
+    options.seed = 7;
+    options.total_steps = ppo::Agent<Config>::batch_size * updates;
+    options.early_stop = false;
+    options.quiet = true;
+    options.before_minibatch = [](const ppo::MinibatchPlace& place, void* c) {
+        Context& x = *static_cast<Context*>(c);
+        if (place.number < x.number || x.done) return;
+        x.done = (*x.check)(*x.agent, place);
+    };
+    options.before_minibatch_context = &context;
+    trainer->train(options);
+    EXPECT_TRUE(context.done) << "training ended before the check was done, from minibatch " << number;
+}
+
+template <class Config>
+void expect_values_and_gradients_of_both_kinds_of_sample() {
+    ppo::Agent<Config> agent(3);
+    const Samples samples = four_samples(agent);
+    const ppo::GraphFacts facts = facts_of(agent);
+    for (int k = 0; k < samples.n; ++k) {
+        SCOPED_TRACE("made sample " + std::to_string(k));
+        expect_values_and_gradients_are_the_tapes(agent.model, samples.batch(), settings_of<Config>(), k, facts);
+    }
+    at_training_minibatch<Config>(Config::num_minibatches + 2, [](ppo::Agent<Config>& trained, const ppo::MinibatchPlace& place) {
+        const ppo::GraphFacts f = facts_of(trained);
+        for (int k : {0, 5, place.batch.size - 1}) {
+            SCOPED_TRACE("training's sample " + std::to_string(k));
+            expect_values_and_gradients_are_the_tapes(trained.model, place.batch, place.settings, k, f);
+        }
+        return true;
+    });
+}
+
+TEST(Pictures, GraphValuesAndGradientsAreTheTapesCategorical) { expect_values_and_gradients_of_both_kinds_of_sample<Categorical>(); }
+TEST(Pictures, GraphValuesAndGradientsAreTheTapesGaussian) { expect_values_and_gradients_of_both_kinds_of_sample<Gaussian>(); }
+
+// The tape boxes (span > 0) cover [mark, end) once each, in order: no node left out, none twice;
+// their spans add up to the sample's nodes, the count the picture prints. The boxes of span 0 are
+// no node of the sample: a parameter read directly (before the mark), the categorical action.
+template <class Config>
+void expect_boxes_tile_the_sample(ppo::Agent<Config>& agent, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k) {
+    using Model = typename ppo::Agent<Config>::Model;
+    const Twin<Model> twin(agent.model, batch, settings, k);
+    const std::string svg = ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent));
+    std::vector<Drawn> boxes = drawn_boxes(svg);
+    std::vector<Drawn> tape_boxes;
+    int parameters = 0, actions = 0;
+    for (const Drawn& b : boxes) {
+        if (b.span > 0) { tape_boxes.push_back(b); continue; }
+        EXPECT_EQ(b.span, 0) << b.kind;
+        EXPECT_FALSE(b.has_numbers) << b.kind << " " << b.name << ": a box of no node has no node's numbers";
+        if (b.kind == "parameter") {
+            ++parameters;
+            EXPECT_TRUE(b.first >= Model::own_offset && b.first < Model::own_offset + Config::Policy::num_own_params) << b.first;
+            EXPECT_EQ(b.name, "log_std[" + std::to_string(b.first - Model::own_offset) + "]");
+        } else {
+            ++actions;
+            EXPECT_EQ(b.kind, "action");
+            EXPECT_EQ(b.first, -1);
+        }
+    }
+    EXPECT_EQ(parameters, Config::Policy::num_own_params) << "a Gaussian's log_std, each once";
+    EXPECT_EQ(actions, Config::Policy::discrete ? 1 : 0) << "a categorical action is no node";
+    std::sort(tape_boxes.begin(), tape_boxes.end(), [](const Drawn& a, const Drawn& b) { return a.first < b.first; });
+    ASSERT_FALSE(tape_boxes.empty());
+    int next = twin.mark, sum = 0;
+    for (const Drawn& b : tape_boxes) {
+        EXPECT_EQ(b.first, next) << (b.first > next ? "a gap: nodes " + std::to_string(next) + " to " + std::to_string(b.first - 1) + " are drawn nowhere"
+                                                     : "node " + std::to_string(b.first) + " is drawn twice");
+        next = b.first + b.span;
+        sum += b.span;
+    }
+    EXPECT_EQ(next, twin.end) << "the boxes end where the sample does";
+    EXPECT_EQ(sum, twin.end - twin.mark) << "the spans add up to the sample's nodes";
+    const std::string printed = std::to_string(twin.end - twin.mark) + " nodes on the tape";
+    EXPECT_NE(svg.find(printed), std::string::npos) << "the picture says how many: " << printed;
+    // A layer box covers all its outputs; a box of one node otherwise, but the inputs' leaves.
+    for (const Drawn& b : tape_boxes) {
+        const ppo::Node& last = twin.tape().record(b.first + b.span - 1);
+        if (b.kind == "layer") EXPECT_EQ(b.span, last.span) << b.name;
+        else if (b.name == "observation") EXPECT_EQ(b.span, Model::obs_dim);
+        else if (b.name == "action") EXPECT_EQ(b.span, Model::action_size);
+        else EXPECT_EQ(b.span, 1) << b.name << " (" << b.op << ")";
+    }
+}
+
+TEST(Pictures, GraphBoxesCoverTheSamplesNodesOnceEach) {
+    {
+        SCOPED_TRACE("Categorical");
+        ppo::Agent<Categorical> agent(3);
+        const Samples samples = four_samples(agent);
+        for (int k = 0; k < samples.n; ++k) expect_boxes_tile_the_sample(agent, samples.batch(), settings_of<Categorical>(), k);
+    }
+    {
+        SCOPED_TRACE("Gaussian");
+        ppo::Agent<Gaussian> agent(3);
+        const Samples samples = four_samples(agent);
+        for (int k = 0; k < samples.n; ++k) expect_boxes_tile_the_sample(agent, samples.batch(), settings_of<Gaussian>(), k);
+    }
+}
+
+// Each box says the op its record says: a node's op by name, a layer's shape and activation (its
+// last node's record is Op::Layer, the others leaves it covers), the inputs' leaves constants.
+template <class Config>
+void expect_ops_are_the_records() {
+    using Model = typename ppo::Agent<Config>::Model;
+    ppo::Agent<Config> agent(3);
+    const Samples samples = four_samples(agent);
+    const ppo::LossSettings settings = settings_of<Config>();
+    const int k = 0;
+    const Twin<Model> twin(agent.model, samples.batch(), settings, k);
+    const std::vector<Drawn> boxes = drawn_boxes(ppo::draw_sample_graph(agent.model, samples.batch(), settings, k, false, facts_of(agent)));
+    std::vector<std::string> ops_seen;
+    int layers = 0;
+    for (const Drawn& b : boxes) {
+        SCOPED_TRACE("box " + b.kind + " '" + b.name + "' at " + std::to_string(b.first));
+        if (b.span == 0) {
+            EXPECT_EQ(b.op, b.kind == "action" ? "input, picks" : "parameter");
+            continue;
+        }
+        const ppo::Tape& tape = twin.tape();
+        const ppo::Node& last = tape.record(b.first + b.span - 1);
+        if (b.kind == "layer") {
+            ++layers;
+            EXPECT_EQ(int(last.op), int(ppo::Op::Layer));
+            for (int j = b.first; j + 1 < b.first + b.span; ++j) EXPECT_EQ(int(tape.record(j).op), int(ppo::Op::Leaf)) << "node " << j;
+            EXPECT_EQ(b.op, "layer " + std::to_string(last.count) + " -> " + std::to_string(last.span) + ", " + ppo::activation_name(last.activation));
+        } else if (b.name == "observation" || b.name == "action") {
+            EXPECT_EQ(b.kind, "input");
+            EXPECT_EQ(b.op, "input");
+            for (int j = b.first; j < b.first + b.span; ++j) EXPECT_EQ(int(tape.record(j).op), int(ppo::Op::Constant)) << "node " << j;
+        } else {
+            EXPECT_EQ(b.op, op_text(last.op)) << "the record's op is " << op_text(last.op);
+            EXPECT_EQ(b.kind, last.op == ppo::Op::Constant ? "input" : "node");
+            ops_seen.push_back(b.op);
+        }
+    }
+    EXPECT_EQ(layers, Model::Actor::num_layers + Model::Critic::num_layers);
+    // The loss's own ops are all there (the policy's differ: logsumexp and dot, or exp and square).
+    for (const char* op : {"a - b", "exp", "neg", "a * b", "clamp", "max", "square", "a + b", "constant"})
+        EXPECT_NE(std::find(ops_seen.begin(), ops_seen.end(), op), ops_seen.end()) << op;
+    for (const char* op : Config::Policy::discrete ? std::vector<const char*>{"logsumexp", "dot"} : std::vector<const char*>{"a / b", "exp", "square"})
+        EXPECT_NE(std::find(ops_seen.begin(), ops_seen.end(), op), ops_seen.end()) << op;
+}
+
+TEST(Pictures, GraphOpsAreTheRecordsOpsCategorical) { expect_ops_are_the_records<Categorical>(); }
+TEST(Pictures, GraphOpsAreTheRecordsOpsGaussian) { expect_ops_are_the_records<Gaussian>(); }
+
+// The inputs are named, and each name is on its node, with the minibatch's number: the observation,
+// the action (a Gaussian's ActionDim leaves; a categorical one the index that picks the
+// log-probability), the old log-probability, the advantage normalized over the minibatch, the
+// return, and with the clipped value loss the old value.
+template <class Config>
+void expect_inputs_are_labelled() {
+    using Model = typename ppo::Agent<Config>::Model;
+    ppo::Agent<Config> agent(3);
+    const Samples samples = four_samples(agent);
+    const ppo::Minibatch batch = samples.batch();
+    const ppo::LossSettings settings = settings_of<Config>();
+    for (int k = 0; k < samples.n; ++k) {
+        SCOPED_TRACE("sample " + std::to_string(k));
+        const Twin<Model> twin(agent.model, batch, settings, k);
+        const std::vector<Drawn> boxes = drawn_boxes(ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent)));
+        auto expect_input = [&](const std::string& name, int first, std::vector<double> values) {
+            const Drawn* b = box_named(boxes, name);
+            ASSERT_NE(b, nullptr) << "no box named '" << name << "'";
+            EXPECT_EQ(b->kind, "input") << name;
+            EXPECT_EQ(b->first, first) << name;
+            ASSERT_EQ(b->value.size(), values.size()) << name;
+            for (std::size_t j = 0; j < values.size(); ++j) EXPECT_TRUE(same_bits(b->value[j], values[j])) << name << " " << j << ": " << b->value[j] << " vs " << values[j];
+        };
+        const double* obs = &samples.observations[std::size_t(k * Model::obs_dim)];
+        expect_input("observation", twin.s.first_observation, std::vector<double>(obs, obs + Model::obs_dim));
+        if constexpr (Config::Policy::discrete) {
+            const Drawn* action = box_named(boxes, "action");
+            ASSERT_NE(action, nullptr);
+            EXPECT_EQ(action->kind, "action");
+            EXPECT_EQ(action->span, 0);
+            const std::string picked = "log-prob of action " + std::to_string(k % 2);
+            const Drawn* log_prob = box_named(boxes, picked);
+            ASSERT_NE(log_prob, nullptr) << picked;
+            EXPECT_EQ(log_prob->first, twin.s.policy.log_prob.index);
+        } else {
+            const double* a = &samples.actions[std::size_t(k * Model::action_size)];
+            expect_input("action", twin.s.policy.first_action, std::vector<double>(a, a + Model::action_size));
+            const Drawn* log_prob = box_named(boxes, "log-prob of the action");
+            ASSERT_NE(log_prob, nullptr);
+            EXPECT_EQ(log_prob->first, twin.s.policy.log_prob.index);
+        }
+        expect_input("old log-prob", twin.s.old_log_prob.index, {samples.old_log_probs[std::size_t(k)]});
+        const ppo::AdvantageScale scale = ppo::advantage_scale(batch, settings);
+        EXPECT_NE(scale.std, 1.0) << "normalized";
+        expect_input("advantage (normalized)", twin.s.advantage.index, {(samples.advantages[std::size_t(k)] - scale.mean) / scale.std});
+        expect_input("return", twin.s.returns.index, {samples.returns[std::size_t(k)]});
+        if (Config::clip_value_loss) expect_input("old value", twin.s.old_value.index, {samples.old_values[std::size_t(k)]});
+        else EXPECT_EQ(box_named(boxes, "old value"), nullptr) << "no old value without the clipped value loss";
+        // The formulas' other nodes are named on theirs.
+        const std::vector<std::pair<std::string, int>> named{
+            {"entropy", twin.s.policy.entropy.index}, {"log-ratio", twin.s.log_ratio.index}, {"ratio", twin.s.ratio.index},
+            {"unclipped: -A r", twin.s.unclipped.index}, {"clipped: -A clamp(r)", twin.s.clipped.index}, {"policy loss", twin.s.pg_loss.index},
+            {"value loss", twin.s.v_loss.index}, {"loss", twin.s.loss.index}};
+        for (const auto& [name, index] : named) {
+            const Drawn* b = box_named(boxes, name);
+            ASSERT_NE(b, nullptr) << name;
+            EXPECT_EQ(b->first, index) << name;
+            EXPECT_EQ(b->kind, "node") << name;
+        }
+        // The networks' outputs: the actor's last layer gives the logits or the mean, the critic's V(s).
+        bool actor_out = false, critic_out = false;
+        for (const Drawn& b : boxes) {
+            if (b.kind != "layer") continue;
+            if (b.first == twin.s.actor_out) actor_out = b.name == "actor layer " + std::to_string(Model::Actor::num_layers) + (Config::Policy::discrete ? ": logits" : ": mean");
+            if (b.first == twin.s.critic_out) critic_out = b.name == "critic layer " + std::to_string(Model::Critic::num_layers) + ": value V(s)";
+        }
+        EXPECT_TRUE(actor_out) << "the actor's output layer is named";
+        EXPECT_TRUE(critic_out) << "the critic's output layer is named";
+    }
+}
+
+TEST(Pictures, GraphNamesItsInputsCategorical) { expect_inputs_are_labelled<Categorical>(); }
+TEST(Pictures, GraphNamesItsInputsGaussian) { expect_inputs_are_labelled<Gaussian>(); }
+
+// A sample whose policy loss took the clipped term: no gradient reaches the ratio (nor the
+// unclipped term, max's losing branch), and their boxes are grey; with clipped_only it is drawn
+// the same, and the other samples (a ratio inside the range, or outside it with the unclipped
+// term taken) are not drawn at all. Also a clipped sample that training found (--graph-sample
+// clipped): the first of a later minibatch whose policy loss took the clipped term.
+template <class Config>
+void expect_a_clipped_ratio_has_no_gradient(ppo::Agent<Config>& agent, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k) {
+    using Model = typename ppo::Agent<Config>::Model;
+    const Twin<Model> twin(agent.model, batch, settings, k);
+    ASSERT_GT(twin.s.clipped.value(), twin.s.unclipped.value()) << "sample " << k << " is not clipped";
+    const std::string svg = ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent));
+    EXPECT_EQ(ppo::draw_sample_graph(agent.model, batch, settings, k, true, facts_of(agent)), svg) << "clipped_only draws it the same";
+    const std::vector<Drawn> boxes = drawn_boxes(svg);
+    for (const char* name : {"ratio", "unclipped: -A r", "log-ratio"}) {
+        const Drawn* b = box_named(boxes, name);
+        ASSERT_NE(b, nullptr) << name;
+        ASSERT_EQ(b->grad.size(), 1u) << name;
+        EXPECT_EQ(b->grad[0], 0.0) << name << ": its gradient";
+        EXPECT_EQ(b->fill, "#f0f0f0") << name << " is not grey";
+        EXPECT_EQ(b->dash, "3 2") << name << " is not dashed";
+    }
+    for (const char* name : {"clipped: -A clamp(r)", "policy loss", "loss"}) {
+        const Drawn* b = box_named(boxes, name);
+        ASSERT_NE(b, nullptr) << name;
+        EXPECT_NE(b->grad.at(0), 0.0) << name;
+        EXPECT_NE(b->fill, "#f0f0f0") << name << " is grey, but a gradient reaches it";
+    }
+    EXPECT_NE(svg.find("clipped. The policy loss took -A clamp(r)"), std::string::npos);
+}
+
+template <class Config>
+void expect_clipped_samples_drawn_and_others_not() {
+    using Model = typename ppo::Agent<Config>::Model;
+    ppo::Agent<Config> agent(3);
+    const Samples samples = four_samples(agent);
+    const ppo::Minibatch batch = samples.batch();
+    const ppo::LossSettings settings = settings_of<Config>();
+    expect_a_clipped_ratio_has_no_gradient(agent, batch, settings, 0);
+    for (int k = 1; k < samples.n; ++k) {
+        SCOPED_TRACE("sample " + std::to_string(k));
+        const Twin<Model> twin(agent.model, batch, settings, k);
+        EXPECT_LE(twin.s.clipped.value(), twin.s.unclipped.value()) << "not clipped";
+        EXPECT_EQ(ppo::draw_sample_graph(agent.model, batch, settings, k, true, facts_of(agent)), "");
+        const std::vector<Drawn> boxes = drawn_boxes(ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent)));
+        const Drawn* ratio = box_named(boxes, "ratio");
+        ASSERT_NE(ratio, nullptr);
+        EXPECT_NE(ratio->grad.at(0), 0.0) << "the gradient reaches the ratio";
+        EXPECT_NE(ratio->fill, "#f0f0f0");
+        EXPECT_EQ(ratio->dash, "");
+    }
+    // In training: the first sample from the second epoch on whose policy loss took the clipped
+    // term, as --graph-sample clipped finds it (the Gaussian's ratios move less: it learns faster).
+    using Training = typename Config::LearningFaster;
+    at_training_minibatch<Training>(Training::num_minibatches + 1, [](ppo::Agent<Training>& trained, const ppo::MinibatchPlace& place) {
+        using Model = typename ppo::Agent<Training>::Model;
+        for (int k = 0; k < place.batch.size; ++k) {
+            const std::string drawn = ppo::draw_sample_graph(trained.model, place.batch, place.settings, k, true, facts_of(trained));
+            const Twin<Model> twin(trained.model, place.batch, place.settings, k);
+            EXPECT_EQ(drawn.empty(), !(twin.s.clipped.value() > twin.s.unclipped.value())) << "sample " << k;
+            if (drawn.empty()) continue;
+            expect_a_clipped_ratio_has_no_gradient(trained, place.batch, place.settings, k);
+            return true;
+        }
+        return false;
+    }, 8);
+}
+
+TEST(Pictures, GraphOfAClippedSampleHasNoGradientAtTheRatioCategorical) { expect_clipped_samples_drawn_and_others_not<Categorical>(); }
+TEST(Pictures, GraphOfAClippedSampleHasNoGradientAtTheRatioGaussian) { expect_clipped_samples_drawn_and_others_not<Gaussian>(); }
+
+// Drawing changes nothing: the model's gradients (here a minibatch's, as training leaves them before
+// its step), its parameters and the tape's size are as they were, drawn or not (clipped_only), and
+// the next minibatch's loss and gradients are those of a model that drew nothing.
+template <class Config>
+void expect_drawing_leaves_the_model_as_it_was() {
+    using Model = typename ppo::Agent<Config>::Model;
+    ppo::Agent<Config> agent(3);
+    const Samples samples = four_samples(agent);
+    const ppo::Minibatch batch = samples.batch();
+    ppo::LossSettings settings = settings_of<Config>();
+    ppo::loss_and_gradients(agent.model, batch, settings);
+    const std::vector<double> grads(agent.model.grads(), agent.model.grads() + Model::num_params);
+    const std::vector<double> params = helpers::parameters(agent);
+    ASSERT_TRUE(std::any_of(grads.begin(), grads.end(), [](double g) { return g != 0.0; }));
+    auto untouched = std::make_unique<Model>(agent.model);
+    const int size = agent.model.tape.size();
+    EXPECT_EQ(size, agent.model.tape.mark());
+    for (int k = 0; k < samples.n; ++k)
+        for (bool clipped_only : {false, true}) {
+            SCOPED_TRACE("sample " + std::to_string(k) + (clipped_only ? ", clipped only" : ""));
+            const std::string svg = ppo::draw_sample_graph(agent.model, batch, settings, k, clipped_only, facts_of(agent));
+            EXPECT_EQ(svg.empty(), clipped_only && k != 0);
+            EXPECT_EQ(agent.model.tape.size(), size) << "the tape is rewound";
+            EXPECT_TRUE(helpers::bit_identical(std::vector<double>(agent.model.grads(), agent.model.grads() + Model::num_params), grads))
+                << "the gradients are restored";
+            EXPECT_TRUE(helpers::bit_identical(helpers::parameters(agent), params));
+        }
+    // And the next minibatch (the batched layers, as training computes it) is the same.
+    const ppo::LossStats a = ppo::loss_and_gradients(agent.model, batch, settings);
+    const ppo::LossStats b = ppo::loss_and_gradients(*untouched, batch, settings);
+    EXPECT_TRUE(same_bits(a.loss, b.loss));
+    EXPECT_TRUE(helpers::bit_identical(std::vector<double>(agent.model.grads(), agent.model.grads() + Model::num_params),
+                                       std::vector<double>(untouched->grads(), untouched->grads() + Model::num_params)));
+}
+
+TEST(Pictures, GraphDrawingLeavesTheGradientsAndTheTapeAsTheyWereCategorical) { expect_drawing_leaves_the_model_as_it_was<Categorical>(); }
+TEST(Pictures, GraphDrawingLeavesTheGradientsAndTheTapeAsTheyWereGaussian) { expect_drawing_leaves_the_model_as_it_was<Gaussian>(); }
+
+}  // namespace graph
+}  // namespace
