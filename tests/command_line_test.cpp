@@ -425,3 +425,150 @@ TEST_F(Cli, ReplayWritesTheFirstEvaluationEpisodeAlsoWithLoad) {
 }
 
 }  // namespace
+
+// ---- --graph: one sample's graph (appendix B.2; tests/pictures_test.cpp checks the picture) ------
+
+namespace {
+
+// The result line's tokens but the timings.
+std::vector<std::pair<std::string, std::string>> untimed(const std::string& line) {
+    std::vector<std::pair<std::string, std::string>> kept;
+    for (const auto& t : tokens_of(line))
+        if (!is_timing(t.first)) kept.push_back(t);
+    return kept;
+}
+
+std::string only_line(const Outcome& o) {
+    const std::vector<std::string> lines = lines_of(o.out);
+    EXPECT_EQ(lines.size(), 1u) << o.out;
+    return lines.empty() ? "" : lines.back();
+}
+
+// Flags that choose what --graph draws, where they would choose nothing, are refused (exit 2, the
+// flag named) before anything runs; so is --graph naming another output's file.
+TEST_F(Cli, GraphFlagsThatWouldDoNothingAreRefused) {
+    const std::string g = shell_quote(path("g.svg")), ckpt = shell_quote(path("a.ckpt"));
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"--graph-sample 3", "--graph-sample chooses what --graph draws: give --graph PATH too"},
+        {"--graph-sample clipped", "--graph-sample chooses what --graph draws"},
+        {"--graph-minibatch 2", "--graph-minibatch chooses what --graph draws: give --graph PATH too"},
+        {"--graph-minibatch 1 --graph-sample 2", "--graph-sample chooses what --graph draws"},
+        {"--load " + ckpt + " --graph " + g + " --graph-minibatch 2", "--graph-minibatch: with --load nothing is trained"},
+        {"--load " + ckpt + " --graph " + g + " --graph-sample clipped", "--graph-sample clipped: with --load nothing is trained"},
+        {"--graph " + g + " --save " + g, "--save and --graph name the same file"},
+        {"--save " + g + " --graph " + shell_quote(path("./g.svg")), "--save and --graph name the same file"},
+        {"--load " + ckpt + " --graph " + ckpt, "--load and --graph name the same file"},
+        {"--graph " + g + " --replay " + g, "--replay and --graph name the same file"},
+        {"--graph ''", "--graph needs a file name"},
+        {"--graph", "--graph"},
+        {"--graph " + g + " --graph " + g, "--graph is given twice"},
+        {"--graph " + g + " --graph-minibatch 0", "--graph-minibatch needs a whole number from 1"},
+        {"--graph " + g + " --graph-sample 0", "--graph-sample needs a whole number from 1"},
+        {"--graph " + g + " --graph-sample some", "--graph-sample needs a whole number from 1"},
+        {"--graph " + g + " --graph-sample", "--graph-sample"},
+        {"--graph /dev/null", "--graph: /dev/null exists and is not a regular file"},
+        {"--graph " + shell_quote(path("missing/g.svg")), "--graph: the folder"},
+    };
+    for (const auto& [args, message] : cases) {
+        SCOPED_TRACE(args);
+        const Outcome o = run(args, true);
+        EXPECT_EQ(o.status, 2) << o.out;
+        EXPECT_NE(o.out.find(message), std::string::npos) << o.out;
+        EXPECT_NE(o.out.find("usage:"), std::string::npos) << o.out;
+        EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
+        EXPECT_FALSE(fs::exists(path("g.svg")));
+    }
+    // Accepted with --load: the first minibatch named, a sample by number.
+    const std::vector<std::string> accepted{"--graph-minibatch 1", "--graph-sample 7"};
+    for (const std::string& flags : accepted) {
+        std::vector<std::string> words{"ppo_cartpole", "--load", path("a.ckpt"), "--graph", path("g.svg")};
+        std::istringstream in(flags);
+        for (std::string w; in >> w;) words.push_back(w);
+        std::vector<char*> argv;
+        for (std::string& w : words) argv.push_back(w.data());
+        argv.push_back(nullptr);
+        const ppo::CommandLine c = ppo::read_command_line(int(words.size()), argv.data());
+        EXPECT_EQ(c.error, "") << flags;
+    }
+}
+
+// A sample past the minibatch (CartPole's has 512 / 4 = 128) is refused before training; a
+// minibatch past the end of training (one update: 4 epochs of 4) is found out after it: the run
+// says so, exits 1 and writes no file. The last minibatch and the last sample are drawn.
+TEST_F(Cli, AGraphPastTheMinibatchOrTheTrainingIsAnError) {
+    const std::string g = path("g.svg"), short_run = "--steps 512 --no-early-stop --quiet --eval-episodes 1 --graph " + shell_quote(g);
+    const Outcome sample = run(short_run + " --graph-sample 129");
+    EXPECT_EQ(sample.status, 2) << sample.err;
+    EXPECT_NE(sample.err.find("--graph-sample 129: a minibatch has 128 samples"), std::string::npos) << sample.err;
+    EXPECT_EQ(sample.out, "") << "it must not have trained";
+    EXPECT_FALSE(fs::exists(g));
+    const Outcome past = run(short_run + " --graph-minibatch 17");
+    EXPECT_EQ(past.status, 1) << past.err;
+    EXPECT_NE(past.err.find("error: --graph: training ended after 16 minibatches, before the chosen minibatch"), std::string::npos) << past.err;
+    EXPECT_NE(past.err.find(g + " was not written"), std::string::npos) << past.err;
+    EXPECT_NE(past.out.find("result env="), std::string::npos) << "the run itself is reported: " << past.out;
+    EXPECT_FALSE(fs::exists(g));
+    for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    const Outcome last = run(short_run + " --graph-minibatch 16 --graph-sample 128");
+    EXPECT_EQ(last.status, 0) << last.err;
+    const std::string svg = read_text(g);
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u) << svg.substr(0, 80);
+    EXPECT_NE(svg.find("update 1, epoch 4, minibatch 4 of 4 (minibatch 16 of training), sample 128 of 128"), std::string::npos);
+}
+
+// --graph draws on the side: the result line (but its timings) and every update's statistics are
+// those of the same run without it, for a chosen sample and for the first clipped one, for the
+// Categorical CartPole and the Gaussian Pendulum.
+TEST_F(Cli, GraphChangesNoNumbers) {
+    struct Case { const char* program; std::string run, graph; };
+    const std::vector<Case> cases{
+        {PPO_CARTPOLE_BIN, kShortRun, "--graph-minibatch 6 --graph-sample 17"},
+        {PPO_CARTPOLE_BIN, kShortRun, "--graph-sample clipped --graph-minibatch 5"},
+        {PPO_CARTPOLE_BIN, kShortRun, ""},
+        {PPO_PENDULUM_BIN, "--steps 4096 --quiet --eval-episodes 1 --seed 2", "--graph-minibatch 20 --graph-sample 3"},
+    };
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+        SCOPED_TRACE(std::string(cases[c].program) + " " + cases[c].run + " " + cases[c].graph);
+        program = cases[c].program;
+        const std::string n = std::to_string(c), without = path("without" + n + ".csv"), with = path("with" + n + ".csv"), g = path("g" + n + ".svg");
+        const Outcome a = run(cases[c].run + " --stats " + shell_quote(without));
+        const Outcome b = run(cases[c].run + " --stats " + shell_quote(with) + " --graph " + shell_quote(g) + " " + cases[c].graph);
+        ASSERT_EQ(a.status, 0) << a.err;
+        ASSERT_EQ(b.status, 0) << b.err;
+        EXPECT_EQ(untimed(only_line(a)), untimed(only_line(b))) << a.out << b.out;
+        EXPECT_GE(untimed(only_line(b)).size(), 8u);
+        const std::string stats = read_text(without);
+        EXPECT_GE(lines_of(stats).size(), 2u);
+        EXPECT_EQ(read_text(with), stats) << "--stats differs with --graph";
+        const std::string svg = read_text(g);
+        EXPECT_EQ(svg.rfind("<svg", 0), 0u) << svg.substr(0, 80);
+        EXPECT_NE(svg.find("<g class='layer'"), std::string::npos);
+        if (cases[c].graph.find("clipped") != std::string::npos) {
+            EXPECT_NE(svg.find("clipped. The policy loss took -A clamp(r)"), std::string::npos);
+        }
+    }
+}
+
+// --load X --graph G draws from a fresh rollout on a copy of the agent: the loaded agent is
+// evaluated as it was loaded, so the result line is --load X's.
+TEST_F(Cli, GraphWithLoadEvaluatesTheLoadedAgentUnchanged) {
+    const std::string ckpt = path("agent.ckpt"), g = path("g.svg");
+    ASSERT_EQ(run(std::string(kShortRun) + " --save " + shell_quote(ckpt)).status, 0);
+    const std::string load = "--quiet --eval-episodes 3 --seed 3 --load " + shell_quote(ckpt);
+    const Outcome plain = run(load);
+    ASSERT_EQ(plain.status, 0) << plain.err;
+    for (const std::string graph : {"", " --graph-sample 128", " --graph-minibatch 1 --graph-sample 2"}) {
+        SCOPED_TRACE(graph);
+        fs::remove(g);
+        const Outcome drawn = run(load + " --graph " + shell_quote(g) + graph);
+        ASSERT_EQ(drawn.status, 0) << drawn.err;
+        EXPECT_EQ(only_line(drawn), only_line(plain)) << "even the timings: nothing was trained for the result line";
+        EXPECT_EQ(untimed(only_line(drawn)), untimed(only_line(plain)));
+        const std::string svg = read_text(g);
+        EXPECT_EQ(svg.rfind("<svg", 0), 0u) << svg.substr(0, 80);
+        EXPECT_NE(svg.find("a fresh rollout of " + ckpt + ": update 1, epoch 1, minibatch 1 of 4"), std::string::npos);
+    }
+    EXPECT_EQ(read_bytes(ckpt).empty(), false);
+}
+
+}  // namespace
