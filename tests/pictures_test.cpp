@@ -1180,7 +1180,7 @@ void expect_a_clipped_ratio_has_no_gradient(ppo::Agent<Config>& agent, const ppo
     const Twin<Model> twin(agent.model, batch, settings, k);
     ASSERT_GT(twin.s.clipped.value(), twin.s.unclipped.value()) << "sample " << k << " is not clipped";
     const std::string svg = ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent));
-    EXPECT_EQ(ppo::draw_sample_graph(agent.model, batch, settings, k, true, facts_of(agent)), svg) << "clipped_only draws it the same";
+    EXPECT_TRUE(ppo::draw_sample_graph(agent.model, batch, settings, k, true, facts_of(agent)) == svg) << "clipped_only draws it otherwise";
     const std::vector<Drawn> boxes = drawn_boxes(svg);
     for (const char* name : {"ratio", "unclipped: -A r", "log-ratio"}) {
         const Drawn* b = box_named(boxes, name);
@@ -1211,7 +1211,7 @@ void expect_clipped_samples_drawn_and_others_not() {
         SCOPED_TRACE("sample " + std::to_string(k));
         const Twin<Model> twin(agent.model, batch, settings, k);
         EXPECT_LE(twin.s.clipped.value(), twin.s.unclipped.value()) << "not clipped";
-        EXPECT_EQ(ppo::draw_sample_graph(agent.model, batch, settings, k, true, facts_of(agent)), "");
+        EXPECT_TRUE(ppo::draw_sample_graph(agent.model, batch, settings, k, true, facts_of(agent)).empty()) << "clipped_only drew it";
         const std::vector<Drawn> boxes = drawn_boxes(ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent)));
         const Drawn* ratio = box_named(boxes, "ratio");
         ASSERT_NE(ratio, nullptr);
