@@ -3658,7 +3658,9 @@ PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, con
         const double* v = tape.values() + i;
         const double* g = tape.grads() + i;
         b.lines.push_back(graph_picture::summary("value", v, b.span));
-        b.lines.push_back(graph_picture::summary("grad", g, b.span));
+        // The first layer computes no gradient for its inputs (section 2.3): the observation's is
+        // not 0, it is not computed.
+        b.lines.push_back(i == s.first_observation ? "grads: not computed (no parameter needs them)" : graph_picture::summary("grad", g, b.span));
         b.no_gradient = std::all_of(g, g + b.span, [](double x) { return x == 0.0; });
         for (int j = i; j < i + b.span; ++j) box_of[std::size_t(j)] = int(boxes.size());
         boxes.push_back(b);
