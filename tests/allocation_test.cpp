@@ -33,6 +33,14 @@ void* operator new(std::size_t size) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+// The nothrow form too (std::stable_sort's buffer uses it): left to the library, its memory would
+// come from the library's operator new and be given back to the free() above, which a sanitizer
+// build reports as a mismatch.
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+    note(size);
+    return std::malloc(size ? size : 1);
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
 // The aligned forms (the tape's arrays and a layer's kept rows use them).
 void* operator new[](std::size_t size, std::align_val_t alignment) {
     note(size);
