@@ -229,8 +229,9 @@ struct Node {
     bool input_gradient = true;       // layer: false when its inputs need none (the observation)
     Op op = Op::Leaf;                 // set by push; a leaf covered by a layer's record keeps Leaf
 };
-// The op's byte sits in what was padding: a record is still half a cache line.
-static_assert(sizeof(Node) == 32, "a node record is 32 bytes");
+// The op's byte sits in what was padding: a record is still half a cache line (less where a
+// pointer takes 4 bytes, as in WebAssembly).
+static_assert(sizeof(Node) <= 32, "a node record fits in half a cache line");
 
 // A handle to a node: the tape it lives on and its index. It is what a torch.Tensor of one
 // element is to PyTorch, and it is passed by value.
@@ -978,16 +979,18 @@ struct ActorCritic {
     // Sample k's network outputs as tape nodes: {the actor's first output, the value}. After
     // forward_minibatch, leaves holding its values; in the plain version, both forwards on the
     // tape, from the observation (which needs no gradient: it is not a parameter).
-    std::pair<int, int> outputs_on_tape(bool from_minibatch, int k, const double* obs) {
+    template <bool layers_on_tape>
+    std::pair<int, int> outputs_on_tape(int k, const double* obs) {
         constexpr int actor_last = ActorNet::num_layers, critic_last = CriticNet::num_layers;
-        if (from_minibatch) {
+        if constexpr (!layers_on_tape) {
             const int actor_out = tape.size();
             for (int o = 0; o < ActorNet::outputs; ++o) tape.constant(actor_rows.y[actor_last].data()[k * ActorNet::outputs + o]);
             return {actor_out, tape.constant(critic_rows.y[critic_last].data()[k]).index};
+        } else {
+            const int first_obs = tape.size();
+            for (int i = 0; i < obs_dim; ++i) tape.constant(obs[i]);
+            return {ActorNet::forward(tape, actor_offset, first_obs, false), CriticNet::forward(tape, critic_offset, first_obs, false)};
         }
-        const int first_obs = tape.size();
-        for (int i = 0; i < obs_dim; ++i) tape.constant(obs[i]);
-        return {ActorNet::forward(tape, actor_offset, first_obs, false), CriticNet::forward(tape, critic_offset, first_obs, false)};
     }
     // After sample k's backward: keep the gradients at its outputs for backward_minibatch.
     void keep_output_gradients(int k, int actor_out, int critic_out) {
@@ -1193,15 +1196,14 @@ struct SampleLoss {
 
 // Sample k of the minibatch: its loss on the tape, after the networks' outputs (from the
 // minibatch's pass, or with `layers_on_tape` the networks' forwards on the tape: a template
-// argument, so that training's copy holds no layer). (flatten: every op is inlined into it; g++
-// otherwise kept some as calls here, and the update was slower.)
+// argument, so that training's copy holds no layer).
 template <bool layers_on_tape, class Model>
-[[gnu::flatten]] SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
+SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
     Tape& tape = model.tape;
     const int row = batch.indices[k];
     const double clip = settings.clip_range;
     const int first_node = tape.size();
-    const std::pair<int, int> outputs = model.outputs_on_tape(!layers_on_tape, k, batch.observations + row * Model::obs_dim);
+    const std::pair<int, int> outputs = model.template outputs_on_tape<layers_on_tape>(k, batch.observations + row * Model::obs_dim);
     const int actor_out = outputs.first, critic_out = outputs.second;
 
     // The policy term.
@@ -1233,6 +1235,25 @@ template <bool layers_on_tape, class Model>
             unclipped, clipped, pg_loss, value, returns, v_loss, loss, old_value};
 }
 
+// Training's copy, from the minibatch's outputs, with every call inlined into it (flatten): g++
+// otherwise kept some ops as calls, and the update was slower. Only this copy, and not in a
+// sanitizer build, which is not timed: there the compiler took minutes longer over it.
+#if defined(__SANITIZE_ADDRESS__)
+#define PPO_INLINE_EVERY_CALL
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PPO_INLINE_EVERY_CALL
+#endif
+#endif
+#ifndef PPO_INLINE_EVERY_CALL
+#define PPO_INLINE_EVERY_CALL [[gnu::flatten]]
+#endif
+template <class Model>
+PPO_INLINE_EVERY_CALL SampleLoss sample_loss_from_outputs(Model& model, const Minibatch& batch, int k, const LossSettings& settings,
+                                                     const AdvantageScale& scale) {
+    return sample_loss<false>(model, batch, k, settings, scale);
+}
+
 // Compute the loss of a minibatch and leave d loss / d parameter in the model's gradients.
 template <class Model>
 LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSettings& settings) {
@@ -1245,7 +1266,7 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     LossStats stats;
     for (int k = 0; k < batch.size; ++k) {
         tape.rewind();
-        const SampleLoss s = settings.batched_layers ? sample_loss<false>(model, batch, k, settings, scale)
+        const SampleLoss s = settings.batched_layers ? sample_loss_from_outputs(model, batch, k, settings, scale)
                                                      : sample_loss<true>(model, batch, k, settings, scale);
         tape.backward(s.loss, weight);
         if (settings.batched_layers) model.keep_output_gradients(k, s.actor_out, s.critic_out);
