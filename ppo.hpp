@@ -3599,6 +3599,16 @@ inline const char* op_name(Op op) {
     return "?";
 }
 
+// A box's lines of text: its name in bold, what made it (unless that is its name, as for a
+// constant), then its values and gradients. The box's height and its drawing both count these.
+inline std::vector<std::string> text_lines(const Box& b) {
+    std::vector<std::string> text;
+    if (!b.name.empty()) text.push_back("<tspan font-weight='bold'>" + svg_escaped(b.name) + "</tspan>");
+    if (b.op != b.name) text.push_back(svg_escaped(b.op));
+    for (const std::string& line : b.lines) text.push_back(svg_escaped(line));
+    return text;
+}
+
 inline std::string number(double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.4g", v);
@@ -3674,7 +3684,7 @@ PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, con
             b.kind = n.op == Op::Constant ? "input" : "node";
             b.name = name_of(i);
             b.op = graph_picture::op_name(n.op);
-            if (b.name.empty() && n.op == Op::Constant) b.name = "constant";
+            if (b.name.empty() && n.op == Op::Constant) b.name = "constant";  // its op line is then left out
         }
         const double* v = tape.values() + i;
         const double* g = tape.grads() + i;
@@ -3745,7 +3755,7 @@ PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, con
         boxes[std::size_t(box_of[std::size_t(s.policy.log_prob.index)])].inputs.push_back(action_box);
     }
 
-    // Rows: a box one below its lowest input; a box with no inputs just above its first consumer.
+    // Rows: a box one below its lowest input; a box with no inputs just above the highest of its consumers.
     const int count = int(boxes.size());
     std::vector<std::vector<int>> consumers(boxes.size());
     for (int b = 0; b < count; ++b)
@@ -3801,7 +3811,7 @@ PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, con
     for (auto& r : row) {
         double tallest = 0;
         for (int b : r) {
-            boxes[b].height = 16.0 + 13.0 * double(boxes[b].lines.size() + (boxes[b].name.empty() ? 0 : 1));
+            boxes[b].height = 8.0 + 13.0 * double(graph_picture::text_lines(boxes[b]).size());  // the last line's descent inside
             tallest = std::max(tallest, boxes[b].height);
         }
         for (int b : r) boxes[b].y = y;
@@ -3848,11 +3858,7 @@ PPO_TOOL std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, con
                       centre + b.x - b.width / 2, b.y, b.width, b.height, fill, b.no_gradient ? "#999" : "#334",
                       named ? "2" : "1", b.no_gradient ? " stroke-dasharray='3 2'" : "");
         svg += buf;
-        std::vector<std::string> text;
-        if (!b.name.empty()) text.push_back("<tspan font-weight='bold'>" + svg_escaped(b.name) + "</tspan>");
-        text.push_back(svg_escaped(b.op));
-        for (const std::string& line : b.lines) text.push_back(svg_escaped(line));
-        if (b.kind == "input" && b.name == "constant") text.erase(text.begin() + 1);  // "constant" once
+        const std::vector<std::string> text = graph_picture::text_lines(b);
         for (std::size_t l = 0; l < text.size(); ++l) {
             std::snprintf(buf, sizeof buf, "<text x='%.1f' y='%.1f' text-anchor='middle' fill='%s'>", centre + b.x,
                           b.y + 15 + 13 * double(l), b.no_gradient && b.kind != "action" ? "#777" : "#111");
