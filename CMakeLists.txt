@@ -18,11 +18,14 @@ add_compile_options(-fno-math-errno)
 # The same numbers on every machine: never fuse a multiply and an add into one rounding (FMA).
 add_compile_options(-ffp-contract=off)
 
-# The programs, as the Makefile builds them but with the header's tools inline in every file: the
-# trainers of the programs' shapes and the presets (examples/prebuilt/) in one library.
+# The programs, as the Makefile builds them: the tools' plain functions (tools/ppo_tools.cpp) in one
+# library, the trainers of the programs' shapes and the presets (examples/prebuilt/) in another.
+add_library(ppo_tools STATIC tools/ppo_tools.cpp)
+target_include_directories(ppo_tools PUBLIC ${CMAKE_SOURCE_DIR})
 file(GLOB PPO_PREBUILT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/examples/prebuilt/*.cpp)
 add_library(ppo_prebuilt STATIC ${PPO_PREBUILT_SOURCES})
 target_include_directories(ppo_prebuilt PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(ppo_prebuilt PUBLIC ppo_tools)
 add_executable(ppo_cartpole ppo_cartpole.cpp)
 add_executable(ppo_pendulum ppo_pendulum.cpp)
 add_executable(ppo_acrobot examples/ppo_acrobot.cpp)
@@ -37,7 +40,7 @@ find_package(GTest REQUIRED)
 file(GLOB PPO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cpp)
 add_executable(ppo_tests ${PPO_TEST_SOURCES})
 target_include_directories(ppo_tests PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests)
-target_link_libraries(ppo_tests PRIVATE GTest::gtest_main)
+target_link_libraries(ppo_tests PRIVATE ppo_tools GTest::gtest_main)
 # g++ 12 at -O1 (the sanitizer build) warns, wrongly, inside libstdc++'s <regex>, which the
 # tutorial checker and check-numbers use: -Wmaybe-uninitialized on std::function in the regex's
 # automaton (GCC bug 105562). The warning is in the library's header, not in the tests' code.

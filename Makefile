@@ -41,24 +41,26 @@ all: ppo_cartpole ppo_pendulum ppo_acrobot
 
 # A program is three kinds of object, so that changing a constant of ppo_cartpole.cpp recompiles
 # that file alone, and that compiles almost nothing:
-#  - build/ppo_tools.o: the plain functions of ppo.hpp (PPO_TOOL: the command line, checkpoints,
-#    CSV and SVG), the same for every configuration, compiled once from the header itself;
+#  - build/ppo_tools.o: the plain functions of tools/ppo_tools.hpp (the command line, the files
+#    and pictures a run writes), the same for every configuration, compiled once from
+#    tools/ppo_tools.cpp (the one file that defines PPO_TOOLS_IMPLEMENTATION);
 #  - build/prebuilt/*.o (examples/prebuilt/): the trainer of each program's shape (its networks,
 #    environment and rollout size; every other constant is read at run time), and the presets,
 #    which never depend on a program's configuration; each compiled once;
-#  - the program's own file, with -DPPO_SEPARATE_TOOLS: its configuration, which it checks and
-#    hands to the prebuilt trainer of its shape (or, if its shape is a new one, compiles its own).
+#  - the program's own file: its configuration, which it checks and hands to the prebuilt trainer
+#    of its shape (or, if its shape is a new one, compiles its own).
 # An earlier version of this Makefile precompiled the header into ppo.hpp.gch. g++ reads such a
 # file instead of ppo.hpp whenever the flags match, even after ppo.hpp has changed: remove it.
 $(shell rm -f ppo.hpp.gch)
-PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_SEPARATE_TOOLS -I. -pipe
+PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -pipe
 # The tools do no arithmetic that takes time (they format text and bytes): -O0 compiles them fastest.
 TOOLS_CXXFLAGS ?= -std=c++17 -O0 $(WARNINGS)
-PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp
+TOOLS_HEADER = tools/ppo_tools.hpp
+PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp $(TOOLS_HEADER)
 
-build/ppo_tools.o: ppo.hpp
+build/ppo_tools.o: tools/ppo_tools.cpp $(TOOLS_HEADER) ppo.hpp
 	@mkdir -p build
-	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -DPPO_IMPLEMENTATION -pipe -x c++ -c -o $@ ppo.hpp
+	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -pipe -c -o $@ tools/ppo_tools.cpp
 
 build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp
 	@mkdir -p build/prebuilt
@@ -119,7 +121,7 @@ build/bench_activate: tests/bench_activate.cpp ppo.hpp
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_activate.cpp
 
-build/bench_cartpole_64: tests/bench_cartpole_64.cpp examples/prebuilt/cartpole_cleanrl.cpp $(PREBUILT_HEADER) ppo.hpp
+build/bench_cartpole_64: tests/bench_cartpole_64.cpp examples/prebuilt/cartpole_cleanrl.cpp $(PREBUILT_HEADER) ppo.hpp $(TOOLS_HEADER)
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_cartpole_64.cpp
 
@@ -176,7 +178,7 @@ figures: ppo_cartpole ppo_pendulum
 # Ten seeds of each program, the whole budget given (no early stop, which would end each run at
 # another point), drawn as the median and the interquartile band by examples/seed_band.cpp.
 BAND_SEEDS = 1 2 3 4 5 6 7 8 9 10
-examples/seed_band: examples/seed_band.cpp ppo.hpp
+examples/seed_band: examples/seed_band.cpp ppo.hpp $(TOOLS_HEADER)
 	$(CXX) -std=c++17 -O1 $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/seed_band.cpp
 seed-bands: ppo_cartpole ppo_pendulum examples/seed_band
 	mkdir -p build/seeds
@@ -257,12 +259,12 @@ EMXX ?= em++
 EMXXFLAGS ?= -std=c++17 -O2 -msimd128 -fno-slp-vectorize -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
 EM_LINK_FLAGS = -fexceptions -sALLOW_MEMORY_GROWTH=1 -sSINGLE_FILE=1 -sEXIT_RUNTIME=1 -sEXPORTED_RUNTIME_METHODS=FS \
   -lnodefs.js --pre-js web/program_pre.js --extern-pre-js web/program_wrap_start.js --extern-post-js web/program_wrap_end.js
-WEB_DEPS = Makefile ppo.hpp web/program_pre.js web/program_wrap_start.js web/program_wrap_end.js
+WEB_DEPS = Makefile ppo.hpp $(TOOLS_HEADER) web/program_pre.js web/program_wrap_start.js web/program_wrap_end.js
 web: web/ppo_cartpole.js web/ppo_pendulum.js
 
-# (Each program with its prebuilt trainers and presets, the header's tools inline in every file.)
-WEB_CARTPOLE_SOURCES = ppo_cartpole.cpp examples/prebuilt/cartpole.cpp examples/prebuilt/cartpole_cleanrl.cpp
-WEB_PENDULUM_SOURCES = ppo_pendulum.cpp examples/prebuilt/pendulum.cpp examples/prebuilt/pendulum_rltools.cpp examples/prebuilt/pendulum_cleanrl.cpp
+# (Each program with its prebuilt trainers, its presets and the tools, in one command.)
+WEB_CARTPOLE_SOURCES = ppo_cartpole.cpp tools/ppo_tools.cpp examples/prebuilt/cartpole.cpp examples/prebuilt/cartpole_cleanrl.cpp
+WEB_PENDULUM_SOURCES = ppo_pendulum.cpp tools/ppo_tools.cpp examples/prebuilt/pendulum.cpp examples/prebuilt/pendulum_rltools.cpp examples/prebuilt/pendulum_cleanrl.cpp
 web/ppo_cartpole.js: $(WEB_CARTPOLE_SOURCES) $(PREBUILT_HEADER) $(WEB_DEPS)
 	NODE_PATH=/usr/share/nodejs $(EMXX) $(EMXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. $(EM_LINK_FLAGS) -o $@ $(WEB_CARTPOLE_SOURCES)
 

@@ -11,6 +11,7 @@
 // here to override its default.
 // "Measured" means chosen by timing seeds 1 to 5 with `make bench` on the 2-core machine the README names.
 #include "ppo.hpp"
+#include "tools/ppo_tools.hpp"
 #include "examples/prebuilt/prebuilt.hpp"
 
 struct CartPoleConfig : ppo::Defaults {

@@ -12,6 +12,7 @@
 // section 13) and lists below what it changes, and the constants the tutorial turns; a constant not
 // listed can be added here to override its default. The presets are in examples/prebuilt/.
 #include "ppo.hpp"
+#include "tools/ppo_tools.hpp"
 #include "examples/prebuilt/prebuilt.hpp"
 
 using ppo::Activation;

@@ -12,7 +12,9 @@
 // and 75th percentiles of those values (linear between order statistics, as numpy's default).
 // For each group it also prints those three numbers at a quarter, half and all of the steps, so
 // that a text can quote the figure and `make check-numbers` can check it.
-#include "ppo.hpp"  // for write_file (the figure is written whole or not at all), one_file and svg_escaped
+#include "ppo.hpp"
+#define PPO_TOOLS_IMPLEMENTATION  // a program of one file: the tools' plain functions here
+#include "tools/ppo_tools.hpp"  // for write_file (the figure is written whole or not at all), one_file and svg_escaped
 #include "examples/curve_csv.hpp"
 
 #include <algorithm>

@@ -4,6 +4,8 @@
 // rows compare the cost of tanh with that of relu at the same arithmetic in the layers.
 // usage: build/bench_cartpole_64 --preset tanh|relu [the programs' flags]
 #include "ppo.hpp"
+#define PPO_TOOLS_IMPLEMENTATION  // a program of one file: the tools' plain functions here
+#include "tools/ppo_tools.hpp"
 #include "examples/prebuilt/cartpole_cleanrl.cpp"  // the recipe itself, CleanRLCartPole<Hidden>, not a copy
 
 int main(int argc, char** argv) {

@@ -713,7 +713,7 @@ TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
 // gradient must be the tape's, bit for bit; the boxes must cover the sample's nodes once each; each
 // box must name the op its record says; the inputs must be labelled; a box without gradient must be
 // grey. The samples are made here (a Categorical and a Gaussian model, with old log-probabilities
-// set so that one ratio is clipped) and taken from training (TrainOptions::before_minibatch).
+// set so that one ratio is clipped) and taken from training (TrainOptions::watch).
 namespace {
 namespace graph {
 
@@ -951,12 +951,12 @@ void at_training_minibatch(long long number, const Check& check, int updates = 1
     options.total_steps = ppo::Agent<Config>::batch_size * updates;
     options.early_stop = false;
     options.quiet = true;
-    options.before_minibatch = [](const ppo::MinibatchPlace& place, void* c) {
+    options.watch = [](const ppo::TrainingMoment& now, void* c) {
         Context& x = *static_cast<Context*>(c);
-        if (place.number < x.number || x.done) return;
-        x.done = (*x.check)(*x.agent, place);
+        if (!now.minibatch || now.minibatch->number < x.number || x.done) return;
+        x.done = (*x.check)(*x.agent, *now.minibatch);
     };
-    options.before_minibatch_context = &context;
+    options.watch_context = &context;
     trainer->train(options);
     EXPECT_TRUE(context.done) << "training ended before the check was done, from minibatch " << number;
 }

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "ppo.hpp"
+#include "tools/ppo_tools.hpp"
 #include "gradcheck.hpp"
 
 #include <unistd.h>  // getpid (POSIX): a folder name of this process's own

@@ -23,6 +23,7 @@ trap 'rm -rf "$work"' EXIT
 mkdir -p "$work/tutorial" "$work/tests" "$work/examples" "$work/$(dirname "$program")"
 cp "$here/ppo.hpp" "$here/Makefile" "$work/"
 cp -r "$here/examples/prebuilt" "$work/examples/"
+cp -r "$here/tools" "$work/"
 cp "$here/tutorial/experiment.sh" "$work/tutorial/experiment.sh"
 cp "$here/tests/bench.sh" "$work/tests/bench.sh"
 cp "$here/$program" "$work/$program"

@@ -2,4 +2,4 @@
 #include "ppo.hpp"
 #include "examples/prebuilt/prebuilt.hpp"
 
-template int ppo::run_shape<prebuilt::CartPoleShape>(const ppo::Hyperparameters&, const ppo::Options&);
+template int ppo::run_shape<prebuilt::CartPoleShape, ppo::Outputs>(const ppo::Hyperparameters&, const ppo::Options&);

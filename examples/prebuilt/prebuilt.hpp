@@ -18,6 +18,7 @@
 #define PPO_PREBUILT_HPP
 
 #include "ppo.hpp"
+#include "tools/ppo_tools.hpp"
 
 namespace prebuilt {
 using ppo::Activation;
@@ -32,9 +33,9 @@ using AcrobotShape = ppo::Shape<ppo::ActorCritic<ppo::Categorical<3>, ppo::Mlp<6
                                                  ppo::Mlp<6, 1, Activation::Relu, 128>>, ppo::Acrobot, 4, 128>;
 }  // namespace prebuilt
 
-extern template int ppo::run_shape<prebuilt::CartPoleShape>(const ppo::Hyperparameters&, const ppo::Options&);
-extern template int ppo::run_shape<prebuilt::PendulumShape>(const ppo::Hyperparameters&, const ppo::Options&);
-extern template int ppo::run_shape<prebuilt::AcrobotShape>(const ppo::Hyperparameters&, const ppo::Options&);
+extern template int ppo::run_shape<prebuilt::CartPoleShape, ppo::Outputs>(const ppo::Hyperparameters&, const ppo::Options&);
+extern template int ppo::run_shape<prebuilt::PendulumShape, ppo::Outputs>(const ppo::Hyperparameters&, const ppo::Options&);
+extern template int ppo::run_shape<prebuilt::AcrobotShape, ppo::Outputs>(const ppo::Hyperparameters&, const ppo::Options&);
 
 namespace presets {
 int cartpole_cleanrl(const ppo::Options& options);       // cartpole_cleanrl.cpp: CleanRL's ppo.py

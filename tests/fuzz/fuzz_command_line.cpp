@@ -9,6 +9,8 @@
 // Reading checks that an output's folder is writable by creating a temporary there and removing it
 // at once (make fuzz runs in build/fuzz/command_line/), so nothing is left behind.
 #include "ppo.hpp"
+#define PPO_TOOLS_IMPLEMENTATION  // a program of one file: the tools' plain functions here
+#include "tools/ppo_tools.hpp"
 
 #include <cstdint>
 #include <cstdlib>

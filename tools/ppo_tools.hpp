@@ -1,0 +1,1575 @@
+// tools/ppo_tools.hpp: what the programs add to ppo.hpp: the command line, the pictures, and the
+// defended writing of every file a run makes. None of it is PPO; ppo.hpp is, and trains, saves and
+// loads without this file. It stands apart so that a learner reading ppo.hpp meets the algorithm
+// alone, and an engineer who embeds ppo.hpp takes none of this machinery along.
+//
+// ---- Use --------------------------------------------------------------------------------------------
+//     #include "ppo.hpp"
+//     #include "tools/ppo_tools.hpp"
+//     int main(int argc, char** argv) { return ppo::run<Config>(ppo::parse_options(argc, argv)); }
+// run() of the command line's Options (below) is ppo.hpp's run with this file's Outputs. The plain
+// functions here are compiled in one file of the program only, stb's way: that file says
+//     #define PPO_TOOLS_IMPLEMENTATION
+//     #include "tools/ppo_tools.hpp"
+// (tools/ppo_tools.cpp is that file; the Makefile compiles it once, into build/ppo_tools.o, so a
+// changed constant recompiles none of this). Every other file sees the declarations alone.
+//
+// ---- What it holds --------------------------------------------------------------------------------
+//   1. The files a run writes: write_file (a temporary of its own, locked, flushed to the disk,
+//      renamed over the name; devices, links and folders refused; a trained agent kept if the
+//      rename fails; leftovers of a killed save removed), check_output (can a name be written,
+//      asked before training), one_file (two names, one file?).
+//   2. The pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
+//      dashboard), the replay (an animated SVG), and one sample's graph (--graph).
+//   3. The command line: Options, parse_options (a bad flag: what was wrong, exit 2), --help, and
+//      Outputs, which write what the flags ask for at the points ppo.hpp's run_shape gives them.
+#ifndef PPO_TOOLS_HPP
+#define PPO_TOOLS_HPP
+
+#include "ppo.hpp"
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+#if __has_include(<unistd.h>)
+#include <fcntl.h>     // open: a leftover temporary, without following a link
+#include <signal.h>    // kill(pid, 0): is a temporary's writer still running
+#include <sys/file.h>  // flock: a temporary is locked while it is written
+#include <sys/stat.h>  // stat: who owns an output, and its mode
+#include <unistd.h>    // fsync, geteuid, pathconf (POSIX)
+#define PPO_HAVE_POSIX 1
+#endif
+#endif
+
+namespace ppo {
+
+// The plain functions, declared (defined below, in PPO_TOOLS_IMPLEMENTATION's file only).
+// Every file the programs write goes through write_file; returns an empty string on success, else
+// what went wrong. With `keep_if_not_renamed` (a trained agent, the only copy), a temporary that
+// was written whole but could not be renamed is kept, and the message says where.
+std::string write_file(const std::string& path, const void* data, std::size_t size, bool keep_if_not_renamed = false);
+std::string write_file(const std::string& path, const std::string& text);
+std::string check_output(const std::string& path);   // before training: can PATH be written? ("" if so, else why not)
+bool one_file(const std::string& a, const std::string& b);  // will two names be one file?
+
+// =================================================================================================
+// 1. The files a run writes
+// =================================================================================================
+// ppo.hpp's write_file_plainly writes a file whole or not at all. A shared machine asks more: two
+// runs saving to one name, a link planted where the temporary will be, a save killed half way, a
+// power cut after the rename, a file of another user's in /tmp. Each is answered below, where it
+// is met.
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+// The temporary is PATH.tmp-<writer's pid>-<16 hex digits> (PATH.tmp-<16 hex digits> without
+// POSIX), a name of this write's own, created exclusively ("x": it fails rather than open anything
+// already there, a link included), so two runs saving to one path, or a link planted at the name,
+// cannot make it write anywhere else. A name must fit the folder's limit (255 bytes on most
+// systems): for an output whose name is too long to take the suffix, the temporary keeps only as
+// much of its start as fits.
+inline std::FILE* create_temporary(const std::string& path, std::string& temporary) {
+    static std::uint64_t counter = 0;
+    const auto now = std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
+    Rng rng(now ^ (std::uint64_t(reinterpret_cast<std::uintptr_t>(&counter)) << 16) ^ (++counter * 0x9e3779b97f4a7c15ULL));
+    const std::size_t slash = path.rfind('/'), start = slash == std::string::npos ? 0 : slash + 1;
+    std::size_t name_max = 255;
+#ifdef PPO_HAVE_POSIX
+    const long limit = pathconf(start == 0 ? "." : path.substr(0, start).c_str(), _PC_NAME_MAX);
+    if (limit > 0) name_max = std::size_t(limit);
+    const std::string marker = ".tmp-" + std::to_string(getpid()) + "-";
+#else
+    const std::string marker = ".tmp-";
+#endif
+    const std::size_t suffix_length = marker.size() + 16;  // the marker and 16 hex digits
+    const std::string stem = path.size() - start + suffix_length <= name_max || name_max <= suffix_length
+                                 ? path
+                                 : path.substr(0, start + name_max - suffix_length);
+    for (int attempt = 0; attempt < 16; ++attempt) {
+        char digits[17];
+        std::snprintf(digits, sizeof digits, "%016llx", (unsigned long long)rng.next());
+        temporary = stem + marker + digits;
+        std::FILE* file = std::fopen(temporary.c_str(), "wbx");
+        if (!file && errno != EEXIST) return nullptr;
+        if (!file) continue;
+#ifdef PPO_HAVE_POSIX
+        // Locked until it is closed: remove_stale_temporaries leaves a locked temporary alone, which
+        // protects a writer it cannot see by its pid (another machine or pid namespace sharing the
+        // folder). One removed in the instant before the lock is given up for a new name.
+        struct stat info {};
+        if (flock(fileno(file), LOCK_EX) == 0 && fstat(fileno(file), &info) == 0 && info.st_nlink == 0) {
+            std::fclose(file);
+            continue;
+        }
+#endif
+        return file;
+    }
+    return nullptr;
+}
+
+// An output must be a regular file or not exist yet: renaming over a device (/dev/null), a pipe
+// or a folder would replace it. Returns an empty string if it is, else why not.
+inline std::string not_replaceable(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code error;
+    const fs::file_status status = fs::symlink_status(path, error);
+    if (fs::exists(status) && !fs::is_regular_file(status))
+        return path + " exists and is not a regular file (a device, a folder, a link or a pipe): it is not replaced";
+    return "";
+}
+
+// Will two names be one file? Two names of one existing file (links), or two spellings of where a
+// file that does not exist yet will be (a and ./a, a folder's .., absolute and relative, a folder
+// reached through a link): compared as the system will resolve them, not as they are written.
+bool one_file(const std::string& a, const std::string& b) {
+    namespace fs = std::filesystem;
+    auto where = [](const std::string& name) {
+        std::error_code error;
+        const fs::path absolute = fs::absolute(name, error);
+        const fs::path resolved = fs::weakly_canonical(absolute, error);
+        return error ? absolute.lexically_normal() : resolved;
+    };
+    std::error_code error;
+    return a == b || where(a) == where(b) || fs::equivalent(a, b, error);
+}
+
+// Before training: can PATH be written at all? (A temporary is made in its folder and removed.)
+// Returns an empty string if so, else why not.
+std::string check_output(const std::string& path) {
+    namespace fs = std::filesystem;
+    const std::string unusable = not_replaceable(path);
+    if (!unusable.empty()) return unusable;
+    std::error_code error;
+    fs::path folder = fs::path(path).parent_path();
+    if (folder.empty()) folder = ".";
+    if (!fs::is_directory(folder, error)) return "the folder " + folder.string() + " does not exist";
+    std::string probe;
+    std::FILE* file = create_temporary(path, probe);
+    if (!file) return "cannot write in " + folder.string() + ": " + std::strerror(errno);
+    std::fclose(file);
+    std::remove(probe.c_str());
+#ifdef PPO_HAVE_POSIX
+    // The write renames its temporary over PATH. In a folder with the sticky bit (as /tmp) only the
+    // file's owner, the folder's or root may replace a file: otherwise that rename would fail after
+    // training, not now.
+    struct stat file_info {}, folder_info {};
+    if (::stat(path.c_str(), &file_info) == 0 && ::stat(folder.c_str(), &folder_info) == 0 &&
+        (folder_info.st_mode & S_ISVTX) != 0 && geteuid() != 0 && file_info.st_uid != geteuid() &&
+        folder_info.st_uid != geteuid())
+        return path + " belongs to another user, in a folder where only its owner may replace it (sticky: " + folder.string() + ")";
+    // A file marked immutable or append-only (chattr +i, +a) cannot be replaced either; opening it
+    // for writing (nothing is written) is refused with EPERM alone, where a file that is merely
+    // read-only gives EACCES and can be replaced.
+    const int existing = open(path.c_str(), O_WRONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+    if (existing >= 0) close(existing);
+    else if (errno == EPERM) return path + " is marked immutable or append-only (chattr): it cannot be replaced";
+#endif
+    return "";
+}
+
+#ifdef PPO_HAVE_POSIX
+// A save killed before its rename (kill -9, a power cut) leaves its temporary behind, whole or not.
+// The next save of the same PATH, once its own rename has succeeded, removes such leftovers, only
+// what is provably one: a name of PATH's temporaries (as create_temporary makes them, with a pid,
+// PATH whole), a regular file (not a link) of this user, whose writer is gone (no process has its
+// pid, and nothing holds its lock). Anything else is left as it is.
+inline void remove_stale_temporaries(const std::string& path) {
+    const std::size_t slash = path.rfind('/'), start = slash == std::string::npos ? 0 : slash + 1;
+    const std::string folder = start == 0 ? "." : path.substr(0, start), hex = "0123456789abcdef";
+    std::error_code error;
+    for (std::filesystem::directory_iterator it(folder, error), end; !error && it != end; it.increment(error)) {
+        const std::string name = it->path().filename().string();
+        const std::size_t marker = name.rfind(".tmp-");  // then <pid>-<16 digits>
+        if (marker == std::string::npos || name.size() < marker + 7 + 16 || name[name.size() - 17] != '-') continue;
+        const std::size_t digits = name.size() - 16;
+        const std::string pid = name.substr(marker + 5, digits - 1 - (marker + 5));
+        if (pid.size() > 9 || pid[0] == '0' || pid.find_first_not_of("0123456789") != std::string::npos ||
+            name.find_first_not_of(hex, digits) != std::string::npos)
+            continue;
+        // Another output's, or PATH's cut short (which another output's may be too): left alone.
+        if (name.compare(0, marker, path, start, std::string::npos) != 0) continue;
+        const std::string temporary = path + name.substr(marker);
+        if (std::stol(pid) == getpid() || kill(pid_t(std::stol(pid)), 0) == 0 || errno != ESRCH) continue;  // its writer runs
+        struct stat named {}, opened {};
+        if (lstat(temporary.c_str(), &named) != 0 || !S_ISREG(named.st_mode) || named.st_uid != geteuid()) continue;
+        const int file = open(temporary.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+        if (file < 0) continue;
+        // Removed while locked, and only if the name still is the file looked at.
+        if (fstat(file, &opened) == 0 && opened.st_dev == named.st_dev && opened.st_ino == named.st_ino &&
+            flock(file, LOCK_EX | LOCK_NB) == 0)
+            unlink(temporary.c_str());
+        close(file);
+    }
+}
+#endif
+
+// Every file the programs write (checkpoint, CSV, SVG) goes through here: written to a temporary,
+// then renamed over PATH. Returns an empty string on success, else what went wrong. With
+// `keep_if_not_renamed` (a trained agent, the only copy) a temporary that was written whole but
+// could not be renamed is kept, and the message says where.
+std::string write_file(const std::string& path, const void* data, std::size_t size, bool keep_if_not_renamed) {
+    const std::string unusable = not_replaceable(path);  // the rest fails below if it must
+    if (!unusable.empty()) return unusable;
+    std::string temporary;
+    std::FILE* file = create_temporary(path, temporary);
+    if (!file) return "cannot write " + temporary + ": " + std::strerror(errno);
+#ifdef PPO_HAVE_POSIX
+    // A file replaced keeps its mode: a checkpoint made private (0600) stays private.
+    struct stat old_info {};
+    if (::stat(path.c_str(), &old_info) == 0 && S_ISREG(old_info.st_mode)) fchmod(fileno(file), old_info.st_mode & 07777);
+#endif
+    // Written, then flushed to the disk before the rename: otherwise a power cut soon after could
+    // leave the new name on a file whose bytes never reached the disk. Standard C++ has no way to
+    // ask for that, POSIX has fsync; elsewhere the data reaches the operating system only.
+    bool written = std::fwrite(data, 1, size, file) == size && std::fflush(file) == 0;
+#ifdef PPO_HAVE_POSIX
+    written = written && fsync(fileno(file)) == 0;
+#endif
+    const int saved_errno = errno;
+    if (std::fclose(file) != 0 || !written) {
+        const std::string why = std::strerror(written ? errno : saved_errno);
+        std::remove(temporary.c_str());
+        return "writing " + temporary + " failed: " + why;
+    }
+    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        if (!keep_if_not_renamed) {
+            std::remove(temporary.c_str());
+            return "cannot rename " + temporary + " to " + path + ": " + why;
+        }
+        std::string kept = temporary;
+#ifdef PPO_HAVE_POSIX
+        // Kept under a name that no later save takes for a leftover temporary: PATH.kept-<digits>
+        // (link, unlike rename, never replaces a file already there).
+        const std::string other = temporary.substr(0, temporary.rfind(".tmp-")) + ".kept-" + temporary.substr(temporary.size() - 16);
+        if (link(temporary.c_str(), other.c_str()) == 0) {
+            unlink(temporary.c_str());
+            kept = other;
+        }
+#endif
+        return "cannot rename " + temporary + " to " + path + ": " + why + "; what it holds is kept in " + kept;
+    }
+#ifdef PPO_HAVE_POSIX
+    remove_stale_temporaries(path);
+#endif
+    return "";
+}
+std::string write_file(const std::string& path, const std::string& text) {
+    return write_file(path, text.data(), text.size());
+}
+#endif
+
+// =================================================================================================
+// 2. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
+//    dashboard), the replay (an animated SVG) and one sample's graph (2.2)
+// =================================================================================================
+// The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
+// (plain text, opens in any browser): each training episode's return as a light line, the mean
+// of the last 20 as a dark one, the periodic deterministic evaluations in orange, and the
+// threshold dashed, against environment steps. Training episodes sample their actions, so they
+// score below the evaluations, which take the most likely action.
+
+inline std::string csv_text(const std::vector<CurvePoint>& curve) {
+    std::string s = "env_steps,episode,return\n";
+    char line[96];
+    for (const CurvePoint& p : curve) {
+        std::snprintf(line, sizeof line, "%lld,%d,%.17g\n", p.env_steps, p.episode, p.episode_return);
+        s += line;
+    }
+    return s;
+}
+
+// One row per update, CleanRL's statistics (each the mean over the update's minibatches) with what
+// the update was given: read it with any spreadsheet, or see it drawn with --dashboard.
+inline std::string stats_csv_text(const std::vector<UpdateRecord>& log) {
+    std::string s = "update,env_steps,learning_rate_actor,learning_rate_critic,pg_loss,v_loss,entropy,approx_kl,old_approx_kl,"
+                    "clipfrac,explained_variance,grad_norm,policy_std,mean_value,mean_return\n";
+    char line[512];
+    for (const UpdateRecord& u : log) {
+        std::snprintf(line, sizeof line, "%lld,%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                      u.update, u.env_steps, u.learning_rate_actor, u.learning_rate_critic, u.stats.pg_loss, u.stats.v_loss,
+                      u.stats.entropy, u.stats.approx_kl, u.stats.old_approx_kl, u.stats.clipfrac, u.explained_variance,
+                      u.grad_norm, u.policy_std, u.mean_value, u.mean_return);
+        s += line;
+    }
+    return s;
+}
+
+// A round step for about `target` ticks across `span`: 1, 2 or 5 times a power of ten.
+inline double nice_step(double span, int target) {
+    const double raw = span / target;
+    const double power = std::pow(10.0, std::floor(std::log10(raw)));
+    for (double m : {1.0, 2.0, 5.0, 10.0}) if (m * power >= raw) return m * power;
+    return 10.0 * power;
+}
+
+// The round step after `step`: 1 -> 2 -> 5 -> 10 times the same power of ten.
+inline double next_nice_step(double step) {
+    const double power = std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    const double m = std::round(step / power);
+    return (m < 1.5 ? 2.0 : m < 3.5 ? 5.0 : 10.0) * power;
+}
+
+// A label's width, at most: the pictures place their labels by it, so that none runs past the edge
+// of its panel, where a browser cuts it off. The viewer picks the font; these bounds (in ems, per
+// class of characters) hold for DejaVu Sans Bold, the sans-serif most Linux systems fall back to,
+// which is wider than its regular face and than Arial or Helvetica. Markup inside the text (a
+// <tspan>) takes no room, an entity (&amp;) is one character, and any non-ASCII one counts widest.
+inline double svg_text_width(const std::string& text, double font_size) {
+    double ems = 0;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const unsigned char c = static_cast<unsigned char>(text[i]);
+        if (c == '<' || c == '&') {
+            i = text.find(c == '<' ? '>' : ';', i);
+            if (c == '&') ems += 0.9;
+            if (i == std::string::npos) break;
+        } else if (c >= 0x80) {
+            if ((c & 0xC0) != 0x80) ems += 1.15;  // the first byte of a UTF-8 character, not the rest
+        } else if (std::strchr(" !'(),-./:;I[\\]fijlrt|", c)) {
+            ems += 0.5;
+        } else if (std::strchr("%@MWmw", c)) {
+            ems += 1.15;
+        } else if ((c >= 'A' && c <= 'Z') || std::strchr("#+=>^~", c)) {
+            ems += 0.9;
+        } else {
+            ems += 0.72;
+        }
+    }
+    return ems * font_size;
+}
+
+// A tick's label, with the decimals its step needs (ticks 0.00094 and 0.00096 must not both read
+// 0.001). Where the step is very small or very large, every tick of the axis takes a short
+// exponent instead (5e-5, 1e-4, as C++ writes them), so that no axis mixes the two ways.
+inline std::string svg_tick_text(double value, double step) {
+    if (std::abs(value) < 1e-9 * step) return "0";
+    char buf[48];
+    const int step_power = int(std::floor(std::log10(step) + 1e-9));
+    if (step > 0.99e-4 && step < 0.99e6) {
+        std::snprintf(buf, sizeof buf, "%.*f", std::max(0, -step_power), value);
+        return buf;
+    }
+    const int digits = std::clamp(int(std::floor(std::log10(std::abs(value)) + 1e-9)) - step_power, 0, 16);
+    std::snprintf(buf, sizeof buf, "%.*e", digits, value);
+    const std::string text = buf;
+    const std::size_t e = text.find('e');
+    return text.substr(0, e + 1) + std::to_string(std::atoi(text.c_str() + e + 1));
+}
+
+// A panel's vertical axis, from lo to hi: 3 to 5 ticks at round numbers, the first and the last at
+// the axis' ends, so that every value is inside. Values that are all positive and span more than a
+// factor of 100 get a log axis, its ticks at powers of ten (0.001 to 1000 written out, the others
+// as 1e4): on a linear one, all that is under a hundredth of the largest value lies on the floor,
+// and a learner cannot read it (chapter 10's approx_kl, in the thousands at update 1, beside a
+// peak a hundred times higher). A panel with 0 or a negative value stays linear, since a log axis
+// has no place for them; its 0 is then a tick.
+struct SvgAxis {
+    double lo = 0, hi = 1;
+    bool log = false;
+    std::vector<double> ticks;
+    std::vector<std::string> labels;
+    double fraction(double v) const {  // 0 at lo, 1 at hi
+        return log ? (std::log10(v) - std::log10(lo)) / (std::log10(hi) - std::log10(lo)) : (v - lo) / (hi - lo);
+    }
+};
+
+inline SvgAxis svg_axis(double lo, double hi) {
+    SvgAxis axis;
+    if (!(lo <= hi)) { lo = 0; hi = 1; }
+    if (hi - lo <= 1e-12 * std::max(1.0, std::abs(hi))) {  // one value: room around it
+        const double pad = hi != 0 ? 0.1 * std::abs(hi) : 0.5;
+        lo -= pad;
+        hi += pad;
+    }
+    if (lo > 0 && hi > 100 * lo) {
+        axis.log = true;
+        const int low = int(std::floor(std::log10(lo) + 1e-9)), high = int(std::ceil(std::log10(hi) - 1e-9));
+        auto down = [](int e, int every) { return (e >= 0 ? e / every : -((-e + every - 1) / every)) * every; };
+        auto up = [&](int e, int every) { return -down(-e, every); };
+        int every = 1;  // decades from one tick to the next
+        while ((up(high, every) - down(low, every)) / every > 4) ++every;
+        const int first = down(low, every), last = up(high, every);
+        axis.lo = std::pow(10.0, first);
+        axis.hi = std::pow(10.0, last);
+        for (int e = first; e <= last; e += every) {
+            axis.ticks.push_back(std::pow(10.0, e));
+            axis.labels.push_back(e >= -3 && e <= 3 ? svg_tick_text(axis.ticks.back(), axis.ticks.back()) : "1e" + std::to_string(e));
+        }
+        return axis;
+    }
+    // A little room beyond the values (not across 0), so that no line runs along the frame.
+    const double pad = 0.01 * (hi - lo);
+    lo = lo >= 0 ? std::max(0.0, lo - pad) : lo - pad;
+    hi = hi <= 0 ? std::min(0.0, hi + pad) : hi + pad;
+    double step = nice_step(hi - lo, 4);
+    long long k0 = 0, k1 = 0;
+    for (;;) {
+        k0 = (long long)std::floor(lo / step + 1e-9);
+        k1 = std::max(k0 + 1, (long long)std::ceil(hi / step - 1e-9));
+        if (k1 - k0 <= 4) break;
+        step = next_nice_step(step);
+    }
+    axis.lo = double(k0) * step;
+    axis.hi = double(k1) * step;
+    for (long long k = k0; k <= k1; ++k) {
+        axis.ticks.push_back(double(k) * step);
+        axis.labels.push_back(svg_tick_text(axis.ticks.back(), step));
+    }
+    return axis;
+}
+
+// Text for an SVG (a title, a label): &, < and > written as entities, so that any text (an
+// environment's own name in it, say) keeps the file valid XML and is shown as it reads.
+inline std::string svg_escaped(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        if (c == '&') out += "&amp;";
+        else if (c == '<') out += "&lt;";
+        else if (c == '>') out += "&gt;";
+        else out += c;
+    }
+    return out;
+}
+
+inline std::string svg_plot(const TrainResult& result, double threshold, const std::string& title) {
+    const std::vector<CurvePoint>& curve = result.curve;
+    double x_max = 1, y_min = threshold, y_max = threshold;
+    auto include = [&](long long env_steps, double episode_return) {
+        x_max = std::max(x_max, double(env_steps));
+        y_min = std::min(y_min, episode_return);
+        y_max = std::max(y_max, episode_return);
+    };
+    for (const CurvePoint& p : curve) include(p.env_steps, p.episode_return);
+    for (const EvaluationPoint& p : result.evaluations) include(p.env_steps, p.mean_return);
+    if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
+    const double xs = nice_step(x_max, 6), ys = nice_step(y_max - y_min, 6);
+    // The last step label is centred on its tick, which may be at the right edge: leave it room.
+    const double last_tick = std::floor(x_max / xs + 1e-9) * xs;
+    const double width = 720, height = 440, left = 70, top = 60, bottom = 50;
+    const double right = std::max(20.0, svg_text_width(svg_tick_text(last_tick, xs), 12) / 2 + 4);
+    auto sx = [&](double x) { return left + x / x_max * (width - left - right); };
+    auto sy = [&](double y) { return top + (y_max - y) / (y_max - y_min) * (height - top - bottom); };
+    std::string s;
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"12\">\n"
+                  "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
+                  width, height, width / 2);
+    s += buf + svg_escaped(title) + "</text>\n";  // (not through buf: a title may be longer than it)
+    for (double x = 0; x <= x_max + 1e-9; x += xs) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%g\" x2=\"%.1f\" y2=\"%g\" stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%s</text>\n",
+                      sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, svg_tick_text(x, xs).c_str());
+        s += buf;
+    }
+    for (double y = std::ceil(y_min / ys) * ys; y <= y_max + 1e-9; y += ys) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
+                      left, sy(y), width - right, sy(y), left - 6, sy(y) + 4, svg_tick_text(y, ys).c_str());
+        s += buf;
+    }
+    std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">environment steps</text>\n"
+                  "<text x=\"18\" y=\"%g\" text-anchor=\"middle\" transform=\"rotate(-90 18 %g)\">episode return</text>\n",
+                  (left + width - right) / 2, height - 12, (top + height - bottom) / 2, (top + height - bottom) / 2);
+    s += buf;
+    std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>\n",
+                  left, sy(threshold), width - right, sy(threshold));
+    s += buf;
+    // Training episodes (sampled actions): each one light, the mean of the last 20 dark.
+    std::string raw = "<polyline fill=\"none\" stroke=\"#9ecae1\" stroke-width=\"1\" points=\"";
+    std::string mean = "<polyline fill=\"none\" stroke=\"#08519c\" stroke-width=\"2\" points=\"";
+    double window_sum = 0;
+    for (std::size_t i = 0; i < curve.size(); ++i) {
+        window_sum += curve[i].episode_return - (i >= 20 ? curve[i - 20].episode_return : 0.0);
+        const double avg = window_sum / double(std::min<std::size_t>(i + 1, 20));
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(curve[i].env_steps)), sy(curve[i].episode_return));
+        raw += buf;
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(curve[i].env_steps)), sy(avg));
+        mean += buf;
+    }
+    s += raw + "\"/>\n" + mean + "\"/>\n";
+    // The periodic deterministic evaluations (the most likely action), which decide early stopping.
+    std::string evals = "<polyline fill=\"none\" stroke=\"#e6550d\" stroke-width=\"2\" points=\"";
+    for (const EvaluationPoint& p : result.evaluations) {
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(double(p.env_steps)), sy(p.mean_return));
+        evals += buf;
+    }
+    s += evals + "\"/>\n";
+    for (const EvaluationPoint& p : result.evaluations) {
+        std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"#e6550d\"/>\n", sx(double(p.env_steps)), sy(p.mean_return));
+        s += buf;
+    }
+    // The legend, above the plot where no data can run into it: the threshold's entry is a piece of
+    // its dashed line and its value.
+    const char* mean_text = "training episodes: mean of last 20";
+    const char* evals_text = "deterministic evaluations";
+    char solved_text[48];
+    std::snprintf(solved_text, sizeof solved_text, "solved: %g", threshold);
+    const double evals_x = left + svg_text_width(mean_text, 12) + 20, solved_x = evals_x + svg_text_width(evals_text, 12) + 20;
+    std::snprintf(buf, sizeof buf,
+                  "<text x=\"%g\" y=\"%g\" fill=\"#08519c\">%s</text>\n<text x=\"%g\" y=\"%g\" fill=\"#e6550d\">%s</text>\n"
+                  "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>"
+                  "<text x=\"%g\" y=\"%g\" fill=\"#777\">%s</text>\n",
+                  left, top - 12, mean_text, evals_x, top - 12, evals_text, solved_x, top - 16, solved_x + 26, top - 16,
+                  solved_x + 30, top - 12, solved_text);
+    return s + buf + "</svg>\n";
+}
+
+// The dashboard (--dashboard): every statistic of --stats as a small panel against environment
+// steps, beside the return curve, so that one picture shows how an update went wrong (chapter 6
+// reads it). Each panel scales to its own range (svg_axis: a log one where it spans more than
+// 100x, said on the panel), and a dashed line marks 0 where 0 is inside it.
+struct Series {
+    std::vector<std::pair<double, double>> points;  // (env steps, value)
+    const char* color;
+};
+
+// One panel, in its own <svg> (a viewport: what would fall outside is cut, so nothing may), with
+// a dashed level line across it when `threshold` is a number (the return's solved threshold).
+inline void svg_panel_with_threshold(std::string& s, double x0, double y0, double w, double h, const std::string& title,
+                                     const std::vector<Series>& series, double x_max, double threshold) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Series& one : series)
+        for (const auto& p : one.points)
+            if (std::isfinite(p.second)) { lo = std::min(lo, p.second); hi = std::max(hi, p.second); }
+    if (std::isfinite(threshold)) { lo = std::min(lo, threshold); hi = std::max(hi, threshold); }
+    const SvgAxis axis = svg_axis(lo, hi);
+    const double font = 10;  // the ticks' labels
+    const double x_step = nice_step(x_max, 4);
+    std::vector<double> x_ticks;
+    for (double k = 0; k * x_step <= x_max * (1 + 1e-12); ++k) x_ticks.push_back(k * x_step);
+    // Room for the widest value label on the left, and for half the last step label on the right.
+    double widest = 0;
+    for (const std::string& label : axis.labels) widest = std::max(widest, svg_text_width(label, font));
+    const double left = 8 + widest + 6, top = 26, bottom = h - 16;
+    const double right = w - std::max(8.0, svg_text_width(svg_tick_text(x_ticks.back(), x_step), font) / 2 + 4);
+    auto sx = [&](double x) { return left + x / x_max * (right - left); };
+    auto sy = [&](double y) { return bottom - axis.fraction(y) * (bottom - top); };
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "<svg x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\">\n<text x=\"8\" y=\"15\" font-weight=\"bold\">",
+                  x0, y0, w, h);
+    s += buf + title + "</text>\n";
+    if (axis.log) {
+        std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"15\" text-anchor=\"end\" font-size=\"%g\" fill=\"#777\">log scale</text>\n", w - 8, font);
+        s += buf;
+    }
+    std::string grid = "<path fill=\"none\" stroke=\"#eee\" d=\"";
+    std::string labels = "<g font-size=\"10\" fill=\"#777\" text-anchor=\"end\">";
+    for (std::size_t i = 0; i < axis.ticks.size(); ++i) {
+        std::snprintf(buf, sizeof buf, "M%g %.1fH%g", left, sy(axis.ticks[i]), right);
+        grid += buf;
+        std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%.1f\">%s</text>", left - 5, sy(axis.ticks[i]) + 3.5, axis.labels[i].c_str());
+        labels += buf;
+    }
+    labels += "</g>\n<g font-size=\"10\" fill=\"#777\" text-anchor=\"middle\">";
+    for (double x : x_ticks) {
+        std::snprintf(buf, sizeof buf, "M%.1f %gV%g", sx(x), top, bottom);
+        grid += buf;
+        std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%g\">%s</text>", sx(x), bottom + 12, svg_tick_text(x, x_step).c_str());
+        labels += buf;
+    }
+    s += grid + "\"/>\n" + labels + "</g>\n";
+    std::snprintf(buf, sizeof buf, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"#ccc\"/>\n", left, top,
+                  right - left, bottom - top);
+    s += buf;
+    if (!axis.log && axis.lo < 0 && axis.hi > 0) {  // the 0 tick's label names it
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#777\" stroke-dasharray=\"4 3\"/>\n",
+                      left, sy(0), right, sy(0));
+        s += buf;
+    }
+    if (std::isfinite(threshold)) {
+        std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#999\" stroke-dasharray=\"6 4\"/>\n",
+                      left, sy(threshold), right, sy(threshold));
+        s += buf;
+    }
+    // A line drawn over another one where the two meet (the same step, less than a line's width
+    // apart) is dashed there, so that the one beneath shows through its gaps. A stretch too short
+    // to show a dash (under 6 pixels) goes on as the one before it: a file of a few polylines, not
+    // one for each wiggle of a long run.
+    for (std::size_t j = 0; j < series.size(); ++j) {
+        const std::vector<std::pair<double, double>>& points = series[j].points;
+        std::vector<char> meets(points.size(), 0);
+        for (std::size_t k = 0; k < j; ++k)
+            if (series[k].points.size() == points.size())
+                for (std::size_t i = 0; i < points.size(); ++i) {
+                    const auto& below = series[k].points[i];
+                    if (below.first == points[i].first && std::isfinite(below.second) && std::isfinite(points[i].second) &&
+                        std::abs(sy(below.second) - sy(points[i].second)) < 1.5)
+                        meets[i] = 1;
+                }
+        std::string run, last;  // the points of the current run, and its last one
+        bool dashed = false;
+        std::size_t previous = points.size(), segments = 0;
+        double run_x = 0;  // where the current run starts
+        auto emit = [&] {
+            s += std::string("<polyline fill=\"none\" stroke=\"") + series[j].color + "\" stroke-width=\"1.5\"" +
+                 (dashed ? " stroke-dasharray=\"4 3\"" : "") + " points=\"" + run + "\"/>\n";
+        };
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            if (!std::isfinite(points[i].second)) continue;
+            std::snprintf(buf, sizeof buf, "%.1f,%.1f ", sx(points[i].first), sy(points[i].second));
+            if (previous != points.size()) {
+                const bool segment_dashed = meets[previous] && meets[i];
+                if (segments == 0) {
+                    dashed = segment_dashed;
+                } else if (segment_dashed != dashed && sx(points[previous].first) - run_x >= 6) {
+                    emit();  // and a new run, from where the last one ends
+                    run = last;
+                    run_x = sx(points[previous].first);
+                    dashed = segment_dashed;
+                }
+                ++segments;
+            }
+            if (previous == points.size()) run_x = sx(points[i].first);
+            run += buf;
+            last = buf;
+            previous = i;
+        }
+        emit();
+    }
+    s += "</svg>\n";
+}
+
+inline void svg_panel(std::string& s, double x0, double y0, double w, double h, const std::string& title,
+                      const std::vector<Series>& series, double x_max) {
+    svg_panel_with_threshold(s, x0, y0, w, h, title, series, x_max, std::numeric_limits<double>::quiet_NaN());
+}
+
+inline std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title) {
+    const double panel_w = 320, panel_h = 170;
+    const int columns = 3;
+    double x_max = 1;
+    for (const CurvePoint& p : result.curve) x_max = std::max(x_max, double(p.env_steps));
+    for (const UpdateRecord& u : result.update_log) x_max = std::max(x_max, double(u.env_steps));
+    auto of = [&](auto field) {
+        std::vector<std::pair<double, double>> points;
+        for (const UpdateRecord& u : result.update_log) points.emplace_back(double(u.env_steps), field(u));
+        return points;
+    };
+    // The return curve: training episodes (mean of the last 20) and the periodic evaluations.
+    Series training{{}, "#08519c"}, evaluations{{}, "#e6550d"};
+    double window_sum = 0;
+    for (std::size_t i = 0; i < result.curve.size(); ++i) {
+        window_sum += result.curve[i].episode_return - (i >= 20 ? result.curve[i - 20].episode_return : 0.0);
+        training.points.emplace_back(double(result.curve[i].env_steps), window_sum / double(std::min<std::size_t>(i + 1, 20)));
+    }
+    for (const EvaluationPoint& p : result.evaluations) evaluations.points.emplace_back(double(p.env_steps), p.mean_return);
+    // A title names each line in the line's colour.
+    auto in = [](const char* color, const std::string& text) { return std::string("<tspan fill=\"") + color + "\">" + text + "</tspan>"; };
+    char solved[48];
+    std::snprintf(solved, sizeof solved, "solved: %g", threshold);
+    const std::string return_title = "return <tspan font-weight=\"normal\">" + in("#08519c", "training") + " " +
+                                     in("#e6550d", "evaluations") + " " + in("#777", solved) + "</tspan>";
+    std::vector<std::pair<std::string, std::vector<Series>>> panels{
+        {return_title, {training, evaluations}},
+        {"pg_loss", {{of([](const UpdateRecord& u) { return u.stats.pg_loss; }), "#08519c"}}},
+        {"v_loss", {{of([](const UpdateRecord& u) { return u.stats.v_loss; }), "#08519c"}}},
+        {"entropy", {{of([](const UpdateRecord& u) { return u.stats.entropy; }), "#08519c"}}},
+        // Two panels: approx_kl is never negative, so it may take a log axis; old_approx_kl can be.
+        {"approx_kl", {{of([](const UpdateRecord& u) { return u.stats.approx_kl; }), "#08519c"}}},
+        {"old_approx_kl", {{of([](const UpdateRecord& u) { return u.stats.old_approx_kl; }), "#08519c"}}},
+        {"clipfrac", {{of([](const UpdateRecord& u) { return u.stats.clipfrac; }), "#08519c"}}},
+        {"explained_variance", {{of([](const UpdateRecord& u) { return u.explained_variance; }), "#08519c"}}},
+        {"grad_norm (before clipping)", {{of([](const UpdateRecord& u) { return u.grad_norm; }), "#08519c"}}},
+        {"learning rate: " + in("#08519c", "actor") + ", " + in("#999", "critic"),
+         {{of([](const UpdateRecord& u) { return u.learning_rate_critic; }), "#bbb"},
+          {of([](const UpdateRecord& u) { return u.learning_rate_actor; }), "#08519c"}}},
+        {in("#08519c", "mean value") + ", " + in("#999", "mean return"),
+         {{of([](const UpdateRecord& u) { return u.mean_return; }), "#bbb"}, {of([](const UpdateRecord& u) { return u.mean_value; }), "#08519c"}}},
+    };
+    if (gaussian) panels.push_back({"policy std", {{of([](const UpdateRecord& u) { return u.policy_std; }), "#08519c"}}});
+    const int rows = (int(panels.size()) + columns - 1) / columns;
+    const double width = columns * panel_w, height = 40 + rows * panel_h;
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" font-family=\"sans-serif\" font-size=\"11\">\n"
+                  "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
+                  width, height, width / 2);
+    std::string s = buf + svg_escaped(title) + ": every update, against environment steps</text>\n";
+    for (std::size_t k = 0; k < panels.size(); ++k) {
+        const double x0 = double(k % columns) * panel_w, y0 = 40 + double(k / columns) * panel_h;
+        if (k == 0)
+            svg_panel_with_threshold(s, x0, y0, panel_w, panel_h, panels[k].first, panels[k].second, x_max, threshold);
+        else
+            svg_panel(s, x0, y0, panel_w, panel_h, panels[k].first, panels[k].second, x_max);
+    }
+    return s + "</svg>\n";
+}
+
+// ---- B.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
+// --render draws the first evaluation episode in the terminal; --replay writes the same episode to
+// a file that plays in a browser. The animation is SMIL, the one built into SVG: a group holds an
+// <animateTransform> listing one transform per step (values="a;b;c;..."), the moment each one
+// starts as a fraction of the whole (keyTimes="0;0.002;..."), and the whole's duration (dur).
+// calcMode="discrete" jumps from one value to the next with nothing in between, so the picture
+// shows exactly the states the episode went through, each for the environment's time step: it
+// plays at real time. repeatCount="indefinite" loops it. No script: an SVG shown as an image
+// (<img>, or a README on GitHub) never runs one, but it does play SMIL.
+//
+// The environment draws itself (section 11): svg_scene() is the picture, svg_pose() the number
+// that moves each part in the current state. The step counter and the return are text lines, one
+// per step, stacked in a strip that the same kind of animation slides past a small window.
+
+// The episode as plain numbers: each step's pose and return so far (what svg_replay draws).
+struct ReplayFrames {
+    SvgScene scene;
+    double seconds_per_step = 0;
+    std::vector<std::vector<double>> poses;
+    std::vector<double> returns;
+};
+
+template <class Env>
+ReplayFrames replay_frames(const PlayedEpisode<Env>& episode) {
+    ReplayFrames frames{Env::svg_scene(), Env::seconds_per_step, {}, episode.returns};
+    for (const Env& env : episode.after_step) frames.poses.push_back(env.svg_pose());
+    return frames;
+}
+
+std::string svg_replay(const ReplayFrames& episode, const std::string& title);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+std::string svg_replay(const ReplayFrames& episode, const std::string& title) {
+    const SvgScene& scene = episode.scene;
+    const std::size_t frames = episode.poses.size();  // evaluate plays at least one step
+    const std::vector<std::vector<double>>& poses = episode.poses;
+    char buf[256];
+    // Every animation has the same moments: frame i starts at i / frames of the duration.
+    std::string key_times;
+    for (std::size_t i = 0; i < frames; ++i) {
+        std::snprintf(buf, sizeof buf, "%s%.6g", i ? ";" : "", double(i) / double(frames));
+        key_times += buf;
+    }
+    std::snprintf(buf, sizeof buf, "%.6g", double(frames) * episode.seconds_per_step);
+    const std::string timing = std::string(" dur='") + buf + "s' repeatCount='indefinite' calcMode='discrete' keyTimes='" + key_times + "'";
+    // A group whose transform is values[0] (what a viewer without SMIL shows), animated through all.
+    auto moving_group = [&](const std::string& id, const std::string& type, const std::vector<std::string>& values) {
+        std::string joined;
+        for (const std::string& v : values) joined += (joined.empty() ? "" : ";") + v;
+        return "<g id='" + id + "' transform='" + type + "(" + values[0] + ")'><animateTransform attributeName='transform' type='" +
+               type + "'" + timing + " values='" + joined + "'/>";
+    };
+
+    std::string s;
+    std::snprintf(buf, sizeof buf, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' font-family='sans-serif' font-size='13'>\n"
+                  "<rect width='100%%' height='100%%' fill='white'/>\n", scene.width, scene.height);
+    s += buf;
+    s += scene.still;
+    int open = 0;  // parts whose groups are still open (a part rides on the one before it)
+    for (std::size_t p = 0; p < scene.parts.size(); ++p) {
+        const SvgPart& part = scene.parts[p];
+        if (!part.rides_on_previous)
+            for (; open > 0; --open) s += "</g></g>\n";
+        std::vector<std::string> values;
+        for (const std::vector<double>& pose : poses) {
+            std::snprintf(buf, sizeof buf, "%.2f", p < pose.size() ? pose[p] : 0.0);
+            values.push_back(buf);
+        }
+        std::snprintf(buf, sizeof buf, "<g transform='translate(%g,%g)'>", part.x, part.y);
+        s += buf + moving_group(part.name, part.type, values) + part.shapes + "\n";
+        ++open;
+    }
+    for (; open > 0; --open) s += "</g></g>\n";
+
+    // The title, then the strip of step counters: line i at 18 i pixels below the window, slid up
+    // by 18 i pixels during frame i.
+    s += "<text x='10' y='20' font-size='14'>" + svg_escaped(title) + "</text>\n";  // (not through buf: it may be long)
+    std::snprintf(buf, sizeof buf, "<clipPath id='window'><rect x='0' y='26' width='%d' height='20'/></clipPath>\n<g clip-path='url(#window)'>",
+                  scene.width);
+    s += buf;
+    std::vector<std::string> offsets;
+    for (std::size_t i = 0; i < frames; ++i) offsets.push_back("0 " + std::to_string(-18 * long(i)));
+    s += moving_group("labels", "translate", offsets) + "\n";
+    for (std::size_t i = 0; i < frames; ++i) {
+        std::snprintf(buf, sizeof buf, "<text x='10' y='%ld'>step %zu, return %.1f</text>\n", 41 + 18 * long(i), i + 1, episode.returns[i]);
+        s += buf;
+    }
+    return s + "</g></g>\n</svg>\n";
+}
+#endif
+
+// ---- 2.2 One sample's graph: its loss as the tape holds it (--graph) ------------------------------
+// micrograd draws its graph with graphviz (draw_dot); we draw ours ourselves, the real one: one
+// sample's PPO loss, built as training builds it and backpropagated from that sample's loss alone
+// (seed 1; training seeds each sample with 1/B, so its gradients are these divided by B). Every
+// node of the sample is a box with its op, value and gradient, from the observation at the top to
+// the loss at the bottom; a layer is one box, as it is one record. The networks' layers go on the
+// tape here (the plain version, LossSettings::batched_layers false): the same bits as training's
+// minibatch passes, which keep only the outputs. A box whose gradient is exactly 0 is grey: nothing
+// flows back through it (a clipped ratio, the max's losing branch).
+
+// What the picture needs besides the tape: where the parameters are, and what the sample was.
+struct GraphFacts {
+    int own_offset = 0, num_own_params = 0, critic_offset = 0;  // the model's layout (section 5)
+    int obs_dim = 0, action_size = 0;
+    bool discrete = true;
+    double action = 0;    // a categorical action: the index that picks its log-probability
+    int minibatch_size = 0;
+    double clip_range = 0.2;
+    std::string title;    // "PPO on CartPole-v1, seed 1"
+    std::string where;    // "update 1, epoch 1, minibatch 1 of 4, sample 1 of 128 (rollout row 377)"
+};
+
+// The SVG of the tape's nodes after its mark, which hold one sample's loss `s`, backpropagated.
+std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphFacts& facts);
+
+// Sample k of the minibatch (k from 0), on the model's tape: builds its loss with the layers on the
+// tape, backpropagates it with seed 1 and draws it. With `clipped_only`, draws nothing and returns
+// an empty string unless the policy loss took its clipped term (-A clip(r) above -A r: no gradient
+// reaches the ratio through the policy loss). The tape and the gradients are left as they were.
+template <class Model>
+std::string draw_sample_graph(Model& model, const Minibatch& batch, const LossSettings& settings, int k, bool clipped_only,
+                              GraphFacts facts) {
+    Tape& tape = model.tape;
+    std::vector<double> kept_grads(model.grads(), model.grads() + Model::num_params);
+    tape.rewind();
+    const SampleLoss s = sample_loss<true>(model, batch, k, settings, advantage_scale(batch, settings));
+    std::string svg;
+    if (!clipped_only || s.clipped.value() > s.unclipped.value()) {
+        tape.backward(s.loss, 1.0);
+        facts.action = batch.actions[batch.indices[k] * Model::action_size];
+        svg = svg_sample_graph(tape, s, facts);
+    }
+    std::copy(kept_grads.begin(), kept_grads.end(), model.grads());
+    tape.rewind();  // as loss_and_gradients leaves it: the parameters alone
+    return svg;
+}
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+namespace graph_picture {
+struct Box {
+    int first = 0, span = 1;       // the tape nodes it stands for; span 0: not a node (a parameter, the action)
+    std::string kind;              // "node", "layer", "input", "parameter", "action"
+    std::string name, op;          // what it is (may be empty) and what made it
+    std::vector<std::string> lines;  // the text under the first line
+    std::vector<int> inputs;       // boxes
+    int rank = 0;
+    double x = 0, y = 0, width = 150, height = 0, key = 0;
+    bool no_gradient = false;
+};
+
+inline const char* op_name(Op op) {
+    switch (op) {
+        case Op::Leaf: return "leaf";
+        case Op::Constant: return "constant";
+        case Op::Add: return "a + b";
+        case Op::Sub: return "a - b";
+        case Op::Mul: return "a * b";
+        case Op::Div: return "a / b";
+        case Op::Neg: return "neg";
+        case Op::Exp: return "exp";
+        case Op::Log: return "log";
+        case Op::Tanh: return "tanh";
+        case Op::Relu: return "relu";
+        case Op::Square: return "square";
+        case Op::Max: return "max";
+        case Op::Min: return "min";
+        case Op::Clamp: return "clamp";
+        case Op::Dot: return "dot";
+        case Op::LogSumExp: return "logsumexp";
+        case Op::Layer: return "layer";
+    }
+    return "?";
+}
+
+// A box's lines of text: its name in bold, what made it (unless that is its name, as for a
+// constant), then its values and gradients. The box's height and its drawing both count these.
+inline std::vector<std::string> text_lines(const Box& b) {
+    std::vector<std::string> text;
+    if (!b.name.empty()) text.push_back("<tspan font-weight='bold'>" + svg_escaped(b.name) + "</tspan>");
+    if (b.op != b.name) text.push_back(svg_escaped(b.op));
+    for (const std::string& line : b.lines) text.push_back(svg_escaped(line));
+    return text;
+}
+
+inline std::string number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", v);
+    return buf;
+}
+// Every value of a box, exactly (the tests read them back): space-separated, %.17g.
+inline std::string exact(const double* v, int n) {
+    std::string s;
+    char buf[32];
+    for (int i = 0; i < n; ++i) {
+        std::snprintf(buf, sizeof buf, "%s%.17g", i ? " " : "", v[i]);
+        s += buf;
+    }
+    return s;
+}
+// A box's values in one line: all of them when there are few, else their count and range.
+inline std::string summary(const char* what, const double* v, int n) {
+    if (n <= 3) {
+        std::string s = what;
+        for (int i = 0; i < n; ++i) s += (i ? ", " : " ") + number(v[i]);
+        return s;
+    }
+    const double lo = *std::min_element(v, v + n), hi = *std::max_element(v, v + n);
+    return std::string(what) + "s: " + std::to_string(n) + " in [" + number(lo) + ", " + number(hi) + "]";
+}
+}  // namespace graph_picture
+
+std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphFacts& facts) {
+    using graph_picture::Box;
+    const int mark = tape.mark(), end = tape.size();
+    std::vector<Box> boxes;
+    std::vector<int> box_of(std::size_t(end), -1);  // a node's box
+    // The boxes, in the tape's order (so every box's inputs come before it).
+    std::vector<int> layer_at(std::size_t(end), -1);  // a node covered by a layer: the layer's record
+    for (int i = mark; i < end; ++i)
+        if (tape.record(i).op == Op::Layer)
+            for (int j = i - tape.record(i).span + 1; j <= i; ++j) layer_at[std::size_t(j)] = i;
+    std::vector<std::pair<int, std::string>> names{
+        {s.policy.log_prob.index, facts.discrete ? "log-prob of action " + graph_picture::number(facts.action) : "log-prob of the action"},
+        {s.policy.entropy.index, "entropy"}, {s.old_log_prob.index, "old log-prob"}, {s.log_ratio.index, "log-ratio"},
+        {s.ratio.index, "ratio"}, {s.advantage.index, "advantage (normalized)"}, {s.unclipped.index, "unclipped: -A r"},
+        {s.clipped.index, "clipped: -A clamp(r)"}, {s.pg_loss.index, "policy loss"}, {s.returns.index, "return"},
+        {s.v_loss.index, "value loss"}, {s.loss.index, "loss"}};
+    if (s.old_value.tape) names.push_back({s.old_value.index, "old value"});
+    auto name_of = [&](int i) -> std::string {
+        for (const auto& n : names) if (n.first == i) return n.second;
+        return "";
+    };
+    int actor_layers = 0, critic_layers = 0;
+    for (int i = mark; i < end;) {
+        Box b;
+        b.first = i;
+        const Node& n = tape.record(i);
+        if (i == s.first_observation || i == s.policy.first_action) {
+            b.kind = "input";
+            b.span = i == s.first_observation ? facts.obs_dim : facts.action_size;
+            b.name = i == s.first_observation ? "observation" : "action";
+            b.op = "input";
+        } else if (layer_at[std::size_t(i)] >= 0) {
+            const int at = layer_at[std::size_t(i)];
+            const Node& layer = tape.record(at);
+            const bool actor = layer.a < facts.critic_offset;
+            const int number = actor ? ++actor_layers : ++critic_layers;
+            b.kind = "layer";
+            b.span = layer.span;
+            b.width = 190;
+            b.name = std::string(actor ? "actor" : "critic") + " layer " + std::to_string(number);
+            if (at - layer.span + 1 == s.actor_out) b.name += facts.discrete ? ": logits" : ": mean";
+            if (at == s.critic_out) b.name += ": value V(s)";
+            b.op = "layer " + std::to_string(layer.count) + " -> " + std::to_string(layer.span) + ", " + activation_name(layer.activation);
+            b.lines.push_back("W " + std::to_string(layer.count) + "x" + std::to_string(layer.span) + ", b " + std::to_string(layer.span));
+        } else {
+            b.kind = n.op == Op::Constant ? "input" : "node";
+            b.name = name_of(i);
+            b.op = graph_picture::op_name(n.op);
+            if (b.name.empty() && n.op == Op::Constant) b.name = "constant";  // its op line is then left out
+        }
+        const double* v = tape.values() + i;
+        const double* g = tape.grads() + i;
+        b.lines.push_back(graph_picture::summary("value", v, b.span));
+        // The first layer computes no gradient for its inputs (section 2.3): the observation's is
+        // not 0, it is not computed.
+        b.lines.push_back(i == s.first_observation ? "grads: not computed (no parameter needs them)" : graph_picture::summary("grad", g, b.span));
+        b.no_gradient = std::all_of(g, g + b.span, [](double x) { return x == 0.0; });
+        for (int j = i; j < i + b.span; ++j) box_of[std::size_t(j)] = int(boxes.size());
+        boxes.push_back(b);
+        i += b.span;
+    }
+    // Each box's inputs: the nodes its record reads (a layer: its inputs; its weights are in its box).
+    std::vector<int> parameter_box(std::size_t(mark), -1);
+    auto input = [&](Box& b, int node) {
+        int from;
+        if (node < mark) {  // a parameter read directly (a Gaussian's log_std)
+            if (parameter_box[std::size_t(node)] < 0) {
+                Box p;
+                p.first = node;
+                p.span = 0;
+                p.kind = "parameter";
+                const int own = node - facts.own_offset;
+                p.name = own >= 0 && own < facts.num_own_params ? "log_std[" + std::to_string(own) + "]" : "parameter " + std::to_string(node);
+                p.op = "parameter";
+                p.lines = {graph_picture::summary("value", tape.values() + node, 1)};  // its gradient sums every sample's: not drawn
+                parameter_box[std::size_t(node)] = int(boxes.size());
+                boxes.push_back(p);
+            }
+            from = parameter_box[std::size_t(node)];
+        } else {
+            from = box_of[std::size_t(node)];
+        }
+        if (std::find(b.inputs.begin(), b.inputs.end(), from) == b.inputs.end()) b.inputs.push_back(from);
+    };
+    const std::size_t tape_boxes = boxes.size();
+    for (std::size_t bi = 0; bi < tape_boxes; ++bi) {
+        if (boxes[bi].kind == "input") continue;
+        const int last = boxes[bi].first + boxes[bi].span - 1;
+        const Node& n = tape.record(last);
+        std::vector<int> reads;
+        switch (n.op) {
+            case Op::Add: case Op::Sub: case Op::Mul: case Op::Div: case Op::Max: case Op::Min: reads = {n.a, n.b}; break;
+            case Op::Clamp: reads = {n.a, n.b, n.c}; break;
+            case Op::Dot:
+                for (int j = 0; j < n.count; ++j) reads.push_back(n.a + j);
+                for (int j = 0; j < n.count; ++j) reads.push_back(n.b + j);
+                if (n.c >= 0) reads.push_back(n.c);
+                break;
+            case Op::LogSumExp: for (int j = 0; j < n.count; ++j) reads.push_back(n.a + j); break;
+            case Op::Layer: for (int j = 0; j < n.count; ++j) reads.push_back(n.b + j); break;
+            case Op::Leaf: case Op::Constant: break;
+            default: reads = {n.a}; break;  // the ops of one input
+        }
+        for (int node : reads) input(boxes[bi], node);
+    }
+    if (facts.discrete) {  // the action is no node: it picks which log-probability is the log-prob
+        Box a;
+        a.first = -1;
+        a.span = 0;
+        a.kind = "action";
+        a.name = "action";
+        a.op = "input, picks";
+        a.lines = {"value " + graph_picture::number(facts.action), "(an index: no gradient)"};
+        a.no_gradient = true;
+        const int action_box = int(boxes.size());
+        boxes.push_back(a);
+        boxes[std::size_t(box_of[std::size_t(s.policy.log_prob.index)])].inputs.push_back(action_box);
+    }
+
+    // Rows: a box one below its lowest input; a box with no inputs just above the highest of its consumers.
+    const int count = int(boxes.size());
+    std::vector<std::vector<int>> consumers(boxes.size());
+    for (int b = 0; b < count; ++b)
+        for (int from : boxes[b].inputs) consumers[std::size_t(from)].push_back(b);
+    // (Boxes are made in the tape's order, so a box's inputs that are not leaves come before it.)
+    for (Box& b : boxes)
+        for (int from : b.inputs) b.rank = std::max(b.rank, boxes[std::size_t(from)].rank + 1);
+    for (int b = 0; b < count; ++b) {
+        if (!boxes[b].inputs.empty() || consumers[std::size_t(b)].empty()) continue;
+        int lowest = 1 << 30;
+        for (int c : consumers[std::size_t(b)]) lowest = std::min(lowest, boxes[c].rank);
+        boxes[b].rank = lowest - 1;
+    }
+    int rows = 0;
+    for (const Box& b : boxes) rows = std::max(rows, b.rank + 1);
+    std::vector<std::vector<int>> row(static_cast<std::size_t>(rows));
+    for (int b = 0; b < count; ++b) row[std::size_t(boxes[b].rank)].push_back(b);
+
+    // Within a row, each box near the mean place of the boxes it joins (a few sweeps, as a
+    // layered graph drawing does), then the row packed and centred.
+    const double gap = 16, row_gap = 34, margin = 20, top = 110;
+    double widest = 0;
+    auto place_row = [&](std::vector<int>& r) {
+        double w = -gap;
+        for (int b : r) w += boxes[b].width + gap;
+        widest = std::max(widest, w);
+        double x = -w / 2;
+        for (int b : r) {
+            boxes[b].x = x + boxes[b].width / 2;
+            x += boxes[b].width + gap;
+        }
+    };
+    for (Box& b : boxes) {  // wide enough for its text (a bound: no line runs out of its box)
+        double widest_line = std::max(svg_text_width(b.name, 11.0), svg_text_width(b.op, 11.0));
+        for (const std::string& line : b.lines) widest_line = std::max(widest_line, svg_text_width(line, 11.0));
+        b.width = std::max(b.width, std::ceil(widest_line) + 12);
+    }
+    for (auto& r : row) place_row(r);
+    for (int sweep = 0; sweep < 6; ++sweep) {
+        for (auto& r : row) {
+            for (int b : r) {
+                double sum = 0;
+                int n = 0;
+                for (int from : boxes[b].inputs) { sum += boxes[from].x; ++n; }
+                for (int c : consumers[std::size_t(b)]) { sum += boxes[c].x; ++n; }
+                boxes[b].key = n ? sum / n : boxes[b].x;
+            }
+            std::stable_sort(r.begin(), r.end(), [&](int x, int y) { return boxes[x].key < boxes[y].key; });
+            place_row(r);
+        }
+    }
+    double y = top;
+    for (auto& r : row) {
+        double tallest = 0;
+        for (int b : r) {
+            boxes[b].height = 8.0 + 13.0 * double(graph_picture::text_lines(boxes[b]).size());  // the last line's descent inside
+            tallest = std::max(tallest, boxes[b].height);
+        }
+        for (int b : r) boxes[b].y = y;
+        y += tallest + row_gap;
+    }
+    const double width = std::max(widest + 2 * margin, 760.0), height = y - row_gap + margin;
+    const double centre = width / 2;
+
+    // The picture: the edges first (under the boxes), then the boxes, then the title and legend.
+    std::string svg;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "<svg xmlns='http://www.w3.org/2000/svg' width='%.0f' height='%.0f' font-family='sans-serif' font-size='11'>\n"
+                  "<rect width='100%%' height='100%%' fill='white'/>\n", width, height);
+    svg += buf;
+    for (int b = 0; b < count; ++b) {
+        const Box& to = boxes[b];
+        for (std::size_t k = 0; k < to.inputs.size(); ++k) {
+            const Box& from = boxes[to.inputs[k]];
+            const double x1 = centre + from.x, y1 = from.y + from.height;
+            const double x2 = centre + to.x + (double(k) - 0.5 * double(to.inputs.size() - 1)) * std::min(24.0, to.width / double(to.inputs.size() + 1));
+            const double y2 = to.y, mid = 0.5 * (y1 + y2);
+            std::snprintf(buf, sizeof buf, "<path d='M%.1f,%.1f C%.1f,%.1f %.1f,%.1f %.1f,%.1f' fill='none' stroke='%s' stroke-width='1.2'%s/>\n",
+                          x1, y1, x1, mid, x2, mid, x2, y2, from.kind == "action" ? "#888" : "#667",
+                          from.kind == "action" ? " stroke-dasharray='4 3'" : "");
+            svg += buf;
+        }
+    }
+    for (const Box& b : boxes) {
+        const char* fill = b.no_gradient && b.kind != "action" ? "#f0f0f0"
+                           : b.kind == "layer"     ? "#e3eefa"
+                           : b.kind == "input" || b.kind == "action" ? "#fff6d5"
+                           : b.kind == "parameter" ? "#efe3f7"
+                                                   : "#ffffff";
+        const bool named = !b.name.empty() && b.kind == "node";
+        std::snprintf(buf, sizeof buf, "<g class='%s' data-first='%d' data-span='%d' data-op='%s'", b.kind.c_str(), b.first, b.span,
+                      svg_escaped(b.op).c_str());
+        svg += buf;
+        if (b.span > 0)
+            svg += " data-value='" + graph_picture::exact(tape.values() + b.first, b.span) + "' data-grad='" +
+                   graph_picture::exact(tape.grads() + b.first, b.span) + "'";
+        svg += ">\n";
+        std::snprintf(buf, sizeof buf, "<rect x='%.1f' y='%.1f' width='%.0f' height='%.0f' rx='5' fill='%s' stroke='%s' stroke-width='%s'%s/>\n",
+                      centre + b.x - b.width / 2, b.y, b.width, b.height, fill, b.no_gradient ? "#999" : "#334",
+                      named ? "2" : "1", b.no_gradient ? " stroke-dasharray='3 2'" : "");
+        svg += buf;
+        const std::vector<std::string> text = graph_picture::text_lines(b);
+        for (std::size_t l = 0; l < text.size(); ++l) {
+            std::snprintf(buf, sizeof buf, "<text x='%.1f' y='%.1f' text-anchor='middle' fill='%s'>", centre + b.x,
+                          b.y + 15 + 13 * double(l), b.no_gradient && b.kind != "action" ? "#777" : "#111");
+            svg += buf + text[l] + "</text>\n";
+        }
+        svg += "</g>\n";
+    }
+    int nodes = 0;
+    for (const Box& b : boxes) nodes += b.span;
+    svg += "<text x='12' y='22' font-size='15' font-weight='bold'>" + svg_escaped(facts.title + ": one sample's loss, as the tape holds it") + "</text>\n";
+    svg += "<text x='12' y='40' font-size='12'>" + svg_escaped(facts.where) + "</text>\n";
+    // Which term the policy loss took, and so where its gradient goes.
+    const double r = s.ratio.value(), lo = 1.0 - facts.clip_range, hi = 1.0 + facts.clip_range;
+    std::string taken = "ratio r = " + graph_picture::number(r) + ", clip range [" + graph_picture::number(lo) + ", " + graph_picture::number(hi) + "]: ";
+    if (s.clipped.value() > s.unclipped.value())
+        taken += "clipped. The policy loss took -A clamp(r), which is flat here: no gradient reaches the ratio through it.";
+    else if (s.clipped.value() == s.unclipped.value())
+        taken += r >= lo && r <= hi ? "not clipped. The two terms are equal; max splits its gradient between them, and both halves reach r."
+                                    : "clipped, but both terms are equal (the advantage is 0).";
+    else
+        taken += "outside the range, but the policy loss took -A r (the advantage pulls r back): the gradient reaches r.";
+    svg += "<text x='12' y='57' font-size='12'>" + svg_escaped(taken) + "</text>\n";
+    std::snprintf(buf, sizeof buf,
+                  "<text x='12' y='74' font-size='12'>%d nodes on the tape (a layer is one box for all its outputs). Each box: what it is, what made it, its value, "
+                  "and its gradient d loss / d it,</text>\n<text x='12' y='90' font-size='12'>for this sample's loss alone (training seeds "
+                  "each sample with 1/%d, so there every gradient is this one / %d). Grey: no gradient reaches it.</text>\n",
+                  nodes, facts.minibatch_size, facts.minibatch_size);
+    svg += buf;
+    return svg + "</svg>\n";
+}
+#endif
+
+// =================================================================================================
+// 3. The command line
+// =================================================================================================
+// The tutorial's main(): train, save, plot, load, evaluate. Ours does the same, chosen by flags,
+// and ends with one line of key=value tokens that scripts (and `make bench`) can read.
+
+struct Options : RunOptions {  // ppo.hpp's (seed, steps, evaluation, render, quiet, early stop, save, load), and:
+    std::string csv_path, plot_path, stats_path, dashboard_path, replay_path, live_replay_path, preset;
+    std::string graph_path;         // --graph: one sample's graph
+    long long graph_minibatch = 1;  // the minibatch it comes from, counted over training
+    int graph_sample = 1;           // the sample within it; 0: the first whose ratio was clipped
+    // --help: run() prints the usage, with the configuration's budget, and returns 0.
+    bool help = false;
+    std::string program;               // argv[0], for the usage
+    std::vector<std::string> presets;  // the program's presets, for the usage
+};
+
+// `budget` and `rollout` (the configuration's total_steps and steps per rollout): 0 if not known.
+inline void print_usage(std::FILE* out, const char* program, const std::vector<std::string>& presets,
+                        long long budget = 0, long long rollout = 0) {
+    std::fprintf(out, "usage: %s [flags]\n  --seed N            random seed (default 1)\n", program);
+    if (budget > 0)
+        std::fprintf(out, "  --steps N           budget of environment steps (default %lld, rounded up\n"
+                          "                      to whole rollouts of %lld steps)\n", budget, rollout);
+    else
+        std::fprintf(out, "  --steps N           budget of environment steps (default: the program's; --help says)\n");
+    std::fprintf(out,
+                 "  --eval-episodes N   episodes of the final evaluation (default 100)\n"
+                 "  --render            draw the first evaluation episode in the terminal\n"
+                 "  --save PATH         save the trained agent\n"
+                 "  --load PATH         evaluate a saved agent instead of training\n"
+                 "  --csv PATH          write the training curve as CSV\n"
+                 "  --plot PATH         draw the training curve as SVG\n"
+                 "  --stats PATH        write CleanRL's statistics of every update as CSV\n"
+                 "  --dashboard PATH    draw those statistics and the return curve as one SVG\n"
+                 "  --replay PATH       write the first evaluation episode as an animated SVG\n"
+                 "  --live-replay PATH  while training, rewrite PATH with one episode of the current\n"
+                 "                      policy as an animated SVG, after update 1 and every few updates\n"
+                 "  --graph PATH        draw one sample's loss as an SVG of its graph: the op, value and gradient\n"
+                 "                      of every node (sample 1 of minibatch 1; with --load, of a fresh rollout)\n"
+                 "  --graph-minibatch M the M-th minibatch of training instead (counted over epochs and updates)\n"
+                 "  --graph-sample K    the K-th sample of that minibatch instead, or 'clipped': the first\n"
+                 "                      sample from there on whose policy loss took the clipped term\n"
+                 "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
+                 "  --quiet             print only the final result line\n");
+    if (!presets.empty()) {
+        std::fprintf(out, "  --preset NAME       a named configuration:");
+        for (const std::string& p : presets) std::fprintf(out, " %s", p.c_str());
+        std::fprintf(out, "\n");
+    }
+    std::fprintf(out, "  --help              show this help\n");
+}
+
+// What the command line asked for, or why it cannot be done. read_command_line only reads and
+// checks (it never exits, so a fuzzer can call it); parse_options acts on the answer.
+struct CommandLine {
+    Options options;
+    bool help = false;  // --help: print the usage and exit 0
+    std::string error;  // not empty: what was wrong (exit 2)
+};
+
+// Reads and checks the flags; never exits (a fuzzer calls it).
+CommandLine read_command_line(int argc, char** argv, const std::vector<std::string>& presets = {});
+
+struct RefusedFlag {
+    std::string why;
+};
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+// Reads every flag into `o`; returns true for --help; throws RefusedFlag on the first bad one.
+inline bool read_flags(int argc, char** argv, const std::vector<std::string>& presets, Options& o) {
+    auto bad = [](const std::string& why) { throw RefusedFlag{why}; };
+    auto value = [&](int& i) -> std::string {
+        if (i + 1 >= argc) bad(std::string(argv[i]) + " needs a value");
+        return argv[++i];
+    };
+    auto file_name = [&](int& i) -> std::string {  // an empty name would silently mean "not given"
+        const std::string flag = argv[i], name = value(i);
+        if (name.empty()) bad(flag + " needs a file name, not an empty one");
+        return name;
+    };
+    auto number = [&](int& i, long long low, long long high) -> long long {
+        const std::string flag = argv[i], text = value(i);
+        char* end = nullptr;
+        errno = 0;
+        const long long n = std::strtoll(text.c_str(), &end, 10);
+        if (text.empty() || *end != '\0' || errno == ERANGE || n < low || n > high)
+            bad(flag + " needs a whole number from " + std::to_string(low) + " to " + std::to_string(high) + ", not '" + text + "'");
+        return n;
+    };
+    std::vector<std::string> seen;  // a flag given twice is refused: which one was meant?
+    for (int i = 1; i < argc; ++i) {
+        const std::string flag = argv[i];
+        if (std::find(seen.begin(), seen.end(), flag) != seen.end()) bad(flag + " is given twice");
+        seen.push_back(flag);
+        if (flag == "--help" || flag == "-h") return true;
+        else if (flag == "--seed") o.seed = std::uint64_t(number(i, 0, 1LL << 62));
+        else if (flag == "--steps") o.steps = number(i, 1, 1LL << 40);
+        else if (flag == "--eval-episodes") o.eval_episodes = int(number(i, 1, 1000000));
+        else if (flag == "--render") o.render = true;
+        else if (flag == "--save") o.save_path = file_name(i);
+        else if (flag == "--load") o.load_path = file_name(i);
+        else if (flag == "--csv") o.csv_path = file_name(i);
+        else if (flag == "--plot") o.plot_path = file_name(i);
+        else if (flag == "--stats") o.stats_path = file_name(i);
+        else if (flag == "--dashboard") o.dashboard_path = file_name(i);
+        else if (flag == "--replay") o.replay_path = file_name(i);  // with --load too: watch a saved agent
+        else if (flag == "--live-replay") o.live_replay_path = file_name(i);
+        else if (flag == "--graph") o.graph_path = file_name(i);
+        else if (flag == "--graph-minibatch") o.graph_minibatch = number(i, 1, 1LL << 40);
+        else if (flag == "--graph-sample") {
+            if (i + 1 < argc && std::string(argv[i + 1]) == "clipped") o.graph_sample = 0, ++i;
+            else o.graph_sample = int(number(i, 1, 1000000));
+        }
+        else if (flag == "--no-early-stop") o.early_stop = false;
+        else if (flag == "--quiet") o.quiet = true;
+        else if (flag == "--preset" && !presets.empty()) {
+            o.preset = value(i);
+            if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
+        } else if (flag == "--preset") bad("--preset: this program has no presets");
+        else bad("unknown flag '" + flag + "'");
+    }
+    if (o.render && o.quiet) bad("--render draws the episode, --quiet prints only the result line: choose one");
+    const bool graph_sample_given = std::find(seen.begin(), seen.end(), "--graph-sample") != seen.end();
+    const bool graph_minibatch_given = std::find(seen.begin(), seen.end(), "--graph-minibatch") != seen.end();
+    if (o.graph_path.empty() && (graph_sample_given || graph_minibatch_given))
+        bad(std::string(graph_sample_given ? "--graph-sample" : "--graph-minibatch") + " chooses what --graph draws: give --graph PATH too");
+    // --load evaluates a saved agent and trains nothing: the flags that shape training would do
+    // nothing, so they are refused rather than silently ignored.
+    if (!o.load_path.empty()) {
+        if (o.steps > 0) bad("--steps does nothing with --load (which trains nothing)");
+        if (!o.early_stop) bad("--no-early-stop does nothing with --load (which trains nothing)");
+        if (!o.csv_path.empty()) bad("--csv does nothing with --load (there is no training curve)");
+        if (!o.plot_path.empty()) bad("--plot does nothing with --load (there is no training curve)");
+        if (!o.stats_path.empty()) bad("--stats does nothing with --load (there are no updates)");
+        if (!o.dashboard_path.empty()) bad("--dashboard does nothing with --load (there are no updates)");
+        if (!o.live_replay_path.empty()) bad("--live-replay does nothing with --load (there is no training to watch)");
+        if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
+        if (graph_minibatch_given && o.graph_minibatch > 1)
+            bad("--graph-minibatch: with --load nothing is trained, so --graph draws from the fresh rollout's first minibatch");
+        if (o.graph_sample == 0)
+            bad("--graph-sample clipped: with --load nothing is trained, so every ratio of the fresh rollout is 1 and none is clipped");
+    }
+    // Two names for one file would overwrite each other (or the checkpoint being read): the same
+    // name, or any two names that will be one file (one_file).
+    const std::vector<std::pair<const char*, const std::string*>> files{
+        {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
+        {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path},
+        {"--live-replay", &o.live_replay_path}, {"--graph", &o.graph_path}};
+    for (std::size_t i = 0; i < files.size(); ++i)
+        for (std::size_t j = i + 1; j < files.size(); ++j) {
+            const std::string &a = *files[i].second, &b = *files[j].second;
+            if (a.empty() || b.empty()) continue;
+            if (one_file(a, b))
+                bad(std::string(files[i].first) + " and " + files[j].first + " name the same file" +
+                    (a == b ? "" : " (" + a + ", " + b + ")"));
+        }
+    // Every output must be writable before training starts, not only after it.
+    for (std::size_t i = 1; i < files.size(); ++i)
+        if (!files[i].second->empty()) {
+            const std::string unusable = check_output(*files[i].second);
+            if (!unusable.empty()) bad(std::string(files[i].first) + ": " + unusable);
+        }
+    return false;
+}
+
+CommandLine read_command_line(int argc, char** argv, const std::vector<std::string>& presets) {
+    CommandLine result;
+    try {
+        result.help = read_flags(argc, argv, presets, result.options);
+    } catch (const RefusedFlag& refused) {
+        result.error = refused.why;
+    }
+    return result;
+}
+#endif
+
+// Parses argv; on a bad flag prints what was wrong and the usage, and exits with code 2.
+Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {});
+#ifdef PPO_TOOLS_IMPLEMENTATION
+Options parse_options(int argc, char** argv, const std::vector<std::string>& presets) {
+    const CommandLine command_line = read_command_line(argc, argv, presets);
+    if (command_line.help) {  // printed by run(), which knows the configuration's budget
+        Options options = command_line.options;
+        options.help = true;
+        options.program = argv[0];
+        options.presets = presets;
+        return options;
+    }
+    if (!command_line.error.empty()) {
+        std::fprintf(stderr, "%s: %s\n", argv[0], command_line.error.c_str());
+        print_usage(stderr, argv[0], presets);
+        std::exit(2);
+    }
+    return command_line.options;
+}
+#endif
+
+// The title of every figure a run writes: "PPO on CartPole-v1, seed 1".
+std::string run_title(const char* env_name, std::uint64_t seed);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+std::string run_title(const char* env_name, std::uint64_t seed) {
+    return std::string("PPO on ") + env_name + ", seed " + std::to_string(seed);
+}
+#endif
+
+
+// --csv, --stats, --dashboard and --plot: whichever were asked for. Returns whether all were written.
+bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
+                                     const std::string& title);
+std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title);
+bool write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
+                                     const std::string& title) {
+    bool ok = true;
+    if (!options.csv_path.empty()) ok = report_error(write_file(options.csv_path, csv_text(result.curve))) && ok;
+    if (!options.stats_path.empty()) ok = report_error(write_file(options.stats_path, stats_csv_text(result.update_log))) && ok;
+    if (!options.dashboard_path.empty())
+        ok = report_error(write_file(options.dashboard_path, svg_dashboard(result, solved_return, gaussian, title))) && ok;
+    if (!options.plot_path.empty()) ok = report_error(write_file(options.plot_path, svg_plot(result, solved_return, title))) && ok;
+    return ok;
+}
+std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title) {
+    return write_file(path, svg_replay(episode, title));
+}
+bool write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title) {
+    const std::string error = write_replay(options.live_replay_path, episode, title);
+    if (!error.empty()) std::fprintf(stderr, "error: --live-replay: %s\n", error.c_str());
+    return error.empty();
+}
+#endif
+
+// --live-replay: after update 1 and every eval_every_updates updates, one greedy episode of the
+// policy as it is now, always from the same start (the final evaluation's first), written over
+// PATH. It uses evaluate(), which neither learns nor touches training's environments or random
+// numbers, so the run's numbers are those of a run without it. A file that cannot be written is
+// reported and training goes on; the run then ends with exit status 1. Returns -1 if it was not
+// its turn, else whether the file was written.
+template <class S>
+int write_live_replay(AgentOf<S>& agent, const Options& options, long long update) {
+    using Env = typename S::Env;
+    if (update != 1 && update % agent.hyper.eval_every_updates != 0) return -1;
+    PlayedEpisode<Env> episode;
+    evaluate(agent, 1, final_evaluation_seed(options.seed), false, &episode);
+    return write_live_replay(options, replay_frames(episode), run_title(Env::name, options.seed) + ", after update " + std::to_string(update));
+}
+
+// --graph: which sample to draw (Options), on whose tape, and the picture once drawn; it is
+// written with the other outputs, after training.
+template <class A>
+struct GraphRequest {
+    const Options* options;
+    A* agent;
+    GraphFacts facts;
+    std::string from;  // where the rollout came from, if not from training
+    std::string svg;
+    long long minibatches_seen = 0;
+};
+
+template <class A>
+GraphRequest<A> graph_request(const Options& options, A& agent) {
+    using Model = typename A::Model;
+    GraphRequest<A> g{&options, &agent, GraphFacts{}, "", "", 0};
+    g.facts.own_offset = Model::own_offset;
+    g.facts.num_own_params = A::Policy::num_own_params;
+    g.facts.critic_offset = Model::critic_offset;
+    g.facts.obs_dim = A::obs_dim;
+    g.facts.action_size = Model::action_size;
+    g.facts.discrete = A::Policy::discrete;
+    g.facts.minibatch_size = A::batch_size / agent.hyper.num_minibatches;
+    g.facts.clip_range = agent.hyper.clip_range;
+    g.facts.title = run_title(A::Env::name, options.seed);
+    return g;
+}
+
+// --graph, as TrainOptions::watch: at the chosen minibatch, draws the chosen sample (or, for
+// 'clipped', the first clipped one from there on).
+template <class A>
+void draw_requested_graph(const TrainingMoment& now, void* context) {
+    if (!now.minibatch) return;  // after an update: nothing to draw
+    const MinibatchPlace& place = *now.minibatch;
+    GraphRequest<A>& g = *static_cast<GraphRequest<A>*>(context);
+    g.minibatches_seen = place.number;
+    if (!g.svg.empty() || place.number < g.options->graph_minibatch) return;
+    const bool clipped_only = g.options->graph_sample == 0;
+    const int first = clipped_only ? 0 : g.options->graph_sample - 1, last = clipped_only ? place.batch.size - 1 : first;
+    for (int k = first; k <= last && g.svg.empty(); ++k) {
+        g.facts.where = g.from + "update " + std::to_string(place.update) + ", epoch " + std::to_string(place.epoch) + ", minibatch " +
+                        std::to_string(place.in_epoch) + " of " + std::to_string(place.per_epoch) + " (minibatch " +
+                        std::to_string(place.number) + " of training), sample " + std::to_string(k + 1) + " of " +
+                        std::to_string(place.batch.size) + " (rollout row " + std::to_string(place.batch.indices[k]) + ")";
+        g.svg = draw_sample_graph(g.agent->model, place.batch, place.settings, k, clipped_only, g.facts);
+    }
+}
+
+// --graph with --load: the loaded agent plays a fresh rollout (as training's first would) and its
+// first minibatch is drawn. A copy plays it, so the agent evaluated after is the one loaded.
+template <class S>
+void draw_graph_of_loaded(const AgentOf<S>& loaded, GraphRequest<AgentOf<S>>& graph) {
+    auto copy = std::make_unique<AgentOf<S>>(loaded);
+    copy->hyper.obs_stats_warmup_rollouts = 0;  // its statistics are the checkpoint's
+    graph.agent = copy.get();
+    graph.from = "a fresh rollout of " + graph.options->load_path + ": ";
+    TrainOptions train_options;
+    train_options.seed = graph.options->seed;
+    train_options.total_steps = 1;  // one rollout, one update
+    train_options.early_stop = false;
+    train_options.quiet = true;
+    train_options.watch = draw_requested_graph<AgentOf<S>>;
+    train_options.watch_context = &graph;
+    auto trainer = std::make_unique<TrainerOf<S>>(*copy, graph.options->seed);
+    trainer->train(train_options);
+}
+
+// --graph: writes the picture if it was drawn (`svg` not empty); returns whether it was.
+bool write_graph(const Options& o, const std::string& svg, long long minibatches_seen);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+bool write_graph(const Options& o, const std::string& svg, long long minibatches_seen) {
+    if (svg.empty()) {
+        std::fprintf(stderr, "error: --graph: %s after %lld minibatches, %s; %s was not written\n",
+                     o.load_path.empty() ? "training ended" : "the fresh rollout's update ended", minibatches_seen,
+                     o.graph_sample == 0 ? "and no sample from the chosen minibatch on was clipped" : "before the chosen minibatch",
+                     o.graph_path.c_str());
+        return false;
+    }
+    return report_error(write_file(o.graph_path, svg));
+}
+#endif
+
+
+// What the flags ask a run to write besides the checkpoint, at the points ppo.hpp's run_shape
+// gives them (its NoOutputs has the same members, and does nothing in each).
+template <class S>
+struct Outputs {
+    using A = AgentOf<S>;
+    using Env = typename S::Env;
+    using Options = ppo::Options;
+    static constexpr WriteFile write_file = ppo::write_file;  // the defended one (section 1)
+
+    const Options& options;
+    A& agent;
+    GraphRequest<A> graph;
+    PlayedEpisode<Env> first;  // the final evaluation's first episode, for --replay
+    int live_written = 0, live_failed = 0;
+
+    Outputs(const Options& o, A& a) : options(o), agent(a), graph(graph_request(o, a)) {}
+
+    // Before anything, what the flags ask and this program cannot do.
+    int refusal() const {
+        if (!contract::has_svg_drawing<Env>::value && (!options.replay_path.empty() || !options.live_replay_path.empty())) {
+            std::fprintf(stderr, "error: --%s: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n",
+                         options.replay_path.empty() ? "live-replay" : "replay", Env::name);
+            return 2;
+        }
+        if (!options.graph_path.empty() && options.graph_sample > A::batch_size / agent.hyper.num_minibatches) {
+            std::fprintf(stderr, "error: --graph-sample %d: a minibatch has %d samples\n", options.graph_sample,
+                         A::batch_size / agent.hyper.num_minibatches);
+            return 2;
+        }
+        return 0;
+    }
+
+    // --live-replay after each update, --graph before its minibatch: one watch for both.
+    void watch(TrainOptions& train_options) {
+        if (options.live_replay_path.empty() && options.graph_path.empty()) return;
+        train_options.watch = [](const TrainingMoment& now, void* context) {
+            Outputs& self = *static_cast<Outputs*>(context);
+            if (!self.options.graph_path.empty()) draw_requested_graph<A>(now, &self.graph);
+            if constexpr (contract::has_svg_drawing<Env>::value)
+                if (!now.minibatch && !self.options.live_replay_path.empty()) {
+                    const int written = write_live_replay(self.agent, self.options, now.update);
+                    if (written >= 0) ++(written ? self.live_written : self.live_failed);
+                }
+        };
+        train_options.watch_context = this;
+    }
+
+    // After training (or loading) and saving: --graph of a loaded agent is drawn now; then the
+    // curve, the statistics, the dashboard, the plot and the graph are written.
+    bool after_training(const TrainResult& result) {
+        bool ok = true;
+        if (!options.load_path.empty() && !options.graph_path.empty()) draw_graph_of_loaded<S>(agent, graph);
+        if (live_failed > 0) {  // reported as they happened; a run whose picture was not kept is not a success
+            std::fprintf(stderr, "error: --live-replay: %d of %d rewrites of %s failed\n", live_failed, live_failed + live_written,
+                         options.live_replay_path.c_str());
+            ok = false;
+        }
+        ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, run_title(Env::name, options.seed)) && ok;
+        if (!options.graph_path.empty()) ok = write_graph(options, graph.svg, graph.minibatches_seen) && ok;
+        return ok;
+    }
+
+    PlayedEpisode<Env>* first_episode() { return options.replay_path.empty() ? nullptr : &first; }
+
+    bool after_evaluation() {
+        if constexpr (contract::has_svg_drawing<Env>::value)
+            if (!options.replay_path.empty())
+                return report_error(write_replay(options.replay_path, replay_frames(first), run_title(Env::name, options.seed)));
+        return true;
+    }
+};
+
+// The programs' run: the configuration's checks, --help (which needs its budget), then ppo.hpp's
+// run_shape with the Outputs above.
+template <class Config>
+int run(const Options& options) {
+    const Hyperparameters hyper = CheckedConfig<Config>::hyperparameters();
+    if (options.help) {
+        print_usage(stdout, options.program.c_str(), options.presets, hyper.total_steps, Config::num_envs * Config::num_steps);
+        return 0;
+    }
+    return run_shape<ShapeOf<Config>, Outputs>(hyper, options);
+}
+
+}  // namespace ppo
+
+#endif  // PPO_TOOLS_HPP
