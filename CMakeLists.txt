@@ -72,6 +72,9 @@ add_test(NAME Outputs.StickyFolderRefusedBeforeTrainingAndTheAgentKept COMMAND s
 # it, and nothing that is not provably one (as nobody, run by root; skipped otherwise).
 add_test(NAME Outputs.ALeftoverTemporaryIsRemovedByTheNextSaveAndNothingElse COMMAND sh ${CMAKE_SOURCE_DIR}/tests/stale_temporary_test.sh $<TARGET_FILE:ppo_cartpole>)
 
+# A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
+add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
+
 # tutorial/experiment.sh takes names and values literally, or refuses them (nothing is run).
 add_test(NAME Experiment.ValuesAreTakenLiterallyOrRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/experiment_values_test.sh ${CMAKE_SOURCE_DIR})
 

@@ -62,8 +62,13 @@ build/ppo_tools.o: tools/ppo_tools.cpp $(TOOLS_HEADER) ppo.hpp
 	@mkdir -p build
 	$(CXX) $(TOOLS_CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -pipe -c -o $@ tools/ppo_tools.cpp
 
-build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp
+# Each program's configuration is checked first: a constant that does not exist (a misspelling,
+# CleanRL's name for one) stops the build, naming the nearest one (tools/check_config.sh).
+CHECK_CONFIG = sh tools/check_config.sh
+
+build/prebuilt/%.o: examples/prebuilt/%.cpp $(PREBUILT_HEADER) ppo.hpp tools/check_config.sh
 	@mkdir -p build/prebuilt
+	@$(CHECK_CONFIG) $<
 	$(CXX) $(PROGRAM_FLAGS) -c -o $@ $<
 
 # The tools last: where an inline function exists in several objects, the linker keeps the first.
@@ -73,8 +78,9 @@ ACROBOT_OBJECTS = build/prebuilt/acrobot.o build/ppo_tools.o
 
 # A program's own file is compiled apart from the link, so that a clean build compiles it beside
 # the prebuilt objects (make runs two jobs at a time, below).
-build/%.o: %.cpp ppo.hpp $(PREBUILT_HEADER)
+build/%.o: %.cpp ppo.hpp $(PREBUILT_HEADER) tools/check_config.sh
 	@mkdir -p $(dir $@)
+	@$(CHECK_CONFIG) $<
 	$(CXX) $(PROGRAM_FLAGS) -c -o $@ $<
 
 ppo_cartpole: build/ppo_cartpole.o $(CARTPOLE_OBJECTS)
@@ -95,6 +101,7 @@ OBJECTS_ppo_cartpole = $(CARTPOLE_OBJECTS)
 OBJECTS_ppo_pendulum = $(PENDULUM_OBJECTS)
 OBJECTS_ppo_acrobot = $(ACROBOT_OBJECTS)
 experiment-build: $(PREBUILT_HEADER) $(OBJECTS_$(EXPERIMENT_PROGRAM))
+	@$(CHECK_CONFIG) $(EXPERIMENT_SOURCE)
 	$(CXX) $(PROGRAM_FLAGS) -o $(EXPERIMENT_OUTPUT) $(EXPERIMENT_SOURCE) $(OBJECTS_$(EXPERIMENT_PROGRAM))
 
 ppo_acrobot: build/examples/ppo_acrobot.o $(ACROBOT_OBJECTS)

@@ -199,7 +199,7 @@ using BackwardRule = void (*)(Tape& tape, const Node& node, double g, double y);
 // The activation a neuron or a layer applies after its sum (2.2, 2.3).
 enum class Activation : std::uint8_t { Identity, Relu, Tanh };
 
-// What made a node: its op's name, for the picture of a graph (--graph, appendix B.2). Backward
+// What made a node: its op's name, for the picture of a graph (--graph, tools/ppo_tools.hpp 2.2). Backward
 // never reads it; the rule does the work.
 enum class Op : std::uint8_t { Leaf, Constant, Add, Sub, Mul, Div, Neg, Exp, Log, Tanh, Relu, Square, Max, Min, Clamp, Dot, LogSumExp, Layer };
 
@@ -1167,7 +1167,7 @@ inline AdvantageScale advantage_scale(const Minibatch& batch, const LossSettings
 }
 
 // One sample's loss, built on the tape: every named node of the formulas above, which the
-// statistics read and the picture of the graph (--graph, appendix B.2) labels.
+// statistics read and the picture of the graph (--graph, tools/ppo_tools.hpp 2.2) labels.
 struct SampleLoss {
     int first_node;         // the sample's first node on the tape
     int first_observation;  // its observation's obs_dim leaves (-1: from the minibatch's pass)
@@ -1362,7 +1362,7 @@ struct StepResult {
     bool truncated;   // the time limit cut the episode: the future is unknown, not zero
 };
 
-// How an environment draws itself for --replay (appendix B makes the animation). The picture is
+// How an environment draws itself for --replay (tools/ppo_tools.hpp makes the animation). The picture is
 // still shapes plus moving parts; a part is a group of shapes drawn around its own origin, moved
 // at every step by one number of svg_pose(): a "translate" slides it along x by that many pixels,
 // a "rotate" turns it by that many degrees. SVG's y points down, so a positive angle is clockwise.
@@ -1884,7 +1884,7 @@ struct EvalResult {
     double mean = 0, std = 0;
 };
 
-// One evaluation episode as it was played, kept for --replay (appendix B): the environment after
+// One evaluation episode as it was played, kept for --replay (tools/ppo_tools.hpp): the environment after
 // each step (what --render draws then) and the return so far.
 template <class Env>
 struct PlayedEpisode {
@@ -1929,38 +1929,16 @@ template <class Env, class Policy> struct Check;
 template <class E, class = void> struct has_svg_drawing;
 }  // namespace contract
 
-// The model a configuration trains, put together from its policy and its two networks: there is
-// no separate Model to name, so none can disagree with them.
-template <class Config, class = void> struct names_a_model : std::false_type {};
-template <class Config> struct names_a_model<Config, std::void_t<typename Config::Model>> : std::true_type {};
-template <class Config, class = void> struct has_initial_log_std : std::false_type {};
-template <class Config> struct has_initial_log_std<Config, std::void_t<decltype(Config::initial_log_std)>> : std::true_type {};
-template <class Config, class = void> struct has_scale_actions : std::false_type {};
-template <class Config> struct has_scale_actions<Config, std::void_t<decltype(Config::scale_actions)>> : std::true_type {};
-template <class Config>
-struct has_gaussian_constants : std::bool_constant<has_initial_log_std<Config>::value && has_scale_actions<Config>::value> {};
-template <class Config>
-struct has_a_gaussian_constant : std::bool_constant<has_initial_log_std<Config>::value || has_scale_actions<Config>::value> {};
 template <class Config, class = void> struct has_model_parts : std::false_type {};
 template <class Config>
 struct has_model_parts<Config, std::void_t<typename Config::Policy, typename Config::Actor, typename Config::Critic>> : std::true_type {};
+
+// A configuration's model (ModelOf: ActorCritic<Policy, Actor, Critic>) and its checks
+// (CheckedConfig: every static_assert, and its constants as Hyperparameters) are appendix B.
+template <class Config, bool> struct ModelParts;
 template <class Config>
-struct ModelCheck {
-    static_assert(!names_a_model<Config>::value,
-                  "a configuration names Policy, Actor and Critic, not a Model: the trainer puts the model together from them");
-    static_assert(has_model_parts<Config>::value,
-                  "a configuration needs `using Policy` (ppo::Categorical<K> or ppo::Gaussian<D>), `using Actor` and `using Critic` (ppo::Mlp)");
-};
-template <class Config, bool = has_model_parts<Config>::value>
-struct ModelParts : ModelCheck<Config> {
-    using type = ActorCritic<typename Config::Policy, typename Config::Actor, typename Config::Critic>;
-};
-template <class Config>
-struct ModelParts<Config, false> : ModelCheck<Config> {  // a stand-in, so that the message above is the only error
-    using type = ActorCritic<Categorical<2>, Mlp<1, 2, Activation::Relu, 1>, Mlp<1, 1, Activation::Relu, 1>>;
-};
-template <class Config>
-using ModelOf = typename ModelParts<Config>::type;
+using ModelOf = typename ModelParts<Config, has_model_parts<Config>::value>::type;
+template <class Config> struct CheckedConfig;
 
 // What the trainer is compiled for: the model, the environment and the rollout's size, which set
 // the sizes of every array. Everything else a configuration says is a number or a switch, read at
@@ -2000,82 +1978,6 @@ struct Hyperparameters {
     int eval_every_updates, periodic_eval_episodes, log_every_episodes;
     double initial_log_std;  // a Gaussian policy's (0 for a categorical one)
     bool scale_actions;      // the same
-};
-
-// Every check of a configuration, at compile time: a setting that cannot work is a compile error
-// that says why (tests/bad_config.cpp tries each).
-template <class Config>
-struct CheckedConfig {
-    using Model = ModelOf<Config>;
-    using Env = typename Config::Env;
-    using Policy = typename Model::Policy;
-    static constexpr int batch_size = Config::num_envs * Config::num_steps;
-    static constexpr int minibatch_size = Config::num_minibatches >= 1 ? batch_size / Config::num_minibatches : 0;
-
-    static_assert(contract::Check<Env, Policy>::obs_dim == Model::obs_dim, "the networks' input size must be the environment's observation size");
-    static_assert(Config::num_envs >= 1 && Config::num_steps >= 1, "a rollout needs at least one environment and one step");
-    static_assert(batch_size <= (1 << 20), "a rollout (num_envs * num_steps) of more than 2^20 samples does not fit in memory here");
-    static_assert(Config::num_minibatches >= 1, "num_minibatches must be at least 1");
-    static_assert(Config::total_steps >= 1 && Config::total_steps <= (1LL << 40), "total_steps must lie in [1, 2^40]");
-    static_assert(Config::eval_every_updates >= 1, "eval_every_updates must be at least 1 (an evaluation every that many updates)");
-    static_assert(Config::periodic_eval_episodes >= 1, "periodic_eval_episodes must be at least 1");
-    static_assert(Config::log_every_episodes >= 1, "log_every_episodes must be at least 1");
-    static_assert(Config::obs_clip > 0.0 && Config::reward_clip > 0.0, "obs_clip and reward_clip must be positive");
-    static_assert(batch_size % Config::num_minibatches == 0, "the minibatches must divide the batch (num_envs * num_steps)");
-    static_assert(minibatch_size >= 2, "a minibatch needs two samples to normalize advantages (std uses n - 1)");
-    static_assert(Config::clip_range > 0.0 && Config::clip_range < 1.0, "the clip range must lie in (0, 1)");
-    static_assert(Config::gamma > 0.0 && Config::gamma <= 1.0, "gamma must lie in (0, 1]");
-    static_assert(Config::gae_lambda >= 0.0 && Config::gae_lambda <= 1.0, "GAE lambda must lie in [0, 1]");
-    static_assert(Config::update_epochs >= 1, "at least one epoch per update");
-    static_assert(Config::learning_rate_actor > 0.0 && Config::learning_rate_critic > 0.0, "learning rates must be positive");
-    static_assert(Config::adam_eps_sqrt >= 0.0, "adam_eps_sqrt must be at least 0 (0: no floor)");
-    static_assert(Config::obs_stats_warmup_rollouts >= 0, "obs_stats_warmup_rollouts must be at least 0 (0: no warm-up)");
-    static_assert(Config::obs_stats_warmup_rollouts == 0 || Config::normalize_observations,
-                  "a warm-up of the observation statistics needs normalize_observations");
-    static_assert(Policy::discrete || has_gaussian_constants<Config>::value,
-                  "a Gaussian policy needs initial_log_std and scale_actions: derive its configuration from ppo::ContinuousDefaults");
-    static_assert(!Policy::discrete || !has_a_gaussian_constant<Config>::value,
-                  "a categorical policy has no initial_log_std or scale_actions (a Gaussian policy's: ppo::ContinuousDefaults)");
-
-    static constexpr Hyperparameters hyperparameters() {
-        Hyperparameters h{};
-        h.total_steps = Config::total_steps;
-        h.gamma = Config::gamma;
-        h.gae_lambda = Config::gae_lambda;
-        h.bootstrap_truncated = Config::bootstrap_truncated;
-        h.update_epochs = Config::update_epochs;
-        h.num_minibatches = Config::num_minibatches;
-        h.clip_range = Config::clip_range;
-        h.entropy_coef = Config::entropy_coef;
-        h.value_coef = Config::value_coef;
-        h.clip_value_loss = Config::clip_value_loss;
-        h.normalize_advantages = Config::normalize_advantages;
-        h.advantage_std_unbiased = Config::advantage_std_unbiased;
-        h.max_grad_norm = Config::max_grad_norm;
-        h.target_kl = Config::target_kl;
-        h.learning_rate_actor = Config::learning_rate_actor;
-        h.learning_rate_critic = Config::learning_rate_critic;
-        h.anneal_lr = Config::anneal_lr;
-        h.adam_eps = Config::adam_eps;
-        h.adam_eps_sqrt = Config::adam_eps_sqrt;
-        h.orthogonal_init = Config::orthogonal_init;
-        h.actor_last_layer_scale = Config::actor_last_layer_scale;
-        h.critic_last_layer_scale = Config::critic_last_layer_scale;
-        h.normalize_observations = Config::normalize_observations;
-        h.obs_stats_warmup_rollouts = Config::obs_stats_warmup_rollouts;
-        h.obs_clip = Config::obs_clip;
-        h.normalize_rewards = Config::normalize_rewards;
-        h.reward_clip = Config::reward_clip;
-        h.early_stop = Config::early_stop;
-        h.eval_every_updates = Config::eval_every_updates;
-        h.periodic_eval_episodes = Config::periodic_eval_episodes;
-        h.log_every_episodes = Config::log_every_episodes;
-        if constexpr (has_gaussian_constants<Config>::value) {
-            h.initial_log_std = Config::initial_log_std;
-            h.scale_actions = Config::scale_actions;
-        }
-        return h;
-    }
 };
 
 // The agent of one shape: the model, the observation statistics, and the hyperparameters it was
@@ -2521,7 +2423,7 @@ using Trainer = TrainerOf<ShapeOf<Config>>;
 // The tutorial's evaluate_agent: no learning, the most likely action (argmax; the mean for a
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
 // With `render`, the first episode is drawn in the terminal, one frame per step; with `first`,
-// it is kept there, step by step, for --replay to draw (appendix B).
+// it is kept there, step by step, for --replay to draw (tools/ppo_tools.hpp).
 
 // On a terminal, each frame replaces the last (clear the screen, cursor home) at about 50 frames a
 // second; into a file or a pipe, the frames follow one another, without escape codes or waiting.
@@ -2919,6 +2821,118 @@ LoadResult load_agent(AgentOf<S>& agent, const std::string& path) {
     agent.obs_stats.count = contents.obs_count;
     return result;
 }
+
+
+// =================================================================================================
+// Appendix B. A configuration that cannot work: compile errors that say why
+// =================================================================================================
+// Why it exists: a setting that cannot work (minibatches that do not divide the batch, a clip range
+// of 0) should stop the build with a sentence, not train garbage or fail deep in a template.
+// tests/bad_config.cpp tries each.
+
+// The model a configuration trains, put together from its policy and its two networks: there is
+// no separate Model to name, so none can disagree with them.
+template <class Config, class = void> struct names_a_model : std::false_type {};
+template <class Config> struct names_a_model<Config, std::void_t<typename Config::Model>> : std::true_type {};
+template <class Config, class = void> struct has_initial_log_std : std::false_type {};
+template <class Config> struct has_initial_log_std<Config, std::void_t<decltype(Config::initial_log_std)>> : std::true_type {};
+template <class Config, class = void> struct has_scale_actions : std::false_type {};
+template <class Config> struct has_scale_actions<Config, std::void_t<decltype(Config::scale_actions)>> : std::true_type {};
+template <class Config>
+struct has_gaussian_constants : std::bool_constant<has_initial_log_std<Config>::value && has_scale_actions<Config>::value> {};
+template <class Config>
+struct has_a_gaussian_constant : std::bool_constant<has_initial_log_std<Config>::value || has_scale_actions<Config>::value> {};
+template <class Config>
+struct ModelCheck {
+    static_assert(!names_a_model<Config>::value,
+                  "a configuration names Policy, Actor and Critic, not a Model: the trainer puts the model together from them");
+    static_assert(has_model_parts<Config>::value,
+                  "a configuration needs `using Policy` (ppo::Categorical<K> or ppo::Gaussian<D>), `using Actor` and `using Critic` (ppo::Mlp)");
+};
+template <class Config, bool>
+struct ModelParts : ModelCheck<Config> {
+    using type = ActorCritic<typename Config::Policy, typename Config::Actor, typename Config::Critic>;
+};
+template <class Config>
+struct ModelParts<Config, false> : ModelCheck<Config> {  // a stand-in, so that the message above is the only error
+    using type = ActorCritic<Categorical<2>, Mlp<1, 2, Activation::Relu, 1>, Mlp<1, 1, Activation::Relu, 1>>;
+};
+
+// Every check of a configuration, at compile time: a setting that cannot work is a compile error
+// that says why (tests/bad_config.cpp tries each).
+template <class Config>
+struct CheckedConfig {
+    using Model = ModelOf<Config>;
+    using Env = typename Config::Env;
+    using Policy = typename Model::Policy;
+    static constexpr int batch_size = Config::num_envs * Config::num_steps;
+    static constexpr int minibatch_size = Config::num_minibatches >= 1 ? batch_size / Config::num_minibatches : 0;
+
+    static_assert(contract::Check<Env, Policy>::obs_dim == Model::obs_dim, "the networks' input size must be the environment's observation size");
+    static_assert(Config::num_envs >= 1 && Config::num_steps >= 1, "a rollout needs at least one environment and one step");
+    static_assert(batch_size <= (1 << 20), "a rollout (num_envs * num_steps) of more than 2^20 samples does not fit in memory here");
+    static_assert(Config::num_minibatches >= 1, "num_minibatches must be at least 1");
+    static_assert(Config::total_steps >= 1 && Config::total_steps <= (1LL << 40), "total_steps must lie in [1, 2^40]");
+    static_assert(Config::eval_every_updates >= 1, "eval_every_updates must be at least 1 (an evaluation every that many updates)");
+    static_assert(Config::periodic_eval_episodes >= 1, "periodic_eval_episodes must be at least 1");
+    static_assert(Config::log_every_episodes >= 1, "log_every_episodes must be at least 1");
+    static_assert(Config::obs_clip > 0.0 && Config::reward_clip > 0.0, "obs_clip and reward_clip must be positive");
+    static_assert(batch_size % Config::num_minibatches == 0, "the minibatches must divide the batch (num_envs * num_steps)");
+    static_assert(minibatch_size >= 2, "a minibatch needs two samples to normalize advantages (std uses n - 1)");
+    static_assert(Config::clip_range > 0.0 && Config::clip_range < 1.0, "the clip range must lie in (0, 1)");
+    static_assert(Config::gamma > 0.0 && Config::gamma <= 1.0, "gamma must lie in (0, 1]");
+    static_assert(Config::gae_lambda >= 0.0 && Config::gae_lambda <= 1.0, "GAE lambda must lie in [0, 1]");
+    static_assert(Config::update_epochs >= 1, "at least one epoch per update");
+    static_assert(Config::learning_rate_actor > 0.0 && Config::learning_rate_critic > 0.0, "learning rates must be positive");
+    static_assert(Config::adam_eps_sqrt >= 0.0, "adam_eps_sqrt must be at least 0 (0: no floor)");
+    static_assert(Config::obs_stats_warmup_rollouts >= 0, "obs_stats_warmup_rollouts must be at least 0 (0: no warm-up)");
+    static_assert(Config::obs_stats_warmup_rollouts == 0 || Config::normalize_observations,
+                  "a warm-up of the observation statistics needs normalize_observations");
+    static_assert(Policy::discrete || has_gaussian_constants<Config>::value,
+                  "a Gaussian policy needs initial_log_std and scale_actions: derive its configuration from ppo::ContinuousDefaults");
+    static_assert(!Policy::discrete || !has_a_gaussian_constant<Config>::value,
+                  "a categorical policy has no initial_log_std or scale_actions (a Gaussian policy's: ppo::ContinuousDefaults)");
+
+    static constexpr Hyperparameters hyperparameters() {
+        Hyperparameters h{};
+        h.total_steps = Config::total_steps;
+        h.gamma = Config::gamma;
+        h.gae_lambda = Config::gae_lambda;
+        h.bootstrap_truncated = Config::bootstrap_truncated;
+        h.update_epochs = Config::update_epochs;
+        h.num_minibatches = Config::num_minibatches;
+        h.clip_range = Config::clip_range;
+        h.entropy_coef = Config::entropy_coef;
+        h.value_coef = Config::value_coef;
+        h.clip_value_loss = Config::clip_value_loss;
+        h.normalize_advantages = Config::normalize_advantages;
+        h.advantage_std_unbiased = Config::advantage_std_unbiased;
+        h.max_grad_norm = Config::max_grad_norm;
+        h.target_kl = Config::target_kl;
+        h.learning_rate_actor = Config::learning_rate_actor;
+        h.learning_rate_critic = Config::learning_rate_critic;
+        h.anneal_lr = Config::anneal_lr;
+        h.adam_eps = Config::adam_eps;
+        h.adam_eps_sqrt = Config::adam_eps_sqrt;
+        h.orthogonal_init = Config::orthogonal_init;
+        h.actor_last_layer_scale = Config::actor_last_layer_scale;
+        h.critic_last_layer_scale = Config::critic_last_layer_scale;
+        h.normalize_observations = Config::normalize_observations;
+        h.obs_stats_warmup_rollouts = Config::obs_stats_warmup_rollouts;
+        h.obs_clip = Config::obs_clip;
+        h.normalize_rewards = Config::normalize_rewards;
+        h.reward_clip = Config::reward_clip;
+        h.early_stop = Config::early_stop;
+        h.eval_every_updates = Config::eval_every_updates;
+        h.periodic_eval_episodes = Config::periodic_eval_episodes;
+        h.log_every_episodes = Config::log_every_episodes;
+        if constexpr (has_gaussian_constants<Config>::value) {
+            h.initial_log_std = Config::initial_log_std;
+            h.scale_actions = Config::scale_actions;
+        }
+        return h;
+    }
+};
 
 
 // =================================================================================================

@@ -1,4 +1,4 @@
-// command_line_test.cpp: the programs' command line (ppo.hpp appendix C), run as a learner runs
+// command_line_test.cpp: the programs' command line (tools/ppo_tools.hpp section 3), run as a learner runs
 // them: ppo_cartpole (and ppo_acrobot) with flags, their exit codes and messages, the result line,
 // --save and --load, --csv, --plot, --stats, --dashboard and --replay; and what `make run` and
 // `make run-acrobot` do, solve their environments.
@@ -426,7 +426,7 @@ TEST_F(Cli, ReplayWritesTheFirstEvaluationEpisodeAlsoWithLoad) {
 
 }  // namespace
 
-// ---- --graph: one sample's graph (appendix B.2; tests/pictures_test.cpp checks the picture) ------
+// ---- --graph: one sample's graph (tools/ppo_tools.hpp 2.2; tests/pictures_test.cpp checks the picture) ------
 
 namespace {
 

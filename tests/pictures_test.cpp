@@ -1,4 +1,4 @@
-// pictures_test.cpp: the pictures of ppo.hpp appendix B. First --replay, which draws the episode it
+// pictures_test.cpp: the pictures of tools/ppo_tools.hpp section 2. First --replay, which draws the episode it
 // says it draws; then the training curve (--plot) and the dashboard (--dashboard), read at a glance.
 // (Their CSVs are checked through the command line, in command_line_test.cpp, and the statistics
 // they hold in training_test.cpp.)
@@ -706,7 +706,7 @@ TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
 
 }  // namespace labels
 
-// ---- one sample's graph (--graph, appendix B.2): the picture is the tape -------------------------
+// ---- one sample's graph (--graph, tools/ppo_tools.hpp 2.2): the picture is the tape -------------------------
 // draw_sample_graph's SVG is read back box by box (<g class='KIND' data-first data-span data-op
 // data-value data-grad>) and compared with the same sample built here independently, on a copy of
 // the model: sample_loss with the layers on the tape, backward seeded with 1. Every drawn value and

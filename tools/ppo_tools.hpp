@@ -689,7 +689,7 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
     return s + "</svg>\n";
 }
 
-// ---- B.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
+// ---- 2.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
 // --render draws the first evaluation episode in the terminal; --replay writes the same episode to
 // a file that plays in a browser. The animation is SMIL, the one built into SVG: a group holds an
 // <animateTransform> listing one transform per step (values="a;b;c;..."), the moment each one
