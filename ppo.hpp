@@ -1933,12 +1933,11 @@ template <class Config, class = void> struct has_model_parts : std::false_type {
 template <class Config>
 struct has_model_parts<Config, std::void_t<typename Config::Policy, typename Config::Actor, typename Config::Critic>> : std::true_type {};
 
-// A configuration's model (ModelOf: ActorCritic<Policy, Actor, Critic>) and its checks
-// (CheckedConfig: every static_assert, and its constants as Hyperparameters) are appendix B.
+// A configuration's model (ModelOf: ActorCritic<Policy, Actor, Critic>) and its checks are
+// appendix B, with hyperparameters<Config>(): every static_assert, then its constants as values.
 template <class Config, bool> struct ModelParts;
 template <class Config>
 using ModelOf = typename ModelParts<Config, has_model_parts<Config>::value>::type;
-template <class Config> struct CheckedConfig;
 
 // What the trainer is compiled for: the model, the environment and the rollout's size, which set
 // the sizes of every array. Everything else a configuration says is a number or a switch, read at
@@ -1955,14 +1954,14 @@ template <class Config>
 using ShapeOf = Shape<ModelOf<Config>, typename Config::Env, Config::num_envs, Config::num_steps>;
 
 // A configuration's constants as values, one field for each constant of ppo::Defaults (and the
-// Gaussian's two), with the same names and meanings.
-struct Hyperparameters {
+// Gaussian's two), with the same names and meanings: what the trainer reads at run time. The
+// loss's own (clip_range, the two coefficients, the clipped value loss, the advantages'
+// normalization) are its LossSettings part (section 9), which the loss is handed as it is.
+struct Hyperparameters : LossSettings {
     long long total_steps;
     double gamma, gae_lambda;
     bool bootstrap_truncated;
     int update_epochs, num_minibatches;
-    double clip_range, entropy_coef, value_coef;
-    bool clip_value_loss, normalize_advantages, advantage_std_unbiased;
     double max_grad_norm, target_kl;
     double learning_rate_actor, learning_rate_critic;
     bool anneal_lr;
@@ -1979,11 +1978,12 @@ struct Hyperparameters {
     double initial_log_std;  // a Gaussian policy's (0 for a categorical one)
     bool scale_actions;      // the same
 };
+template <class Config> constexpr Hyperparameters hyperparameters();  // Config's, checked (appendix B)
 
 // The agent of one shape: the model, the observation statistics, and the hyperparameters it was
-// made with (the trainer reads them from here).
+// made with (the trainer reads them from here). What is saved, loaded and evaluated.
 template <class S>
-struct AgentOf {
+struct Agent {
     using Model = typename S::Model;
     using Env = typename S::Env;
     using Policy = typename Model::Policy;
@@ -1995,8 +1995,8 @@ struct AgentOf {
     RunningMeanStd<obs_dim> obs_stats;
     bool stats_frozen = false;
 
-    explicit AgentOf(const Hyperparameters& h) : hyper(h) {}
-    AgentOf(const Hyperparameters& h, std::uint64_t seed) : hyper(h) {
+    explicit Agent(const Hyperparameters& h) : hyper(h) {}  // the weights at 0 (for load_agent)
+    Agent(const Hyperparameters& h, std::uint64_t seed) : hyper(h) {
         Rng rng(seed);
         model.initialize(rng, h.actor_last_layer_scale, h.critic_last_layer_scale, h.initial_log_std, h.orthogonal_init);
     }
@@ -2034,29 +2034,14 @@ struct AgentOf {
     }
 };
 
-// The agent of a configuration: its checks, its shape's agent, its constants. Agent<Config>(seed)
-// is initialized from the seed; Agent<Config>() leaves the weights at 0 (for load_agent).
-template <class Config>
-struct Agent : CheckedConfig<Config>, AgentOf<ShapeOf<Config>> {
-    using Base = AgentOf<ShapeOf<Config>>;
-    using typename Base::Model;
-    using typename Base::Env;
-    using typename Base::Policy;
-    using Base::obs_dim;
-    using Base::batch_size;
-    using CheckedConfig<Config>::minibatch_size;
-    Agent() : Base(CheckedConfig<Config>::hyperparameters()) {}
-    explicit Agent(std::uint64_t seed) : Base(CheckedConfig<Config>::hyperparameters(), seed) {}
-};
+template <class S>
+EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool render = false,
+                    PlayedEpisode<typename S::Env>* first = nullptr);  // section 14
 
 template <class S>
-EvalResult evaluate(AgentOf<S>& agent, int episodes, std::uint64_t seed, bool render = false,
-                    PlayedEpisode<typename S::Env>* first = nullptr);
-
-template <class S>
-class TrainerOf {
+class Trainer {
 public:
-    using A = AgentOf<S>;
+    using A = Agent<S>;
     using Model = typename A::Model;
     using Env = typename A::Env;
     using Policy = typename A::Policy;
@@ -2082,7 +2067,7 @@ public:
     // no two streams coincide: the trainer's generator (sampling, shuffling) from seed times an odd
     // 64-bit constant (a multiplier of Marsaglia's xorshift* generator: any odd one would do), and
     // environment e's episodes from seed * 1000 + e (distinct for up to 1000 environments).
-    explicit TrainerOf(A& agent_, std::uint64_t seed)
+    explicit Trainer(A& agent_, std::uint64_t seed)
         : agent(agent_), h(agent_.hyper), minibatch_size(A::batch_size / agent_.hyper.num_minibatches),
           rng(seed * 0x2545F4914F6CDD1DULL + 7) {
         adam.eps = h.adam_eps;
@@ -2242,7 +2227,7 @@ private:
         int minibatches = 0;
         outcome.learning_rate_actor = lr_fraction * h.learning_rate_actor;
         outcome.learning_rate_critic = lr_fraction * h.learning_rate_critic;
-        const LossSettings settings = loss_settings();
+        const LossSettings& settings = h;  // the loss's part of the hyperparameters
         for (int i = 0; i < A::batch_size; ++i) indices[i] = i;
         for (int epoch = 0; epoch < h.update_epochs; ++epoch) {
             for (int i = A::batch_size - 1; i > 0; --i) std::swap(indices[i], indices[rng.below(i + 1)]);
@@ -2333,7 +2318,7 @@ private:
     // The last optimizer step's result has not been through a loss yet: check it on one minibatch.
     void check_final_agent(TrainResult& result) {
         if (result.diverged || result.updates == 0) return;
-        if (std::isfinite(loss_and_gradients(agent.model, minibatch(0), loss_settings()).loss)) return;
+        if (std::isfinite(loss_and_gradients(agent.model, minibatch(0), h).loss)) return;
         std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
         std::fprintf(stderr, "after update %lld: the loss is not finite; training stops and keeps the last agent whose loss was finite\n",
                      result.updates);
@@ -2389,16 +2374,6 @@ private:
         return var_r == 0 ? 0.0 : 1.0 - var_d / var_r;
     }
 
-    LossSettings loss_settings() const {
-        LossSettings settings;
-        settings.clip_range = h.clip_range;
-        settings.value_coef = h.value_coef;
-        settings.entropy_coef = h.entropy_coef;
-        settings.clip_value_loss = h.clip_value_loss;
-        settings.normalize_advantages = h.normalize_advantages;
-        settings.advantage_std_unbiased = h.advantage_std_unbiased;
-        return settings;
-    }
     Minibatch minibatch(int start) const {
         Minibatch batch;
         batch.size = minibatch_size;
@@ -2413,9 +2388,6 @@ private:
     }
 };
 
-// The trainer of a configuration is its shape's: everything else it needs is in the agent.
-template <class Config>
-using Trainer = TrainerOf<ShapeOf<Config>>;
 
 // =================================================================================================
 // 14. Evaluation and rendering
@@ -2440,8 +2412,8 @@ inline void draw_frame(const std::string& picture, double total) {
 }
 
 template <class S>
-EvalResult evaluate(AgentOf<S>& agent, int episodes, std::uint64_t seed, bool render, PlayedEpisode<typename S::Env>* first) {
-    using A = AgentOf<S>;
+EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool render, PlayedEpisode<typename S::Env>* first) {
+    using A = Agent<S>;
     typename A::Env env;
     const bool was_frozen = agent.stats_frozen;
     agent.stats_frozen = true;
@@ -2509,7 +2481,7 @@ template <class S>
 struct NoOutputs {
     using Options = RunOptions;
     static constexpr WriteFile write_file = write_file_plainly;
-    NoOutputs(const RunOptions&, AgentOf<S>&) {}
+    NoOutputs(const RunOptions&, Agent<S>&) {}
     int refusal() const { return 0; }              // before anything: not 0 is the exit code
     void watch(TrainOptions&) {}                   // sets TrainOptions::watch
     bool after_training(const TrainResult&) { return true; }      // after training or loading, and saving
@@ -2527,7 +2499,7 @@ inline bool report_error(const std::string& error) {
 // per shape (the programs' shapes once for all, examples/prebuilt/); `run` below is what a program calls.
 template <class S, template <class> class Outputs = NoOutputs>
 int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& options) {
-    using A = AgentOf<S>;
+    using A = Agent<S>;
     using Env = typename A::Env;
     auto agent = std::make_unique<A>(hyper, options.seed);  // large (the tape, the buffers): heap, once
     Outputs<S> outputs(options, *agent);
@@ -2544,7 +2516,7 @@ int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& 
         train_options.early_stop = options.early_stop && hyper.early_stop;
         train_options.quiet = options.quiet;
         outputs.watch(train_options);
-        auto trainer = std::make_unique<TrainerOf<S>>(*agent, options.seed);
+        auto trainer = std::make_unique<Trainer<S>>(*agent, options.seed);
         result = trainer->train(train_options);
         if (!options.quiet && result.env_steps > train_options.total_steps)
             std::printf("the budget of %lld steps was rounded up to whole rollouts (%d environments x %d steps): %lld steps\n",
@@ -2583,7 +2555,7 @@ int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& 
 // has a run of the command line's Options, the same with the tools' Outputs.)
 template <class Config>
 int run(const RunOptions& options) {
-    return run_shape<ShapeOf<Config>>(CheckedConfig<Config>::hyperparameters(), options);
+    return run_shape<ShapeOf<Config>>(hyperparameters<Config>(), options);
 }
 
 
@@ -2716,7 +2688,7 @@ inline std::string write_file_plainly(const std::string& path, const void* data,
 }
 
 template <class S>
-std::string save_agent(const AgentOf<S>& agent, const std::string& path, WriteFile write = write_file_plainly) {
+std::string save_agent(const Agent<S>& agent, const std::string& path, WriteFile write = write_file_plainly) {
     using Model = typename S::Model;
     CheckpointContents contents{checkpoint_shape<Model>(), std::vector<double>(agent.model.params(), agent.model.params() + Model::num_params),
                                 std::vector<double>(agent.obs_stats.mean.begin(), agent.obs_stats.mean.end()),
@@ -2810,7 +2782,7 @@ inline LoadResult load_checkpoint(const std::string& path, const std::vector<std
 
 // Loads into `agent` only if every check passes; on failure the agent is untouched.
 template <class S>
-LoadResult load_agent(AgentOf<S>& agent, const std::string& path) {
+LoadResult load_agent(Agent<S>& agent, const std::string& path) {
     using Model = typename S::Model;
     CheckpointContents contents;
     const LoadResult result = load_checkpoint(path, checkpoint_shape<Model>(), Model::num_params, Model::obs_dim, contents);
@@ -2861,7 +2833,7 @@ struct ModelParts<Config, false> : ModelCheck<Config> {  // a stand-in, so that 
 // Every check of a configuration, at compile time: a setting that cannot work is a compile error
 // that says why (tests/bad_config.cpp tries each).
 template <class Config>
-struct CheckedConfig {
+struct ConfigChecks {
     using Model = ModelOf<Config>;
     using Env = typename Config::Env;
     using Policy = typename Model::Policy;
@@ -2892,48 +2864,50 @@ struct CheckedConfig {
                   "a Gaussian policy needs initial_log_std and scale_actions: derive its configuration from ppo::ContinuousDefaults");
     static_assert(!Policy::discrete || !has_a_gaussian_constant<Config>::value,
                   "a categorical policy has no initial_log_std or scale_actions (a Gaussian policy's: ppo::ContinuousDefaults)");
-
-    static constexpr Hyperparameters hyperparameters() {
-        Hyperparameters h{};
-        h.total_steps = Config::total_steps;
-        h.gamma = Config::gamma;
-        h.gae_lambda = Config::gae_lambda;
-        h.bootstrap_truncated = Config::bootstrap_truncated;
-        h.update_epochs = Config::update_epochs;
-        h.num_minibatches = Config::num_minibatches;
-        h.clip_range = Config::clip_range;
-        h.entropy_coef = Config::entropy_coef;
-        h.value_coef = Config::value_coef;
-        h.clip_value_loss = Config::clip_value_loss;
-        h.normalize_advantages = Config::normalize_advantages;
-        h.advantage_std_unbiased = Config::advantage_std_unbiased;
-        h.max_grad_norm = Config::max_grad_norm;
-        h.target_kl = Config::target_kl;
-        h.learning_rate_actor = Config::learning_rate_actor;
-        h.learning_rate_critic = Config::learning_rate_critic;
-        h.anneal_lr = Config::anneal_lr;
-        h.adam_eps = Config::adam_eps;
-        h.adam_eps_sqrt = Config::adam_eps_sqrt;
-        h.orthogonal_init = Config::orthogonal_init;
-        h.actor_last_layer_scale = Config::actor_last_layer_scale;
-        h.critic_last_layer_scale = Config::critic_last_layer_scale;
-        h.normalize_observations = Config::normalize_observations;
-        h.obs_stats_warmup_rollouts = Config::obs_stats_warmup_rollouts;
-        h.obs_clip = Config::obs_clip;
-        h.normalize_rewards = Config::normalize_rewards;
-        h.reward_clip = Config::reward_clip;
-        h.early_stop = Config::early_stop;
-        h.eval_every_updates = Config::eval_every_updates;
-        h.periodic_eval_episodes = Config::periodic_eval_episodes;
-        h.log_every_episodes = Config::log_every_episodes;
-        if constexpr (has_gaussian_constants<Config>::value) {
-            h.initial_log_std = Config::initial_log_std;
-            h.scale_actions = Config::scale_actions;
-        }
-        return h;
-    }
 };
 
+// A configuration's constants as values: its checks first (instantiating ConfigChecks fires them).
+template <class Config>
+constexpr Hyperparameters hyperparameters() {
+    static_assert(sizeof(ConfigChecks<Config>) > 0, "the checks above");
+    Hyperparameters h{};
+    h.total_steps = Config::total_steps;
+    h.gamma = Config::gamma;
+    h.gae_lambda = Config::gae_lambda;
+    h.bootstrap_truncated = Config::bootstrap_truncated;
+    h.update_epochs = Config::update_epochs;
+    h.num_minibatches = Config::num_minibatches;
+    h.clip_range = Config::clip_range;
+    h.entropy_coef = Config::entropy_coef;
+    h.value_coef = Config::value_coef;
+    h.clip_value_loss = Config::clip_value_loss;
+    h.normalize_advantages = Config::normalize_advantages;
+    h.advantage_std_unbiased = Config::advantage_std_unbiased;
+    h.max_grad_norm = Config::max_grad_norm;
+    h.target_kl = Config::target_kl;
+    h.learning_rate_actor = Config::learning_rate_actor;
+    h.learning_rate_critic = Config::learning_rate_critic;
+    h.anneal_lr = Config::anneal_lr;
+    h.adam_eps = Config::adam_eps;
+    h.adam_eps_sqrt = Config::adam_eps_sqrt;
+    h.orthogonal_init = Config::orthogonal_init;
+    h.actor_last_layer_scale = Config::actor_last_layer_scale;
+    h.critic_last_layer_scale = Config::critic_last_layer_scale;
+    h.normalize_observations = Config::normalize_observations;
+    h.obs_stats_warmup_rollouts = Config::obs_stats_warmup_rollouts;
+    h.obs_clip = Config::obs_clip;
+    h.normalize_rewards = Config::normalize_rewards;
+    h.reward_clip = Config::reward_clip;
+    h.early_stop = Config::early_stop;
+    h.eval_every_updates = Config::eval_every_updates;
+    h.periodic_eval_episodes = Config::periodic_eval_episodes;
+    h.log_every_episodes = Config::log_every_episodes;
+    if constexpr (has_gaussian_constants<Config>::value) {
+        h.initial_log_std = Config::initial_log_std;
+        h.scale_actions = Config::scale_actions;
+    }
+    return h;
+}
 
 // =================================================================================================
 // Appendix D. Portable math: exp, log, tanh, sin and cos that round the same everywhere

@@ -12,6 +12,7 @@
 #include <unistd.h>  // getpid (POSIX): a file name of this process's own
 
 #include "ppo.hpp"
+#include "config_agent.hpp"
 
 namespace {
 std::atomic<long long> allocations{0};
@@ -80,8 +81,8 @@ struct Config : ppo::ContinuousDefaults {
 // Allocations made by one call of train() for `rollouts` rollouts.
 template <class C>
 long long allocations_while_training(int rollouts) {
-    auto agent = std::make_unique<ppo::Agent<C>>(7);
-    auto trainer = std::make_unique<ppo::Trainer<C>>(*agent, 7);
+    auto agent = std::make_unique<ppo_test::Agent<C>>(7);
+    auto trainer = std::make_unique<ppo_test::Trainer<C>>(*agent, 7);
     ppo::TrainOptions options;
     options.seed = 7;
     options.total_steps = (long long)rollouts * C::num_envs * C::num_steps;
@@ -110,9 +111,9 @@ TEST(NoAllocation, AlsoWithNormalization) {
 // no disk) that begins with a real checkpoint is refused from its first bytes.
 TEST(NoAllocation, LoadingAHugeFileAllocatesNoMoreThanOneCheckpoint) {
     using C = Config<false>;
-    using Model = ppo::Agent<C>::Model;
+    using Model = ppo_test::Agent<C>::Model;
     const std::string path = (std::filesystem::path(testing::TempDir()) / ("ppo_huge_" + std::to_string(::getpid()) + ".ckpt")).string();
-    auto agent = std::make_unique<ppo::Agent<C>>(3);
+    auto agent = std::make_unique<ppo_test::Agent<C>>(3);
     ASSERT_EQ(ppo::save_agent(*agent, path), "");
     const std::size_t checkpoint_bytes = std::size_t(std::filesystem::file_size(path));
     ASSERT_LT(checkpoint_bytes, std::size_t(8 * (Model::num_params + 64)));

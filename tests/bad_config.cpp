@@ -124,4 +124,4 @@ struct Bad : ppo::Defaults {  // no Policy
 };
 #endif
 
-int main() { ppo::Agent<Bad> agent(1); (void)agent; }
+int main() { return ppo::run<Bad>(ppo::RunOptions{}); }

@@ -37,7 +37,7 @@ using helpers::TinyNormalized;
 using helpers::train;
 using helpers::write_bytes;
 
-using NormAgent = ppo::Agent<TinyNormalized>;
+using NormAgent = ppo_test::Agent<TinyNormalized>;
 
 bool same_agent(const NormAgent& a, const NormAgent& b) {
     return bit_identical(parameters(a), parameters(b)) &&
@@ -280,16 +280,16 @@ TEST_F(Checkpoint, OtherVersion) {
 }
 
 TEST_F(Checkpoint, OtherNetworkSizes) {
-    const ppo::Agent<OtherSizes> other(3);
+    const ppo_test::Agent<OtherSizes> other(3);
     const std::string file = path("other.ckpt");
     ASSERT_EQ(ppo::save_agent(other, file), "");
     const std::string m = expect_refused(file, ppo::LoadStatus::OtherSizes);
     EXPECT_NE(m.find("other sizes"), std::string::npos) << m;
     // And the other way round: this configuration's file does not load into the other.
-    ppo::Agent<OtherSizes> into(4);
+    ppo_test::Agent<OtherSizes> into(4);
     EXPECT_EQ(int(ppo::load_agent(into, good).status), int(ppo::LoadStatus::OtherSizes));
     // The same sizes with observation normalization switched off: the file is compatible.
-    ppo::Agent<TinyCartPole> plain(6);
+    ppo_test::Agent<TinyCartPole> plain(6);
     EXPECT_EQ(int(ppo::load_agent(plain, good).status), int(ppo::LoadStatus::Ok));
     EXPECT_TRUE(bit_identical(parameters(plain), parameters(*trained)));
 }
@@ -301,7 +301,7 @@ TEST_F(Checkpoint, EveryFailureHasItsOwnMessage) {
     v9[8] = 9;
     const std::string text = path("t.txt");
     std::ofstream(text) << "plain text, long enough to hold a header\n";
-    const ppo::Agent<OtherSizes> other(3);
+    const ppo_test::Agent<OtherSizes> other(3);
     ASSERT_EQ(ppo::save_agent(other, path("o.ckpt")), "");
     const std::vector<std::string> messages{
         expect_refused(path("nope.ckpt"), ppo::LoadStatus::Missing),

@@ -345,7 +345,7 @@ TEST_F(Cli, SaveThenLoadGivesTheSameEvaluation) {
     EXPECT_EQ(b["env_steps"], "0");  // nothing was trained
     EXPECT_EQ(b["updates"], "0");
     // The program's checkpoint is refused by a configuration of other sizes, as in (b).
-    ppo::Agent<TinyCartPole> tiny(1);
+    ppo_test::Agent<TinyCartPole> tiny(1);
     EXPECT_EQ(int(ppo::load_agent(tiny, ckpt).status), int(ppo::LoadStatus::OtherSizes));
     // A damaged checkpoint makes the program exit 1 and say why.
     std::vector<char> bytes = read_bytes(ckpt);

@@ -201,8 +201,8 @@ struct WarmedUpPendulum : SmallPendulum {
 
 TEST(RLtoolsSettings, ObservationStatisticsComeFromTheWarmUpAndStayFrozen) {
     using C = WarmedUpPendulum;
-    auto agent = std::make_unique<ppo::Agent<C>>(3);
-    auto trainer = std::make_unique<ppo::Trainer<C>>(*agent, 3);
+    auto agent = std::make_unique<ppo_test::Agent<C>>(3);
+    auto trainer = std::make_unique<ppo_test::Trainer<C>>(*agent, 3);
     ppo::TrainOptions options;
     options.seed = 3;
     options.total_steps = C::total_steps;

@@ -272,14 +272,14 @@ struct UniformConfig : OrthogonalConfig {
 
 TEST(OrthogonalInit, AgentUsesTheConfiguredSwitchAndGains) {
     using Model = ppo::ModelOf<OrthogonalConfig>;
-    auto agent = std::make_unique<ppo::Agent<OrthogonalConfig>>(9);
+    auto agent = std::make_unique<ppo_test::Agent<OrthogonalConfig>>(9);
     const double* p = agent->model.params();
     expect_orthogonal_layers<Model::Actor>(p + Model::actor_offset, 0.01, "actor");
     expect_orthogonal_layers<Model::Critic>(p + Model::critic_offset, 1.0, "critic");
     EXPECT_EQ(p[Model::own_offset], -0.5) << "log_std";
 
     // Off, it is PyTorch's default: weights and biases uniform in +-1/sqrt(fan_in), so biases are not 0.
-    auto uniform = std::make_unique<ppo::Agent<UniformConfig>>(9);
+    auto uniform = std::make_unique<ppo_test::Agent<UniformConfig>>(9);
     const double* u = uniform->model.params();
     const double* b = u + Model::actor_offset + Model::Actor::offsets[0] + 3 * 64;
     int zeros = 0;

@@ -44,7 +44,7 @@ TEST(Normalization, RunningStatisticsMatchTwoPass) {
 }
 
 TEST(Normalization, ObservationsAreNormalizedClippedAndFrozenAtEvaluation) {
-    ppo::Agent<SmallPendulum> agent(3);
+    ppo_test::Agent<SmallPendulum> agent(3);
     ppo::Rng rng(5);
     for (int k = 0; k < 2000; ++k) {
         const std::array<double, 3> raw{rng.normal() * 2 + 1, rng.normal() * 0.5, rng.normal() * 4 - 3};

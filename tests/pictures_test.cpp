@@ -70,8 +70,8 @@ double time_step(const ppo::Pendulum&) { return ppo::Pendulum::dt; }
 
 // The episode, played here: the environment after each step and the return so far.
 template <class Config>
-ppo::PlayedEpisode<typename Config::Env> play(ppo::Agent<Config>& agent, std::uint64_t seed) {
-    using A = ppo::Agent<Config>;
+ppo::PlayedEpisode<typename Config::Env> play(ppo_test::Agent<Config>& agent, std::uint64_t seed) {
+    using A = ppo_test::Agent<Config>;
     ppo::PlayedEpisode<typename Config::Env> played;
     typename Config::Env env;
     auto obs = agent.prepare(env.reset(seed), false);
@@ -217,7 +217,7 @@ protected:
         options.save_path = (dir / "agent.ckpt").string();
         options.replay_path = (dir / "replay.svg").string();
         ASSERT_EQ(ppo::run<Config>(options), 0);
-        ppo::Agent<Config> agent(seed + 1000);  // other weights, until the checkpoint replaces them
+        ppo_test::Agent<Config> agent(seed + 1000);  // other weights, until the checkpoint replaces them
         ASSERT_EQ(int(ppo::load_agent(agent, options.save_path).status), int(ppo::LoadStatus::Ok));
         const auto played = play(agent, ppo::final_evaluation_seed(seed));
         expect_replay_of(read_text(options.replay_path), played);
@@ -235,7 +235,7 @@ TEST_F(Replay, LiveReplayIsTheCurrentPolicysEpisodeAndChangesNothing) {
     options.quiet = true;
     options.early_stop = false;
     options.eval_episodes = 2;
-    options.steps = ppo::Agent<Config>::batch_size * Config::eval_every_updates * 2;  // updates: two checks' worth
+    options.steps = ppo_test::Agent<Config>::batch_size * Config::eval_every_updates * 2;  // updates: two checks' worth
     options.save_path = (dir / "without.ckpt").string();
     ASSERT_EQ(ppo::run<Config>(options), 0);
     options.save_path = (dir / "with.ckpt").string();
@@ -243,7 +243,7 @@ TEST_F(Replay, LiveReplayIsTheCurrentPolicysEpisodeAndChangesNothing) {
     ASSERT_EQ(ppo::run<Config>(options), 0);
     EXPECT_EQ(read_text((dir / "with.ckpt").string()), read_text((dir / "without.ckpt").string()))
         << "--live-replay changed the training";
-    ppo::Agent<Config> agent(seed + 1000);
+    ppo_test::Agent<Config> agent(seed + 1000);
     ASSERT_EQ(int(ppo::load_agent(agent, options.save_path).status), int(ppo::LoadStatus::Ok));
     const std::string live = read_text(options.live_replay_path);
     expect_replay_of(live, play(agent, ppo::final_evaluation_seed(seed)));
@@ -266,7 +266,7 @@ TEST_F(Replay, ALiveReplayIsRewrittenAfterUpdateOneAndEveryEvalEveryUpdates) {
         options.quiet = true;
         options.early_stop = false;
         options.eval_episodes = 1;
-        options.steps = ppo::Agent<Config>::batch_size * updates;
+        options.steps = ppo_test::Agent<Config>::batch_size * updates;
         options.live_replay_path = (dir / ("live" + std::to_string(updates) + ".svg")).string();
         ASSERT_EQ(ppo::run<Config>(options), 0);
         const int latest = updates < every ? 1 : updates / every * every;
@@ -287,7 +287,7 @@ TEST_F(Replay, ALiveReplayThatCannotBeWrittenFailsTheRun) {
     options.quiet = true;
     options.early_stop = false;
     options.eval_episodes = 2;
-    options.steps = ppo::Agent<Config>::batch_size * Config::eval_every_updates;
+    options.steps = ppo_test::Agent<Config>::batch_size * Config::eval_every_updates;
     options.save_path = (dir / "without.ckpt").string();
     ASSERT_EQ(ppo::run<Config>(options), 0);
     std::filesystem::create_directory(dir / "folder.svg");
@@ -305,7 +305,7 @@ TEST_F(Replay, PendulumFramesAreTheEvaluationEpisodesStates) { expect_run_replay
 // An untrained agent's short episode, through evaluate and svg_replay directly: a pole that falls
 // after a few steps gives a few frames and a short duration.
 TEST_F(Replay, AShortEpisodeGivesAShortAnimation) {
-    ppo::Agent<TinyCartPole> agent(5);
+    ppo_test::Agent<TinyCartPole> agent(5);
     ppo::PlayedEpisode<ppo::CartPole> recorded;
     ppo::evaluate(agent, 2, 77, false, &recorded);
     const auto played = play(agent, 77);
@@ -676,7 +676,7 @@ TEST(Pictures, ATitleIsWrittenWholeAndEscapedInEveryPicture) {
     const std::string tail(600, 'x');
     const std::string title = "PPO on Cart & Pole <v1>, " + tail;
     const std::string written = "PPO on Cart &amp; Pole &lt;v1&gt;, " + tail;
-    ppo::Agent<TinyCartPole> agent(5);
+    ppo_test::Agent<TinyCartPole> agent(5);
     ppo::PlayedEpisode<ppo::CartPole> recorded;
     ppo::evaluate(agent, 1, 77, false, &recorded);
     const ppo::TrainResult run = negative_run();
@@ -844,8 +844,8 @@ struct Samples {
 // sample 1's e^-0.05 (inside the clip range), sample 2's e^-2 with a positive advantage and
 // sample 3's e^2 with a negative one (outside the range, but the unclipped term is taken).
 template <class Config>
-Samples four_samples(const ppo::Agent<Config>& agent) {
-    using Model = typename ppo::Agent<Config>::Model;
+Samples four_samples(const ppo_test::Agent<Config>& agent) {
+    using Model = typename ppo_test::Agent<Config>::Model;
     Samples s;
     s.n = 4;
     const double shifts[4] = {-2.0, 0.05, 2.0, -2.0};
@@ -879,7 +879,7 @@ ppo::LossSettings settings_of() {
 }
 
 template <class Config>
-ppo::GraphFacts facts_of(ppo::Agent<Config>& agent) {
+ppo::GraphFacts facts_of(ppo_test::Agent<Config>& agent) {
     const ppo::Options options;
     return ppo::graph_request(options, agent).facts;
 }
@@ -938,17 +938,17 @@ void expect_values_and_gradients_are_the_tapes(Model& model, const ppo::Minibatc
 // until it returns true.
 template <class Config, class Check>
 void at_training_minibatch(long long number, const Check& check, int updates = 1) {
-    auto agent = std::make_unique<ppo::Agent<Config>>(7);
-    auto trainer = std::make_unique<ppo::Trainer<Config>>(*agent, 7);
+    auto agent = std::make_unique<ppo_test::Agent<Config>>(7);
+    auto trainer = std::make_unique<ppo_test::Trainer<Config>>(*agent, 7);
     struct Context {
-        ppo::Agent<Config>* agent;
+        ppo_test::Agent<Config>* agent;
         long long number;
         const Check* check;
         bool done = false;
     } context{agent.get(), number, &check};
     ppo::TrainOptions options;
     options.seed = 7;
-    options.total_steps = ppo::Agent<Config>::batch_size * updates;
+    options.total_steps = ppo_test::Agent<Config>::batch_size * updates;
     options.early_stop = false;
     options.quiet = true;
     options.watch = [](const ppo::TrainingMoment& now, void* c) {
@@ -963,14 +963,14 @@ void at_training_minibatch(long long number, const Check& check, int updates = 1
 
 template <class Config>
 void expect_values_and_gradients_of_both_kinds_of_sample() {
-    ppo::Agent<Config> agent(3);
+    ppo_test::Agent<Config> agent(3);
     const Samples samples = four_samples(agent);
     const ppo::GraphFacts facts = facts_of(agent);
     for (int k = 0; k < samples.n; ++k) {
         SCOPED_TRACE("made sample " + std::to_string(k));
         expect_values_and_gradients_are_the_tapes(agent.model, samples.batch(), settings_of<Config>(), k, facts);
     }
-    at_training_minibatch<Config>(Config::num_minibatches + 2, [](ppo::Agent<Config>& trained, const ppo::MinibatchPlace& place) {
+    at_training_minibatch<Config>(Config::num_minibatches + 2, [](ppo_test::Agent<Config>& trained, const ppo::MinibatchPlace& place) {
         const ppo::GraphFacts f = facts_of(trained);
         for (int k : {0, 5, place.batch.size - 1}) {
             SCOPED_TRACE("training's sample " + std::to_string(k));
@@ -987,8 +987,8 @@ TEST(Pictures, GraphValuesAndGradientsAreTheTapesGaussian) { expect_values_and_g
 // their spans add up to the sample's nodes, the count the picture prints. The boxes of span 0 are
 // no node of the sample: a parameter read directly (before the mark), the categorical action.
 template <class Config>
-void expect_boxes_tile_the_sample(ppo::Agent<Config>& agent, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k) {
-    using Model = typename ppo::Agent<Config>::Model;
+void expect_boxes_tile_the_sample(ppo_test::Agent<Config>& agent, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k) {
+    using Model = typename ppo_test::Agent<Config>::Model;
     const Twin<Model> twin(agent.model, batch, settings, k);
     const std::string svg = ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent));
     std::vector<Drawn> boxes = drawn_boxes(svg);
@@ -1036,13 +1036,13 @@ void expect_boxes_tile_the_sample(ppo::Agent<Config>& agent, const ppo::Minibatc
 TEST(Pictures, GraphBoxesCoverTheSamplesNodesOnceEach) {
     {
         SCOPED_TRACE("Categorical");
-        ppo::Agent<Categorical> agent(3);
+        ppo_test::Agent<Categorical> agent(3);
         const Samples samples = four_samples(agent);
         for (int k = 0; k < samples.n; ++k) expect_boxes_tile_the_sample(agent, samples.batch(), settings_of<Categorical>(), k);
     }
     {
         SCOPED_TRACE("Gaussian");
-        ppo::Agent<Gaussian> agent(3);
+        ppo_test::Agent<Gaussian> agent(3);
         const Samples samples = four_samples(agent);
         for (int k = 0; k < samples.n; ++k) expect_boxes_tile_the_sample(agent, samples.batch(), settings_of<Gaussian>(), k);
     }
@@ -1052,8 +1052,8 @@ TEST(Pictures, GraphBoxesCoverTheSamplesNodesOnceEach) {
 // last node's record is Op::Layer, the others leaves it covers), the inputs' leaves constants.
 template <class Config>
 void expect_ops_are_the_records() {
-    using Model = typename ppo::Agent<Config>::Model;
-    ppo::Agent<Config> agent(3);
+    using Model = typename ppo_test::Agent<Config>::Model;
+    ppo_test::Agent<Config> agent(3);
     const Samples samples = four_samples(agent);
     const ppo::LossSettings settings = settings_of<Config>();
     const int k = 0;
@@ -1101,8 +1101,8 @@ TEST(Pictures, GraphOpsAreTheRecordsOpsGaussian) { expect_ops_are_the_records<Ga
 // return, and with the clipped value loss the old value.
 template <class Config>
 void expect_inputs_are_labelled() {
-    using Model = typename ppo::Agent<Config>::Model;
-    ppo::Agent<Config> agent(3);
+    using Model = typename ppo_test::Agent<Config>::Model;
+    ppo_test::Agent<Config> agent(3);
     const Samples samples = four_samples(agent);
     const ppo::Minibatch batch = samples.batch();
     const ppo::LossSettings settings = settings_of<Config>();
@@ -1175,8 +1175,8 @@ TEST(Pictures, GraphNamesItsInputsGaussian) { expect_inputs_are_labelled<Gaussia
 // term taken) are not drawn at all. Also a clipped sample that training found (--graph-sample
 // clipped): the first of a later minibatch whose policy loss took the clipped term.
 template <class Config>
-void expect_a_clipped_ratio_has_no_gradient(ppo::Agent<Config>& agent, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k) {
-    using Model = typename ppo::Agent<Config>::Model;
+void expect_a_clipped_ratio_has_no_gradient(ppo_test::Agent<Config>& agent, const ppo::Minibatch& batch, const ppo::LossSettings& settings, int k) {
+    using Model = typename ppo_test::Agent<Config>::Model;
     const Twin<Model> twin(agent.model, batch, settings, k);
     ASSERT_GT(twin.s.clipped.value(), twin.s.unclipped.value()) << "sample " << k << " is not clipped";
     const std::string svg = ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent));
@@ -1201,8 +1201,8 @@ void expect_a_clipped_ratio_has_no_gradient(ppo::Agent<Config>& agent, const ppo
 
 template <class Config>
 void expect_clipped_samples_drawn_and_others_not() {
-    using Model = typename ppo::Agent<Config>::Model;
-    ppo::Agent<Config> agent(3);
+    using Model = typename ppo_test::Agent<Config>::Model;
+    ppo_test::Agent<Config> agent(3);
     const Samples samples = four_samples(agent);
     const ppo::Minibatch batch = samples.batch();
     const ppo::LossSettings settings = settings_of<Config>();
@@ -1222,8 +1222,8 @@ void expect_clipped_samples_drawn_and_others_not() {
     // In training: the first sample from the second epoch on whose policy loss took the clipped
     // term, as --graph-sample clipped finds it (the Gaussian's ratios move less: it learns faster).
     using Training = typename Config::LearningFaster;
-    at_training_minibatch<Training>(Training::num_minibatches + 1, [](ppo::Agent<Training>& trained, const ppo::MinibatchPlace& place) {
-        using Model = typename ppo::Agent<Training>::Model;
+    at_training_minibatch<Training>(Training::num_minibatches + 1, [](ppo_test::Agent<Training>& trained, const ppo::MinibatchPlace& place) {
+        using Model = typename ppo_test::Agent<Training>::Model;
         for (int k = 0; k < place.batch.size; ++k) {
             const std::string drawn = ppo::draw_sample_graph(trained.model, place.batch, place.settings, k, true, facts_of(trained));
             const Twin<Model> twin(trained.model, place.batch, place.settings, k);
@@ -1244,8 +1244,8 @@ TEST(Pictures, GraphOfAClippedSampleHasNoGradientAtTheRatioGaussian) { expect_cl
 // the next minibatch's loss and gradients are those of a model that drew nothing.
 template <class Config>
 void expect_drawing_leaves_the_model_as_it_was() {
-    using Model = typename ppo::Agent<Config>::Model;
-    ppo::Agent<Config> agent(3);
+    using Model = typename ppo_test::Agent<Config>::Model;
+    ppo_test::Agent<Config> agent(3);
     const Samples samples = four_samples(agent);
     const ppo::Minibatch batch = samples.batch();
     ppo::LossSettings settings = settings_of<Config>();

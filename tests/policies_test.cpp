@@ -135,7 +135,7 @@ TEST(AutogradPolicy, GaussianTwo) {
 TEST(Actions, ScaledContinuousActionsAreClippedThenStretchedToTheBounds) {
     const double cases[][2] = {{0.0, 0.0}, {0.5, 1.0}, {-1.0, -2.0}, {3.7, 2.0}, {-12.0, -2.0}};
     for (const auto& c : cases) {
-        const auto out = ppo::Agent<SmallPendulum>().env_action(&c[0]);
+        const auto out = ppo_test::Agent<SmallPendulum>().env_action(&c[0]);
         EXPECT_DOUBLE_EQ(out[0], c[1]) << "policy action " << c[0];
     }
 }

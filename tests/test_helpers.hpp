@@ -13,6 +13,7 @@
 
 #include "ppo.hpp"
 #include "tools/ppo_tools.hpp"
+#include "config_agent.hpp"
 #include "gradcheck.hpp"
 
 #include <unistd.h>  // getpid (POSIX): a folder name of this process's own
@@ -128,15 +129,15 @@ struct SmallPendulum : ppo::ContinuousDefaults {
 
 template <class Config>
 struct TrainedRun {
-    std::unique_ptr<ppo::Agent<Config>> agent;
+    std::unique_ptr<ppo_test::Agent<Config>> agent;
     ppo::TrainResult result;
 };
 
 template <class Config>
 TrainedRun<Config> train(std::uint64_t seed, long long steps) {
     TrainedRun<Config> run;
-    run.agent = std::make_unique<ppo::Agent<Config>>(seed);
-    auto trainer = std::make_unique<ppo::Trainer<Config>>(*run.agent, seed);
+    run.agent = std::make_unique<ppo_test::Agent<Config>>(seed);
+    auto trainer = std::make_unique<ppo_test::Trainer<Config>>(*run.agent, seed);
     ppo::TrainOptions options;
     options.seed = seed;
     options.total_steps = steps;
@@ -147,8 +148,8 @@ TrainedRun<Config> train(std::uint64_t seed, long long steps) {
 }
 
 template <class Config>
-std::vector<double> parameters(const ppo::Agent<Config>& agent) {
-    using Model = typename ppo::Agent<Config>::Model;
+std::vector<double> parameters(const ppo_test::Agent<Config>& agent) {
+    using Model = typename ppo_test::Agent<Config>::Model;
     return std::vector<double>(agent.model.params(), agent.model.params() + Model::num_params);
 }
 

@@ -69,7 +69,7 @@ class TrainingLearns : public testing::TestWithParam<std::uint64_t> {};
 TEST_P(TrainingLearns, TrainedPolicyBeatsRandomPolicy) {
     const std::uint64_t seed = GetParam();
     const double random_mean = random_policy_mean(50, seed);
-    ppo::Agent<TinyCartPole> untrained(seed);
+    ppo_test::Agent<TinyCartPole> untrained(seed);
     const double untrained_mean = ppo::evaluate(untrained, 20, 555 + seed).mean;
 
     const TrainedRun<TinyCartPole> run = train<TinyCartPole>(seed, TinyCartPole::total_steps);
@@ -124,7 +124,7 @@ TEST(Training, ResultBookkeeping) {
     EXPECT_GE(r.train_seconds, r.rollout_seconds);
     EXPECT_GE(r.train_seconds, r.update_seconds);
     // Training changed the parameters.
-    const ppo::Agent<TinyCartPole> initial(4);
+    const ppo_test::Agent<TinyCartPole> initial(4);
     EXPECT_FALSE(bit_identical(parameters(initial), parameters(*run.agent)));
 }
 
@@ -164,7 +164,7 @@ struct Diverging : TinyCartPole {
 
 TEST(Training, NonFiniteLossStopsTrainingAndKeepsTheLastGoodAgent) {
     const std::uint64_t seed = 4;
-    const ppo::Agent<Diverging> untrained(seed);
+    const ppo_test::Agent<Diverging> untrained(seed);
     testing::internal::CaptureStderr();
     TrainedRun<Diverging> run = train<Diverging>(seed, 40960);
     const std::string message = testing::internal::GetCapturedStderr();
@@ -187,7 +187,7 @@ struct DivergingOnTheLastStep : Diverging {
 
 TEST(Training, BlowUpOnTheLastStepOfAnUpdateKeepsTheLastGoodAgent) {
     const std::uint64_t seed = 4;
-    const ppo::Agent<DivergingOnTheLastStep> untrained(seed);
+    const ppo_test::Agent<DivergingOnTheLastStep> untrained(seed);
     testing::internal::CaptureStderr();
     TrainedRun<DivergingOnTheLastStep> run = train<DivergingOnTheLastStep>(seed, 40960);
     const std::string message = testing::internal::GetCapturedStderr();
@@ -203,7 +203,7 @@ TEST(Training, BlowUpOnTheLastStepOfAnUpdateKeepsTheLastGoodAgent) {
 // And when that step is the very last of training: the final agent is checked on one minibatch.
 TEST(Training, BlowUpOnTheVeryLastStepKeepsTheLastGoodAgent) {
     const std::uint64_t seed = 4;
-    const ppo::Agent<DivergingOnTheLastStep> untrained(seed);
+    const ppo_test::Agent<DivergingOnTheLastStep> untrained(seed);
     testing::internal::CaptureStderr();
     TrainedRun<DivergingOnTheLastStep> run = train<DivergingOnTheLastStep>(seed, 1);  // one update
     const std::string message = testing::internal::GetCapturedStderr();
@@ -219,7 +219,7 @@ TEST(Training, BlowUpOnTheVeryLastStepKeepsTheLastGoodAgent) {
 TEST(Training, LearningRateAnnealsFromFullToOneOverTheNumberOfUpdates) {
     static_assert(TinyCartPole::anneal_lr, "the test needs an annealed configuration");
     const int num_updates = 4;
-    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(3, num_updates * ppo::Agent<TinyCartPole>::batch_size);
+    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(3, num_updates * ppo_test::Agent<TinyCartPole>::batch_size);
     ASSERT_EQ(run.result.update_log.size(), std::size_t(num_updates));
     for (int k = 0; k < num_updates; ++k) {
         const double expected = TinyCartPole::learning_rate_actor * double(num_updates - k) / num_updates;
@@ -232,12 +232,12 @@ TEST(Training, LearningRateAnnealsFromFullToOneOverTheNumberOfUpdates) {
 // The per-update statistics (--stats): one record per update, each a mean over the update's
 // minibatches, within the ranges each statistic has; the CSV gives them back to the last bit.
 TEST(Training, StatisticsOfEveryUpdate) {
-    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(5, 6 * ppo::Agent<TinyCartPole>::batch_size);
+    const TrainedRun<TinyCartPole> run = train<TinyCartPole>(5, 6 * ppo_test::Agent<TinyCartPole>::batch_size);
     const std::vector<ppo::UpdateRecord>& log = run.result.update_log;
     ASSERT_EQ(log.size(), 6u);
     for (const ppo::UpdateRecord& u : log) {
         SCOPED_TRACE("update " + std::to_string(u.update));
-        EXPECT_EQ(u.env_steps, u.update * ppo::Agent<TinyCartPole>::batch_size);
+        EXPECT_EQ(u.env_steps, u.update * ppo_test::Agent<TinyCartPole>::batch_size);
         EXPECT_GE(u.stats.approx_kl, 0.0);  // (r - 1) - log r >= 0 for every sample
         EXPECT_GE(u.stats.clipfrac, 0.0);
         EXPECT_LE(u.stats.clipfrac, 1.0);
@@ -269,7 +269,7 @@ struct ConstantRate : TinyCartPole {
 };
 
 TEST(Training, LearningRateWithoutAnnealingStaysConstant) {
-    const TrainedRun<ConstantRate> run = train<ConstantRate>(3, 3 * ppo::Agent<ConstantRate>::batch_size);
+    const TrainedRun<ConstantRate> run = train<ConstantRate>(3, 3 * ppo_test::Agent<ConstantRate>::batch_size);
     ASSERT_EQ(run.result.update_log.size(), 3u);
     for (const ppo::UpdateRecord& record : run.result.update_log) EXPECT_EQ(record.learning_rate_actor, ConstantRate::learning_rate_actor);
 }
@@ -288,9 +288,9 @@ TEST(Training, PassingTheThresholdNeedsTwoStandardErrors) {
 // an earlier one that was past the threshold without it (the seed is one where such a lucky
 // evaluation comes first, so a rule without the margin would stop there and fail this).
 TEST(Training, EarlyStopWaitsForTheMargin) {
-    using A = ppo::Agent<TinyCartPole>;
+    using A = ppo_test::Agent<TinyCartPole>;
     auto agent = std::make_unique<A>(kEarlyStopSeed);
-    auto trainer = std::make_unique<ppo::Trainer<TinyCartPole>>(*agent, kEarlyStopSeed);
+    auto trainer = std::make_unique<ppo_test::Trainer<TinyCartPole>>(*agent, kEarlyStopSeed);
     ppo::TrainOptions options;
     options.seed = kEarlyStopSeed;
     options.total_steps = TinyCartPole::total_steps;
@@ -320,7 +320,7 @@ TEST(Training, DifferentSeedsDiffer) {
     for (std::size_t i = 0; i < pa.size(); ++i) differing += pa[i] != pb[i];
     EXPECT_GT(differing, int(pa.size()) / 2);
     // The initializations differ as well, not only the runs.
-    EXPECT_FALSE(bit_identical(parameters(ppo::Agent<TinyCartPole>(7)), parameters(ppo::Agent<TinyCartPole>(8))));
+    EXPECT_FALSE(bit_identical(parameters(ppo_test::Agent<TinyCartPole>(7)), parameters(ppo_test::Agent<TinyCartPole>(8))));
 }
 
 // ---- the rollout and the evaluations --------------------------------------------------------------
@@ -343,8 +343,8 @@ struct FallsOnTheLimitConfig : ppo::Defaults {
     static constexpr int num_envs = 2, num_steps = 64;
 };
 TEST(Rollout, AStepBothTerminatedAndTruncatedIsATermination) {
-    ppo::Agent<FallsOnTheLimitConfig> agent(3);
-    ppo::Trainer<FallsOnTheLimitConfig> trainer(agent, 3);
+    ppo_test::Agent<FallsOnTheLimitConfig> agent(3);
+    ppo_test::Trainer<FallsOnTheLimitConfig> trainer(agent, 3);
     ppo::TrainOptions options;  // one rollout (and its update): the memory keeps the rollout
     options.seed = 3;
     options.total_steps = 2 * 64;
@@ -393,13 +393,13 @@ double random_policy_return(int episodes) {
 }
 
 struct TrainedPendulum {
-    std::unique_ptr<ppo::Agent<SmallPendulum>> agent;
+    std::unique_ptr<ppo_test::Agent<SmallPendulum>> agent;
     ppo::TrainResult result;
 };
 
 TrainedPendulum train_small(std::uint64_t seed) {
-    TrainedPendulum out{std::make_unique<ppo::Agent<SmallPendulum>>(seed), {}};
-    auto trainer = std::make_unique<ppo::Trainer<SmallPendulum>>(*out.agent, seed);
+    TrainedPendulum out{std::make_unique<ppo_test::Agent<SmallPendulum>>(seed), {}};
+    auto trainer = std::make_unique<ppo_test::Trainer<SmallPendulum>>(*out.agent, seed);
     ppo::TrainOptions options;
     options.seed = seed;
     options.total_steps = SmallPendulum::total_steps;
@@ -423,7 +423,7 @@ TEST(PendulumTraining, ShortRunBeatsARandomPolicy) {
 // --stats' policy_std is the Gaussian's std after each update: the last row is the trained agent's.
 TEST(PendulumTraining, StatisticsGiveThePolicysStd) {
     TrainedPendulum run = train_small(2);
-    using Model = ppo::Agent<SmallPendulum>::Model;
+    using Model = ppo_test::Agent<SmallPendulum>::Model;
     ASSERT_EQ(run.result.update_log.size(), std::size_t(run.result.updates));
     const double log_std = run.agent->model.params()[Model::own_offset];
     EXPECT_DOUBLE_EQ(run.result.update_log.back().policy_std, std::exp(log_std));
@@ -444,7 +444,7 @@ TEST(PendulumTraining, SavedAndLoadedAgentEvaluatesIdentically) {
     TrainedPendulum run = train_small(3);
     const std::string path = (std::filesystem::path(::testing::TempDir()) / "pendulum_roundtrip.ckpt").string();
     ASSERT_EQ(ppo::save_agent(*run.agent, path), "");
-    ppo::Agent<SmallPendulum> loaded(12345);  // other initial parameters, empty statistics
+    ppo_test::Agent<SmallPendulum> loaded(12345);  // other initial parameters, empty statistics
     const ppo::LoadResult status = ppo::load_agent(loaded, path);
     ASSERT_EQ(status.status, ppo::LoadStatus::Ok) << status.message;
     EXPECT_EQ(loaded.obs_stats.mean, run.agent->obs_stats.mean);
@@ -475,9 +475,9 @@ struct TruncatingPendulum : SmallPendulum {
 TEST(PendulumTraining, ATimeLimitIsATruncationNotATermination) {
     using C = TruncatingPendulum;
     constexpr std::uint64_t seed = 5;
-    const auto before = std::make_unique<ppo::Agent<C>>(seed);  // the parameters the rollout used
-    auto agent = std::make_unique<ppo::Agent<C>>(seed);
-    auto trainer = std::make_unique<ppo::Trainer<C>>(*agent, seed);
+    const auto before = std::make_unique<ppo_test::Agent<C>>(seed);  // the parameters the rollout used
+    auto agent = std::make_unique<ppo_test::Agent<C>>(seed);
+    auto trainer = std::make_unique<ppo_test::Trainer<C>>(*agent, seed);
     ppo::TrainOptions options;
     options.seed = seed;
     options.total_steps = C::num_envs * C::num_steps;  // one rollout, one update

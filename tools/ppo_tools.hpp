@@ -1395,7 +1395,7 @@ bool write_live_replay(const Options& options, const ReplayFrames& episode, cons
 // reported and training goes on; the run then ends with exit status 1. Returns -1 if it was not
 // its turn, else whether the file was written.
 template <class S>
-int write_live_replay(AgentOf<S>& agent, const Options& options, long long update) {
+int write_live_replay(Agent<S>& agent, const Options& options, long long update) {
     using Env = typename S::Env;
     if (update != 1 && update % agent.hyper.eval_every_updates != 0) return -1;
     PlayedEpisode<Env> episode;
@@ -1454,8 +1454,8 @@ void draw_requested_graph(const TrainingMoment& now, void* context) {
 // --graph with --load: the loaded agent plays a fresh rollout (as training's first would) and its
 // first minibatch is drawn. A copy plays it, so the agent evaluated after is the one loaded.
 template <class S>
-void draw_graph_of_loaded(const AgentOf<S>& loaded, GraphRequest<AgentOf<S>>& graph) {
-    auto copy = std::make_unique<AgentOf<S>>(loaded);
+void draw_graph_of_loaded(const Agent<S>& loaded, GraphRequest<Agent<S>>& graph) {
+    auto copy = std::make_unique<Agent<S>>(loaded);
     copy->hyper.obs_stats_warmup_rollouts = 0;  // its statistics are the checkpoint's
     graph.agent = copy.get();
     graph.from = "a fresh rollout of " + graph.options->load_path + ": ";
@@ -1464,9 +1464,9 @@ void draw_graph_of_loaded(const AgentOf<S>& loaded, GraphRequest<AgentOf<S>>& gr
     train_options.total_steps = 1;  // one rollout, one update
     train_options.early_stop = false;
     train_options.quiet = true;
-    train_options.watch = draw_requested_graph<AgentOf<S>>;
+    train_options.watch = draw_requested_graph<Agent<S>>;
     train_options.watch_context = &graph;
-    auto trainer = std::make_unique<TrainerOf<S>>(*copy, graph.options->seed);
+    auto trainer = std::make_unique<Trainer<S>>(*copy, graph.options->seed);
     trainer->train(train_options);
 }
 
@@ -1490,7 +1490,7 @@ bool write_graph(const Options& o, const std::string& svg, long long minibatches
 // gives them (its NoOutputs has the same members, and does nothing in each).
 template <class S>
 struct Outputs {
-    using A = AgentOf<S>;
+    using A = Agent<S>;
     using Env = typename S::Env;
     using Options = ppo::Options;
     static constexpr WriteFile write_file = ppo::write_file;  // the defended one (section 1)
@@ -1562,7 +1562,7 @@ struct Outputs {
 // run_shape with the Outputs above.
 template <class Config>
 int run(const Options& options) {
-    const Hyperparameters hyper = CheckedConfig<Config>::hyperparameters();
+    const Hyperparameters hyper = hyperparameters<Config>();
     if (options.help) {
         print_usage(stdout, options.program.c_str(), options.presets, hyper.total_steps, Config::num_envs * Config::num_steps);
         return 0;

@@ -7,6 +7,7 @@
 // The corpus (tests/fuzz/corpus/checkpoint/) holds real checkpoints of the sizes below (those of
 // ppo_cartpole.cpp), so that mutations reach past the header into the checksum and shape checks.
 #include "ppo.hpp"
+#include "tests/config_agent.hpp"
 
 #include <cstdint>
 #include <cstdio>
@@ -39,10 +40,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!file) return 0;
     if (size > 0) std::fwrite(data, 1, size, file);
     std::fclose(file);
-    auto agent = std::make_unique<ppo::Agent<FuzzConfig>>(1);
+    auto agent = std::make_unique<ppo_test::Agent<FuzzConfig>>(1);
     const ppo::LoadResult result = ppo::load_agent(*agent, path);
     if (result.status == ppo::LoadStatus::Ok) {
-        for (int i = 0; i < ppo::Agent<FuzzConfig>::Model::num_params; ++i)
+        for (int i = 0; i < ppo_test::Agent<FuzzConfig>::Model::num_params; ++i)
             if (!std::isfinite(agent->model.params()[i])) std::abort();  // the loader must have refused it
         std::array<double, 1> action{};
         ppo::deterministic_action(agent->model, std::array<double, 4>{0.01, -0.02, 0.03, 0.0}.data(), action.data());
