@@ -112,7 +112,6 @@
 #define PPO_HAVE_ISATTY 1
 #endif
 
-
 namespace ppo {
 
 constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C++
@@ -1737,25 +1736,14 @@ struct RewardScaler {
 // The tutorial's train() plays one episode, then updates on it. CleanRL's loop, which we follow,
 // runs NumEnvs environments side by side for NumSteps steps (a rollout of a fixed size, episodes
 // resetting as they end), computes advantages, then updates for several epochs of shuffled
-// minibatches. A configuration is a struct of constants (see ppo_cartpole.cpp), checked here at
-// compile time, so a setting that cannot work is a compile error that says why.
+// minibatches. (A configuration that cannot work is a compile error that says why: appendix B.)
 //
 // ---- the defaults: every constant, its meaning and where its value comes from --------------------
-// A configuration derives from one of these two and lists only what it changes, then names its
-// environment, its policy and its two networks (the model is put together from those three):
-//
-//     struct CartPoleConfig : ppo::Defaults {
-//         using Env = ppo::CartPole;
-//         using Policy = ppo::Categorical<2>;
-//         using Actor = ppo::Mlp<4, 2, ppo::Activation::Relu, 128>;
-//         using Critic = ppo::Mlp<4, 1, ppo::Activation::Relu, 128>;
-//         static constexpr double learning_rate_actor = 1e-3;  // what it changes, and why
-//     };
-//
+// A configuration (the Use block at the top; ppo_cartpole.cpp) derives from one of these two and
+// lists only what it changes, then names its environment, its policy and its two networks.
 // ppo::Defaults are CleanRL's ppo.py (its Args, for CartPole-v1), ppo::ContinuousDefaults its
-// ppo_continuous_action.py (for MuJoCo); "ours" marks what CleanRL does not have. Both are fixed:
-// a preset derives from them, never from a program's configuration, so it stays the recipe it
-// names whatever a learner edits.
+// ppo_continuous_action.py (for MuJoCo); "ours" marks what CleanRL does not have. A preset derives
+// from them, never from a program's configuration, so it stays its recipe whatever a learner edits.
 struct Defaults {
     // ---- the rollout
     static constexpr long long total_steps = 500000;  // budget of environment steps, rounded up to whole rollouts
@@ -1835,12 +1823,10 @@ struct TrainOptions {
     long long total_steps = 0;       // the budget of environment steps
     bool early_stop = true;          // stop once a periodic evaluation is confidently past the threshold
     bool quiet = false;
-    // Called after each update is logged, and before each minibatch's loss, with `watch_context`:
-    // a way to watch training from outside (the tools' --live-replay draws the current policy after
-    // an update, --graph one sample of a minibatch). Whatever it does must leave the agent as it
-    // found it; training goes on exactly as without it. (A plain function and a pointer, not
-    // std::function: <functional> alone costs every file that includes this header a third of a
-    // second to compile.)
+    // Called after each update is logged and before each minibatch's loss: how the tools watch
+    // training (--live-replay after an update, --graph before a minibatch). It must leave the agent
+    // as it found it. (A function pointer, not std::function: <functional> costs every file that
+    // includes this header a third of a second to compile.)
     void (*watch)(const TrainingMoment& now, void* context) = nullptr;
     void* watch_context = nullptr;
 };
@@ -1880,28 +1866,6 @@ struct TrainResult {
     std::vector<EvaluationPoint> evaluations;     // one per periodic evaluation
 };
 
-struct EvalResult {
-    double mean = 0, std = 0;
-};
-
-// One evaluation episode as it was played, kept for --replay (tools/ppo_tools.hpp): the environment after
-// each step (what --render draws then) and the return so far.
-template <class Env>
-struct PlayedEpisode {
-    std::vector<Env> after_step;
-    std::vector<double> returns;
-};
-
-// The final evaluation's first seed (episode k uses this + k): seeds that training and the
-// periodic evaluations never use.
-inline std::uint64_t final_evaluation_seed(std::uint64_t seed) { return 1000000007ULL * (seed + 1); }
-// The first seed of the periodic evaluation after `update` (episode k uses this + k): fresh starts
-// for each evaluation, never those of training: seed and update mixed by two primes (7919, 104729:
-// the 1000th and 10000th), so no two evaluations share a start (tests/training_test.cpp checks it).
-inline std::uint64_t periodic_evaluation_seed(std::uint64_t seed, long long update) {
-    return seed * 7919 + std::uint64_t(update) * 104729;
-}
-
 // The learning rates' factor at update `update` of `num_updates` (counted from 1). Annealed, it
 // falls linearly from 1 at the first update to 1/num_updates at the last, as CleanRL's
 // `frac = 1.0 - (iteration - 1.0) / num_iterations`; never 0, so the last update still learns.
@@ -1909,41 +1873,24 @@ inline double learning_rate_fraction(bool anneal, long long update, long long nu
     return anneal ? 1.0 - double(update - 1) / double(num_updates) : 1.0;
 }
 
-// Early stopping: an evaluation must be past the threshold by two standard errors. The first
-// evaluation to cross it is often a lucky one, and fresh episodes score lower.
-inline bool passes_threshold(const EvalResult& evaluation, int episodes, double solved_return) {
-    const double standard_error = evaluation.std / std::sqrt(double(episodes));
-    return evaluation.mean - 2.0 * standard_error >= solved_return;
-}
-
 using Clock = std::chrono::steady_clock;
 inline double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// The environment contract: contract::Check<Env, Policy> asserts, one member at a time, what the
-// "Use" block at the top lists, so that a missing or mistyped member is one message that names it
-// (appendix G); has_svg_drawing<Env> says whether --replay can draw it.
-namespace contract {
-template <class Env, class Policy> struct Check;
-template <class E, class = void> struct has_svg_drawing;
-}  // namespace contract
-
 template <class Config, class = void> struct has_model_parts : std::false_type {};
 template <class Config>
 struct has_model_parts<Config, std::void_t<typename Config::Policy, typename Config::Actor, typename Config::Critic>> : std::true_type {};
 
-// A configuration's model (ModelOf: ActorCritic<Policy, Actor, Critic>) and its checks are
-// appendix B, with hyperparameters<Config>(): every static_assert, then its constants as values.
+// A configuration's model is ModelOf<Config>, ActorCritic<Policy, Actor, Critic> (appendix B).
 template <class Config, bool> struct ModelParts;
 template <class Config>
 using ModelOf = typename ModelParts<Config, has_model_parts<Config>::value>::type;
 
 // What the trainer is compiled for: the model, the environment and the rollout's size, which set
-// the sizes of every array. Everything else a configuration says is a number or a switch, read at
-// run time from Hyperparameters: one compiled trainer serves every configuration of one shape, so
-// a changed learning rate recompiles nothing but the few lines that read it (the Makefile compiles
-// the programs' shapes once: examples/prebuilt/).
+// every array's size. The rest of a configuration is read at run time, from Hyperparameters: one
+// compiled trainer serves every configuration of a shape (the Makefile compiles the programs'
+// shapes once: examples/prebuilt/), so a changed learning rate recompiles almost nothing.
 template <class ModelT, class EnvT, int NumEnvs, int NumSteps>
 struct Shape {
     using Model = ModelT;
@@ -2013,11 +1960,10 @@ struct Agent {
         return out;
     }
 
-    // The action the environment gets. A discrete index goes as it is. A continuous action is
-    // clipped to the environment's bounds; with `scale_actions` the policy acts in [-1, 1]
-    // instead, clipped there and stretched to the bounds (RLtools' convention, and SB3's advice:
-    // the initial std then means the same fraction of the range in every environment). Memory
-    // keeps the sampled, unclipped action, since that is what its log-probability was computed for.
+    // The action the environment gets: a discrete index as it is; a continuous one clipped to the
+    // bounds, or with `scale_actions` clipped to [-1, 1] and stretched to them (RLtools' way: the
+    // first std is then the same share of every range). Memory keeps the sampled, unclipped action,
+    // the one its log-probability is of.
     std::array<double, Model::action_size> env_action(const double* action) const {
         std::array<double, Model::action_size> out{};
         for (int j = 0; j < Model::action_size; ++j) {
@@ -2033,10 +1979,6 @@ struct Agent {
         return out;
     }
 };
-
-template <class S>
-EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool render = false,
-                    PlayedEpisode<typename S::Env>* first = nullptr);  // section 14
 
 template <class S>
 class Trainer {
@@ -2123,39 +2065,19 @@ private:
     double recent_sum = 0;  // the sum of `recent`: the last 100 episodes' returns
     std::array<double, 100> recent{};
 
-    // One point per finished episode, reserved up front for a million episodes (24 MB at most, and
-    // only what is used is touched), so training does not reallocate; a longer run grows it now
-    // and then. The same for the updates and the evaluations.
-    void reserve_logs(TrainResult& result, long long num_updates) const {
-        const long long most = 1 << 20;
-        result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, most)));
-        result.update_log.reserve(std::size_t(std::min<long long>(num_updates, most)));
-        result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / h.eval_every_updates + 1, most)));
-    }
-
-    // ---- RLtools' observation warm-up (obs_stats_warmup_rollouts > 0) ------------------------
-    // The initial policy plays that many rollouts on the raw observations (RLtools' standardize
-    // layer starts as the identity); their observations give the statistics, which then stay
-    // frozen for the whole training, and every environment starts a fresh episode. Nothing is
-    // learned from these steps and they are not counted in env_steps. With 0 there is no warm-up:
-    // the statistics follow every observation of training (Gymnasium's NormalizeObservation).
-    void warm_up_observation_statistics() {
-        if (h.obs_stats_warmup_rollouts > 0) {
-            for (int r = 0; r < h.obs_stats_warmup_rollouts; ++r) {
-                for (int t = 0; t < T; ++t) {
-                    for (int e = 0; e < N; ++e) {
-                        agent.obs_stats.update(obs[e].data());
-                        std::array<double, action_size> action{};
-                        select_action(agent.model, obs[e].data(), rng, action.data());
-                        const StepResult<obs_dim> step = envs[e].step(agent.env_action(action.data()).data());
-                        obs[e] = (step.terminated || step.truncated) ? envs[e].reset() : step.observation;
-                    }
-                }
-            }
-            agent.stats_frozen = true;
-            for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(), false);
-        }
-    }
+    // Defined where they are explained: the periodic evaluation in section 14; in appendix C, RLtools'
+    // warm-up, the safety that keeps a blow-up from costing the agent, and the records.
+    void warm_up_observation_statistics();
+    bool guarded_step(UpdateOutcome& outcome, double grad_norm);
+    void keep_last_good_agent(TrainResult& result, const char* what);
+    void check_final_agent(TrainResult& result);
+    bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options);
+    void reserve_logs(TrainResult& result, long long num_updates) const;
+    void record_episode(TrainResult& result, int e, long long env_steps);
+    static void add_to_mean(UpdateOutcome& o, double grad_norm, int n);
+    void record_update(TrainResult& result, long long update, const UpdateOutcome& outcome, Clock::time_point update_start);
+    double explained_variance() const;
+    void log_progress(const TrainResult& result);
 
     // ---- the rollout: play NumSteps steps in each environment ----------------------------------
     void collect_rollout(TrainResult& result) {
@@ -2191,21 +2113,6 @@ private:
         result.env_steps += A::batch_size;
         for (int e = 0; e < N; ++e) memory.last_values[e] = agent.model.value(obs[e].data());
         result.rollout_seconds += seconds_since(rollout_start);
-    }
-
-    // Environment e's episode ended at `env_steps`: its point on the curve, and the window of the
-    // last 100 returns that the progress line shows.
-    void record_episode(TrainResult& result, int e, long long env_steps) {
-        ++result.episodes;
-        CurvePoint point;
-        point.env_steps = env_steps;
-        point.episode = result.episodes;
-        point.episode_return = episode_return[e];
-        result.curve.push_back(point);
-        const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
-        recent_sum += episode_return[e] - recent[r];
-        recent[r] = episode_return[e];
-        episode_return[e] = 0.0;
     }
 
     // ---- advantages: GAE over each environment's steps (section 8) -----------------------------
@@ -2249,131 +2156,6 @@ private:
         return outcome;
     }
 
-    // Adam's step, with the safety that keeps a blow-up from costing the agent: a step is taken only
-    // from a finite loss and gradient, the parameters before it are kept (last_good_params), and the
-    // parameters after it are checked, so that a blow-up on an update's last step is caught too.
-    // On a failure the outcome says what was not finite, and training stops with the kept agent.
-    bool guarded_step(UpdateOutcome& outcome, double grad_norm) {
-        const char* not_finite = !std::isfinite(outcome.last.loss) ? "loss" : !std::isfinite(grad_norm) ? "gradient" : nullptr;
-        if (!not_finite) {
-            std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
-            adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
-                      outcome.learning_rate_actor, outcome.learning_rate_critic);
-            if (!all_finite(agent.model.params(), Model::num_params)) not_finite = "parameters";
-        }
-        if (not_finite) {
-            outcome.diverged = true;
-            outcome.what = not_finite;
-        }
-        return !not_finite;
-    }
-
-    // A running mean, so that the mean of n minibatches needs no storage: m += (x - m) / n.
-    static void add_to_mean(UpdateOutcome& o, double grad_norm, int n) {
-        auto add = [n](double& mean, double x) { mean += (x - mean) / n; };
-        add(o.mean.pg_loss, o.last.pg_loss);
-        add(o.mean.v_loss, o.last.v_loss);
-        add(o.mean.entropy, o.last.entropy);
-        add(o.mean.loss, o.last.loss);
-        add(o.mean.approx_kl, o.last.approx_kl);
-        add(o.mean.old_approx_kl, o.last.old_approx_kl);
-        add(o.mean.clipfrac, o.last.clipfrac);
-        add(o.grad_norm, grad_norm);
-    }
-
-    void record_update(TrainResult& result, long long update, const UpdateOutcome& outcome, Clock::time_point update_start) {
-        result.update_seconds += seconds_since(update_start);
-        result.update_samples += outcome.samples;
-        result.updates = update;
-        double mean_value = 0, mean_return = 0;
-        for (int i = 0; i < A::batch_size; ++i) {
-            mean_value += memory.values[i];
-            mean_return += memory.returns[i];
-        }
-        double policy_std = 0;
-        for (int j = 0; j < Policy::num_own_params; ++j)
-            policy_std += portable::exp(agent.model.params()[Model::own_offset + j]) / Policy::num_own_params;
-        UpdateRecord record;
-        record.update = update;
-        record.env_steps = result.env_steps;
-        record.learning_rate_actor = outcome.learning_rate_actor;
-        record.learning_rate_critic = outcome.learning_rate_critic;
-        record.stats = outcome.mean;
-        record.explained_variance = explained_variance();
-        record.grad_norm = outcome.grad_norm;
-        record.policy_std = policy_std;
-        record.mean_value = mean_value / A::batch_size;
-        record.mean_return = mean_return / A::batch_size;
-        result.update_log.push_back(record);
-    }
-
-    // A loss, a gradient or the parameters came out NaN or infinite: back to the last good agent.
-    void keep_last_good_agent(TrainResult& result, const char* what) {
-        std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
-        std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the last agent whose loss was finite\n",
-                     result.updates, what);
-        result.diverged = true;
-    }
-
-    // The last optimizer step's result has not been through a loss yet: check it on one minibatch.
-    void check_final_agent(TrainResult& result) {
-        if (result.diverged || result.updates == 0) return;
-        if (std::isfinite(loss_and_gradients(agent.model, minibatch(0), h).loss)) return;
-        std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
-        std::fprintf(stderr, "after update %lld: the loss is not finite; training stops and keeps the last agent whose loss was finite\n",
-                     result.updates);
-        result.diverged = true;
-    }
-
-    // ---- progress, as the tutorial prints it: every log_every_episodes episodes ----------------
-    void log_progress(const TrainResult& result) {
-        if (result.episodes < episodes_logged + h.log_every_episodes) return;
-        episodes_logged = result.episodes;
-        const int window = std::min<int>(result.episodes, int(recent.size()));
-        // Steps per second of training alone: rollouts and updates, not the periodic evaluations.
-        std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
-                    result.episodes, result.curve.back().episode_return, window, recent_sum / window,
-                    result.env_steps, result.env_steps / std::max(1e-9, result.rollout_seconds + result.update_seconds));
-        const UpdateRecord& u = result.update_log.back();  // means over the update's minibatches
-        std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
-                    result.updates, u.stats.pg_loss, u.stats.v_loss, u.stats.entropy, u.stats.approx_kl, u.stats.clipfrac,
-                    u.explained_variance);
-    }
-
-    // ---- the periodic evaluation: the deterministic policy on fresh episodes -------------------
-    bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
-        const long long update = result.updates;
-        const EvalResult check = evaluate(agent, h.periodic_eval_episodes, periodic_evaluation_seed(options.seed, update));
-        EvaluationPoint point;
-        point.env_steps = result.env_steps;
-        point.update = update;
-        point.mean_return = check.mean;
-        point.std_return = check.std;
-        result.evaluations.push_back(point);
-        if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, h.periodic_eval_episodes, check.mean);
-        return passes_threshold(check, h.periodic_eval_episodes, Env::solved_return);
-    }
-
-    // How much of the returns' variance the critic explains: 1 is perfect, 0 no better than a
-    // constant, negative worse (CleanRL logs it).
-    double explained_variance() const {
-        double mean_r = 0, mean_d = 0;
-        for (int i = 0; i < A::batch_size; ++i) {
-            mean_r += memory.returns[i];
-            mean_d += memory.returns[i] - memory.values[i];
-        }
-        mean_r /= A::batch_size;
-        mean_d /= A::batch_size;
-        double var_r = 0, var_d = 0;
-        for (int i = 0; i < A::batch_size; ++i) {
-            const double r = memory.returns[i] - mean_r;
-            const double d = memory.returns[i] - memory.values[i] - mean_d;
-            var_r += r * r;
-            var_d += d * d;
-        }
-        return var_r == 0 ? 0.0 : 1.0 - var_d / var_r;
-    }
-
     Minibatch minibatch(int start) const {
         Minibatch batch;
         batch.size = minibatch_size;
@@ -2388,7 +2170,6 @@ private:
     }
 };
 
-
 // =================================================================================================
 // 14. Evaluation and rendering
 // =================================================================================================
@@ -2396,6 +2177,35 @@ private:
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
 // With `render`, the first episode is drawn in the terminal, one frame per step; with `first`,
 // it is kept there, step by step, for --replay to draw (tools/ppo_tools.hpp).
+
+struct EvalResult {
+    double mean = 0, std = 0;
+};
+
+// One evaluation episode as it was played, kept for --replay (tools/ppo_tools.hpp): the environment after
+// each step (what --render draws then) and the return so far.
+template <class Env>
+struct PlayedEpisode {
+    std::vector<Env> after_step;
+    std::vector<double> returns;
+};
+
+// The final evaluation's first seed (episode k uses this + k): seeds that training and the
+// periodic evaluations never use.
+inline std::uint64_t final_evaluation_seed(std::uint64_t seed) { return 1000000007ULL * (seed + 1); }
+// The first seed of the periodic evaluation after `update` (episode k uses this + k): fresh starts
+// for each evaluation, never those of training: seed and update mixed by two primes (7919, 104729:
+// the 1000th and 10000th), so no two evaluations share a start (tests/training_test.cpp checks it).
+inline std::uint64_t periodic_evaluation_seed(std::uint64_t seed, long long update) {
+    return seed * 7919 + std::uint64_t(update) * 104729;
+}
+
+// Early stopping: an evaluation must be past the threshold by two standard errors. The first
+// evaluation to cross it is often a lucky one, and fresh episodes score lower.
+inline bool passes_threshold(const EvalResult& evaluation, int episodes, double solved_return) {
+    const double standard_error = evaluation.std / std::sqrt(double(episodes));
+    return evaluation.mean - 2.0 * standard_error >= solved_return;
+}
 
 // On a terminal, each frame replaces the last (clear the screen, cursor home) at about 50 frames a
 // second; into a file or a pipe, the frames follow one another, without escape codes or waiting.
@@ -2412,7 +2222,8 @@ inline void draw_frame(const std::string& picture, double total) {
 }
 
 template <class S>
-EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool render, PlayedEpisode<typename S::Env>* first) {
+EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool render = false,
+                    PlayedEpisode<typename S::Env>* first = nullptr) {
     using A = Agent<S>;
     typename A::Env env;
     const bool was_frozen = agent.stats_frozen;
@@ -2445,6 +2256,21 @@ EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool rend
     return result;
 }
 
+// The periodic evaluation, every eval_every_updates updates of training: the same evaluation on
+// fresh episodes, which may end training (passes_threshold, section 13).
+template <class S>
+bool Trainer<S>::periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
+    const long long update = result.updates;
+    const EvalResult check = evaluate(agent, h.periodic_eval_episodes, periodic_evaluation_seed(options.seed, update));
+    EvaluationPoint point;
+    point.env_steps = result.env_steps;
+    point.update = update;
+    point.mean_return = check.mean;
+    point.std_return = check.std;
+    result.evaluations.push_back(point);
+    if (!options.quiet) std::printf("    update %lld: evaluation over %d episodes, mean return %.1f\n", update, h.periodic_eval_episodes, check.mean);
+    return passes_threshold(check, h.periodic_eval_episodes, Env::solved_return);
+}
 
 // #################################################################################################
 
@@ -2558,11 +2384,9 @@ int run(const RunOptions& options) {
     return run_shape<ShapeOf<Config>>(hyperparameters<Config>(), options);
 }
 
-
 // THE PPO ENDS HERE. What follows is machinery: each appendix is a piece that sections 1-14
 // declared where they use it, and says in its first lines why it exists.
 // #################################################################################################
-
 
 // =================================================================================================
 // Appendix A. Saving and loading
@@ -2575,7 +2399,6 @@ int run(const RunOptions& options) {
 //     uint64                             FNV-1a checksum of every byte before it
 // A save writes a temporary of its own, PATH.tmp-<pid>-<random>, and renames it over PATH: rename
 // is atomic, so a crash leaves either the old checkpoint or the new one, never half of one.
-
 
 constexpr char checkpoint_magic[8] = {'P', 'P', 'O', 'C', 'K', 'P', 'T', '\0'};
 constexpr std::uint32_t checkpoint_version = 2;  // 2: weights stored W[in][out]
@@ -2620,8 +2443,6 @@ void append_bytes(std::vector<unsigned char>& out, const T* data, std::size_t co
     const auto* p = reinterpret_cast<const unsigned char*>(data);
     out.insert(out.end(), p, p + sizeof(T) * count);
 }
-
-
 
 // What a checkpoint holds, as plain numbers: the same for every configuration.
 struct CheckpointContents {
@@ -2794,13 +2615,20 @@ LoadResult load_agent(Agent<S>& agent, const std::string& path) {
     return result;
 }
 
-
 // =================================================================================================
 // Appendix B. A configuration that cannot work: compile errors that say why
 // =================================================================================================
 // Why it exists: a setting that cannot work (minibatches that do not divide the batch, a clip range
 // of 0) should stop the build with a sentence, not train garbage or fail deep in a template.
 // tests/bad_config.cpp tries each.
+
+// The environment contract: contract::Check<Env, Policy> asserts, one member at a time, what the
+// "Use" block at the top lists, so that a missing or mistyped member is one message that names it
+// (appendix G); has_svg_drawing<Env> says whether --replay can draw it.
+namespace contract {
+template <class Env, class Policy> struct Check;
+template <class E, class = void> struct has_svg_drawing;
+}  // namespace contract
 
 // The model a configuration trains, put together from its policy and its two networks: there is
 // no separate Model to name, so none can disagree with them.
@@ -2907,6 +2735,183 @@ constexpr Hyperparameters hyperparameters() {
         h.scale_actions = Config::scale_actions;
     }
     return h;
+}
+
+// =================================================================================================
+// Appendix C. Training's extras: RLtools' warm-up, the safety, the records
+// =================================================================================================
+// Why it exists: RLtools freezes its observation statistics after a warm-up, which its preset
+// follows; a loss that blows up (NaN, infinity) must not cost the agent trained so far; and
+// CleanRL logs to TensorBoard, where a trainer here keeps its records itself (TrainResult, which
+// --csv, --stats and --dashboard write) and prints the seed's progress line. None of it changes
+// what is learned.
+
+// RLtools' observation warm-up (obs_stats_warmup_rollouts > 0): the first policy plays that many
+// rollouts on the raw observations, which give the statistics, frozen from then on; nothing is
+// learned from them and they are not counted in env_steps. With 0, the statistics follow every
+// observation of training (Gymnasium's NormalizeObservation).
+template <class S>
+void Trainer<S>::warm_up_observation_statistics() {
+    if (h.obs_stats_warmup_rollouts > 0) {
+        for (int r = 0; r < h.obs_stats_warmup_rollouts; ++r) {
+            for (int t = 0; t < T; ++t) {
+                for (int e = 0; e < N; ++e) {
+                    agent.obs_stats.update(obs[e].data());
+                    std::array<double, action_size> action{};
+                    select_action(agent.model, obs[e].data(), rng, action.data());
+                    const StepResult<obs_dim> step = envs[e].step(agent.env_action(action.data()).data());
+                    obs[e] = (step.terminated || step.truncated) ? envs[e].reset() : step.observation;
+                }
+            }
+        }
+        agent.stats_frozen = true;
+        for (int e = 0; e < N; ++e) obs[e] = agent.prepare(envs[e].reset(), false);
+    }
+}
+
+// Adam's step, with the safety that keeps a blow-up from costing the agent: a step is taken only
+// from a finite loss and gradient, the parameters before it are kept (last_good_params), and the
+// parameters after it are checked, so that a blow-up on an update's last step is caught too.
+// On a failure the outcome says what was not finite, and training stops with the kept agent.
+template <class S>
+bool Trainer<S>::guarded_step(UpdateOutcome& outcome, double grad_norm) {
+    const char* not_finite = !std::isfinite(outcome.last.loss) ? "loss" : !std::isfinite(grad_norm) ? "gradient" : nullptr;
+    if (!not_finite) {
+        std::copy(agent.model.params(), agent.model.params() + Model::num_params, last_good_params.begin());
+        adam.step(agent.model.params(), agent.model.grads(), Model::critic_offset,
+                  outcome.learning_rate_actor, outcome.learning_rate_critic);
+        if (!all_finite(agent.model.params(), Model::num_params)) not_finite = "parameters";
+    }
+    if (not_finite) {
+        outcome.diverged = true;
+        outcome.what = not_finite;
+    }
+    return !not_finite;
+}
+
+// A loss, a gradient or the parameters came out NaN or infinite: back to the last good agent.
+template <class S>
+void Trainer<S>::keep_last_good_agent(TrainResult& result, const char* what) {
+    std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
+    std::fprintf(stderr, "update %lld: the %s is not finite; training stops and keeps the last agent whose loss was finite\n",
+                 result.updates, what);
+    result.diverged = true;
+}
+
+// The last optimizer step's result has not been through a loss yet: check it on one minibatch.
+template <class S>
+void Trainer<S>::check_final_agent(TrainResult& result) {
+    if (result.diverged || result.updates == 0) return;
+    if (std::isfinite(loss_and_gradients(agent.model, minibatch(0), h).loss)) return;
+    std::copy(last_good_params.begin(), last_good_params.end(), agent.model.params());
+    std::fprintf(stderr, "after update %lld: the loss is not finite; training stops and keeps the last agent whose loss was finite\n",
+                 result.updates);
+    result.diverged = true;
+}
+
+// One point per finished episode, reserved up front for a million episodes (24 MB at most, and
+// only what is used is touched), so training does not reallocate; a longer run grows it now
+// and then. The same for the updates and the evaluations.
+template <class S>
+void Trainer<S>::reserve_logs(TrainResult& result, long long num_updates) const {
+    const long long most = 1 << 20;
+    result.curve.reserve(std::size_t(std::min<long long>(num_updates * A::batch_size + N, most)));
+    result.update_log.reserve(std::size_t(std::min<long long>(num_updates, most)));
+    result.evaluations.reserve(std::size_t(std::min<long long>(num_updates / h.eval_every_updates + 1, most)));
+}
+
+// Environment e's episode ended at `env_steps`: its point on the curve, and the window of the
+// last 100 returns that the progress line shows.
+template <class S>
+void Trainer<S>::record_episode(TrainResult& result, int e, long long env_steps) {
+    ++result.episodes;
+    CurvePoint point;
+    point.env_steps = env_steps;
+    point.episode = result.episodes;
+    point.episode_return = episode_return[e];
+    result.curve.push_back(point);
+    const std::size_t r = std::size_t(result.episodes - 1) % recent.size();
+    recent_sum += episode_return[e] - recent[r];
+    recent[r] = episode_return[e];
+    episode_return[e] = 0.0;
+}
+
+// A running mean, so that the mean of n minibatches needs no storage: m += (x - m) / n.
+template <class S>
+void Trainer<S>::add_to_mean(UpdateOutcome& o, double grad_norm, int n) {
+    auto add = [n](double& mean, double x) { mean += (x - mean) / n; };
+    add(o.mean.pg_loss, o.last.pg_loss);
+    add(o.mean.v_loss, o.last.v_loss);
+    add(o.mean.entropy, o.last.entropy);
+    add(o.mean.loss, o.last.loss);
+    add(o.mean.approx_kl, o.last.approx_kl);
+    add(o.mean.old_approx_kl, o.last.old_approx_kl);
+    add(o.mean.clipfrac, o.last.clipfrac);
+    add(o.grad_norm, grad_norm);
+}
+
+template <class S>
+void Trainer<S>::record_update(TrainResult& result, long long update, const UpdateOutcome& outcome, Clock::time_point update_start) {
+    result.update_seconds += seconds_since(update_start);
+    result.update_samples += outcome.samples;
+    result.updates = update;
+    double mean_value = 0, mean_return = 0;
+    for (int i = 0; i < A::batch_size; ++i) {
+        mean_value += memory.values[i];
+        mean_return += memory.returns[i];
+    }
+    double policy_std = 0;
+    for (int j = 0; j < Policy::num_own_params; ++j)
+        policy_std += portable::exp(agent.model.params()[Model::own_offset + j]) / Policy::num_own_params;
+    UpdateRecord record;
+    record.update = update;
+    record.env_steps = result.env_steps;
+    record.learning_rate_actor = outcome.learning_rate_actor;
+    record.learning_rate_critic = outcome.learning_rate_critic;
+    record.stats = outcome.mean;
+    record.explained_variance = explained_variance();
+    record.grad_norm = outcome.grad_norm;
+    record.policy_std = policy_std;
+    record.mean_value = mean_value / A::batch_size;
+    record.mean_return = mean_return / A::batch_size;
+    result.update_log.push_back(record);
+}
+
+// How much of the returns' variance the critic explains: 1 is perfect, 0 no better than a
+// constant, negative worse (CleanRL logs it).
+template <class S>
+double Trainer<S>::explained_variance() const {
+    double mean_r = 0, mean_d = 0;
+    for (int i = 0; i < A::batch_size; ++i) {
+        mean_r += memory.returns[i];
+        mean_d += memory.returns[i] - memory.values[i];
+    }
+    mean_r /= A::batch_size;
+    mean_d /= A::batch_size;
+    double var_r = 0, var_d = 0;
+    for (int i = 0; i < A::batch_size; ++i) {
+        const double r = memory.returns[i] - mean_r;
+        const double d = memory.returns[i] - memory.values[i] - mean_d;
+        var_r += r * r;
+        var_d += d * d;
+    }
+    return var_r == 0 ? 0.0 : 1.0 - var_d / var_r;
+}
+
+// Progress, as the seed prints it: every log_every_episodes episodes.
+template <class S>
+void Trainer<S>::log_progress(const TrainResult& result) {
+    if (result.episodes < episodes_logged + h.log_every_episodes) return;
+    episodes_logged = result.episodes;
+    const int window = std::min<int>(result.episodes, int(recent.size()));
+    // Steps per second of training alone: rollouts and updates, not the periodic evaluations.
+    std::printf("episode %6d  return %7.1f  mean of last %d %7.1f  env steps %8lld  steps/s %.0f\n",
+                result.episodes, result.curve.back().episode_return, window, recent_sum / window,
+                result.env_steps, result.env_steps / std::max(1e-9, result.rollout_seconds + result.update_seconds));
+    const UpdateRecord& u = result.update_log.back();  // means over the update's minibatches
+    std::printf("    update %lld: pg_loss %+.4f  v_loss %.4f  entropy %.3f  approx_kl %.4f  clipfrac %.3f  explained_var %.3f\n",
+                result.updates, u.stats.pg_loss, u.stats.v_loss, u.stats.entropy, u.stats.approx_kl, u.stats.clipfrac,
+                u.explained_variance);
 }
 
 // =================================================================================================
