@@ -1218,9 +1218,16 @@ SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSe
             unclipped, clipped, pg_loss, value, returns, v_loss, loss, old_value};
 }
 
-// Training's copy, from the minibatch's outputs, with every call inlined into it (flatten): g++
-// otherwise kept some ops as calls, and the update was slower. Only this copy, and not in a
-// sanitizer build, which is not timed: there the compiler took minutes longer over it.
+// The two ways the loss below builds a sample, the same bits (llm.c keeps a naive kernel beside
+// the fast one the same way): sample_loss_naive puts the networks' layers on the tape too, one
+// sample at a time, the reference (and what --graph draws); sample_loss_fast starts from the
+// outputs of the minibatch's pass (section 3), training's, with every call inlined into it
+// (flatten: g++ otherwise kept some ops as calls, and the update was slower; not in a sanitizer
+// build, which is not timed, where the compiler took minutes longer over it).
+template <class Model>
+SampleLoss sample_loss_naive(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
+    return sample_loss<true>(model, batch, k, settings, scale);
+}
 #if defined(__SANITIZE_ADDRESS__)
 #define PPO_INLINE_EVERY_CALL
 #elif defined(__has_feature)
@@ -1232,8 +1239,8 @@ SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSe
 #define PPO_INLINE_EVERY_CALL [[gnu::flatten]]
 #endif
 template <class Model>
-PPO_INLINE_EVERY_CALL SampleLoss sample_loss_from_outputs(Model& model, const Minibatch& batch, int k, const LossSettings& settings,
-                                                     const AdvantageScale& scale) {
+PPO_INLINE_EVERY_CALL SampleLoss sample_loss_fast(Model& model, const Minibatch& batch, int k, const LossSettings& settings,
+                                              const AdvantageScale& scale) {
     return sample_loss<false>(model, batch, k, settings, scale);
 }
 
@@ -1249,8 +1256,8 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     LossStats stats;
     for (int k = 0; k < batch.size; ++k) {
         tape.rewind();
-        const SampleLoss s = settings.batched_layers ? sample_loss_from_outputs(model, batch, k, settings, scale)
-                                                     : sample_loss<true>(model, batch, k, settings, scale);
+        const SampleLoss s = settings.batched_layers ? sample_loss_fast(model, batch, k, settings, scale)
+                                                     : sample_loss_naive(model, batch, k, settings, scale);
         tape.backward(s.loss, weight);
         if (settings.batched_layers) model.keep_output_gradients(k, s.actor_out, s.critic_out);
 
@@ -2024,7 +2031,9 @@ public:
     }
 
     // CleanRL's loop: a rollout, its advantages, an update; then logging and, every few updates,
-    // an evaluation that may end training. Each step is one function below, in this order.
+    // an evaluation that may end training. Each step is one function: the rollout, the advantages
+    // and the update below, in this order; the evaluation in section 14; the records and the
+    // safety (keep_last_good_agent, check_final_agent) in appendix C.
     TrainResult train(const TrainOptions& options) {
         TrainResult result;
         const long long num_updates = std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size);

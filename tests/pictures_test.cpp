@@ -894,7 +894,7 @@ struct Twin {
         : model(std::make_unique<Model>(original)) {
         ppo::Tape& tape = model->tape;
         tape.rewind();
-        s = ppo::sample_loss<true>(*model, batch, k, settings, ppo::advantage_scale(batch, settings));
+        s = ppo::sample_loss_naive(*model, batch, k, settings, ppo::advantage_scale(batch, settings));
         tape.backward(s.loss, 1.0);
         mark = tape.mark();
         end = tape.size();

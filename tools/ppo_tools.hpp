@@ -814,7 +814,7 @@ std::string draw_sample_graph(Model& model, const Minibatch& batch, const LossSe
     Tape& tape = model.tape;
     std::vector<double> kept_grads(model.grads(), model.grads() + Model::num_params);
     tape.rewind();
-    const SampleLoss s = sample_loss<true>(model, batch, k, settings, advantage_scale(batch, settings));
+    const SampleLoss s = sample_loss_naive(model, batch, k, settings, advantage_scale(batch, settings));
     std::string svg;
     if (!clipped_only || s.clipped.value() > s.unclipped.value()) {
         tape.backward(s.loss, 1.0);
