@@ -75,6 +75,10 @@ add_test(NAME Outputs.ALeftoverTemporaryIsRemovedByTheNextSaveAndNothingElse COM
 # A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
 add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
 
+# --config: every constant once, its value, default or changed (a copy rebuilt by experiment.sh).
+add_test(NAME ConfigFlag.EveryConstantItsValueAndWhetherItChanged COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_flag_test.sh ${CMAKE_SOURCE_DIR}
+         $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
+
 # tutorial/experiment.sh takes names and values literally, or refuses them (nothing is run).
 add_test(NAME Experiment.ValuesAreTakenLiterallyOrRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/experiment_values_test.sh ${CMAKE_SOURCE_DIR})
 

@@ -2703,10 +2703,9 @@ struct ConfigChecks {
                   "a categorical policy has no initial_log_std or scale_actions (a Gaussian policy's: ppo::ContinuousDefaults)");
 };
 
-// A configuration's constants as values: its checks first (instantiating ConfigChecks fires them).
+// A configuration's constants as values, unchecked (--config also reads ppo::Defaults' with it).
 template <class Config>
-constexpr Hyperparameters hyperparameters() {
-    static_assert(sizeof(ConfigChecks<Config>) > 0, "the checks above");
+constexpr Hyperparameters constants_of() {
     Hyperparameters h{};
     h.total_steps = Config::total_steps;
     h.gamma = Config::gamma;
@@ -2744,6 +2743,14 @@ constexpr Hyperparameters hyperparameters() {
         h.scale_actions = Config::scale_actions;
     }
     return h;
+}
+
+// A configuration's constants as values, once its checks have passed (instantiating ConfigChecks
+// fires them): what a run is made with.
+template <class Config>
+constexpr Hyperparameters hyperparameters() {
+    static_assert(sizeof(ConfigChecks<Config>) > 0, "the checks above");
+    return constants_of<Config>();
 }
 
 // =================================================================================================

@@ -1168,6 +1168,7 @@ struct Options : RunOptions {  // ppo.hpp's (seed, steps, evaluation, render, qu
     int graph_sample = 1;           // the sample within it; 0: the first whose ratio was clipped
     // --help: run() prints the usage, with the configuration's budget, and returns 0.
     bool help = false;
+    bool show_config = false;          // --config: run() prints the configuration, and returns 0
     std::string program;               // argv[0], for the usage
     std::vector<std::string> presets;  // the program's presets, for the usage
 };
@@ -1199,7 +1200,9 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --graph-sample K    the K-th sample of that minibatch instead, or 'clipped': the first\n"
                  "                      sample from there on whose policy loss took the clipped term\n"
                  "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
-                 "  --quiet             print only the final result line\n");
+                 "  --quiet             print only the final result line\n"
+                 "  --config            print the configuration a run uses: every hyperparameter, its value,\n"
+                 "                      and whether it is the default; then exit\n");
     if (!presets.empty()) {
         std::fprintf(out, "  --preset NAME       a named configuration:");
         for (const std::string& p : presets) std::fprintf(out, " %s", p.c_str());
@@ -1271,6 +1274,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         }
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
+        else if (flag == "--config") o.show_config = true;
         else if (flag == "--preset" && !presets.empty()) {
             o.preset = value(i);
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
@@ -1349,7 +1353,9 @@ Options parse_options(int argc, char** argv, const std::vector<std::string>& pre
         print_usage(stderr, argv[0], presets);
         std::exit(2);
     }
-    return command_line.options;
+    Options options = command_line.options;
+    options.program = argv[0];  // for --config
+    return options;
 }
 #endif
 
@@ -1486,6 +1492,102 @@ bool write_graph(const Options& o, const std::string& svg, long long minibatches
 #endif
 
 
+// ---- --config: the configuration a run uses --------------------------------------------------------
+// Every hyperparameter by its name in ppo::Defaults, with its value and whether it is the
+// default's: CleanRL's (ppo::Defaults, or ppo::ContinuousDefaults for a Gaussian policy, whichever
+// the configuration derives from) or changed by the configuration. Then the sizes, which are
+// compile-time: the rollout's and the networks'.
+
+// A number as the shortest text that reads back as the same double.
+inline std::string shortest_text(double v) {
+    char buf[32];
+    if (v == std::floor(v) && std::abs(v) < 1e15) {  // a whole number: 10, not 1e+01
+        std::snprintf(buf, sizeof buf, "%.0f", v);
+        return buf;
+    }
+    for (int digits = 1; digits <= 17; ++digits) {
+        std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+        if (std::strtod(buf, nullptr) == v) break;
+    }
+    return buf;
+}
+inline std::string value_text(double v) { return shortest_text(v); }
+inline std::string value_text(bool v) { return v ? "true" : "false"; }
+inline std::string value_text(int v) { return std::to_string(v); }
+inline std::string value_text(long long v) { return std::to_string(v); }
+
+// Calls f(name, value of h, value of d) for every hyperparameter, in ppo::Defaults' order.
+template <class F>
+void for_each_hyperparameter(const Hyperparameters& h, const Hyperparameters& d, bool gaussian, F f) {
+    f("total_steps", h.total_steps, d.total_steps);
+    f("gamma", h.gamma, d.gamma);
+    f("gae_lambda", h.gae_lambda, d.gae_lambda);
+    f("bootstrap_truncated", h.bootstrap_truncated, d.bootstrap_truncated);
+    f("update_epochs", h.update_epochs, d.update_epochs);
+    f("num_minibatches", h.num_minibatches, d.num_minibatches);
+    f("clip_range", h.clip_range, d.clip_range);
+    f("entropy_coef", h.entropy_coef, d.entropy_coef);
+    f("value_coef", h.value_coef, d.value_coef);
+    f("clip_value_loss", h.clip_value_loss, d.clip_value_loss);
+    f("normalize_advantages", h.normalize_advantages, d.normalize_advantages);
+    f("advantage_std_unbiased", h.advantage_std_unbiased, d.advantage_std_unbiased);
+    f("max_grad_norm", h.max_grad_norm, d.max_grad_norm);
+    f("target_kl", h.target_kl, d.target_kl);
+    f("learning_rate_actor", h.learning_rate_actor, d.learning_rate_actor);
+    f("learning_rate_critic", h.learning_rate_critic, d.learning_rate_critic);
+    f("anneal_lr", h.anneal_lr, d.anneal_lr);
+    f("adam_eps", h.adam_eps, d.adam_eps);
+    f("adam_eps_sqrt", h.adam_eps_sqrt, d.adam_eps_sqrt);
+    f("orthogonal_init", h.orthogonal_init, d.orthogonal_init);
+    f("actor_last_layer_scale", h.actor_last_layer_scale, d.actor_last_layer_scale);
+    f("critic_last_layer_scale", h.critic_last_layer_scale, d.critic_last_layer_scale);
+    f("normalize_observations", h.normalize_observations, d.normalize_observations);
+    f("obs_stats_warmup_rollouts", h.obs_stats_warmup_rollouts, d.obs_stats_warmup_rollouts);
+    f("obs_clip", h.obs_clip, d.obs_clip);
+    f("normalize_rewards", h.normalize_rewards, d.normalize_rewards);
+    f("reward_clip", h.reward_clip, d.reward_clip);
+    f("early_stop", h.early_stop, d.early_stop);
+    f("eval_every_updates", h.eval_every_updates, d.eval_every_updates);
+    f("periodic_eval_episodes", h.periodic_eval_episodes, d.periodic_eval_episodes);
+    f("log_every_episodes", h.log_every_episodes, d.log_every_episodes);
+    if (gaussian) {
+        f("initial_log_std", h.initial_log_std, d.initial_log_std);
+        f("scale_actions", h.scale_actions, d.scale_actions);
+    }
+}
+
+template <class Net>
+std::string network_text() {
+    std::string s;
+    for (int w : Net::widths) s += (s.empty() ? "" : " -> ") + std::to_string(w);
+    return s + ", " + activation_name(Net::activation) + " hidden layers";
+}
+
+template <class Config>
+void print_config(const Options& options, const Hyperparameters& h) {
+    using Base = std::conditional_t<std::is_base_of<ContinuousDefaults, Config>::value, ContinuousDefaults, Defaults>;
+    using Model = ModelOf<Config>;
+    const Hyperparameters defaults = constants_of<Base>();
+    const char* base = std::is_same<Base, ContinuousDefaults>::value ? "ppo::ContinuousDefaults, CleanRL's ppo_continuous_action.py"
+                                                                     : "ppo::Defaults, CleanRL's ppo.py";
+    std::printf("the configuration of %s%s%s, on %s (default: the value of %s)\n", options.program.c_str(),
+                options.preset.empty() ? "" : " --preset ", options.preset.c_str(), Config::Env::name, base);
+    for_each_hyperparameter(h, defaults, !Model::Policy::discrete, [](const char* name, auto value, auto default_value) {
+        if (value == default_value) std::printf("  %-26s %-12s default\n", name, value_text(value).c_str());
+        else std::printf("  %-26s %-12s changed (default %s)\n", name, value_text(value).c_str(), value_text(default_value).c_str());
+    });
+    std::printf("sizes (compile time: a new shape is a rebuild)\n");
+    auto size = [](const char* name, int value, int default_value) {
+        if (value == default_value) std::printf("  %-26s %-12d default\n", name, value);
+        else std::printf("  %-26s %-12d changed (default %d)\n", name, value, default_value);
+    };
+    size("num_envs", Config::num_envs, Base::num_envs);
+    size("num_steps", Config::num_steps, Base::num_steps);
+    if (options.steps > 0) std::printf("  (this run's budget: --steps %lld, instead of total_steps)\n", options.steps);
+    std::printf("  %-26s %s\n", "actor", network_text<typename Model::Actor>().c_str());
+    std::printf("  %-26s %s\n", "critic", network_text<typename Model::Critic>().c_str());
+}
+
 // What the flags ask a run to write besides the checkpoint, at the points ppo.hpp's run_shape
 // gives them (its NoOutputs has the same members, and does nothing in each).
 template <class S>
@@ -1565,6 +1667,10 @@ int run(const Options& options) {
     const Hyperparameters hyper = hyperparameters<Config>();
     if (options.help) {
         print_usage(stdout, options.program.c_str(), options.presets, hyper.total_steps, Config::num_envs * Config::num_steps);
+        return 0;
+    }
+    if (options.show_config) {
+        print_config<Config>(options, hyper);
         return 0;
     }
     return run_shape<ShapeOf<Config>, Outputs>(hyper, options);
