@@ -119,7 +119,7 @@ constexpr double pi = 3.14159265358979323846;  // M_PI is POSIX, not standard C+
 // =================================================================================================
 // 1. The same numbers everywhere: random numbers and the math functions
 // =================================================================================================
-// The tutorial seeds torch, numpy and the environment. We have one small generator of our own
+// The seed seeds torch, numpy and the environment. We have one small generator of our own
 // (splitmix64) instead of <random>'s distributions, because the standard leaves their algorithms
 // to each library: with our own, the same seed gives the same run on every compiler.
 //
@@ -162,7 +162,7 @@ struct Rng {
 // =================================================================================================
 // 2. Autograd: a scalar tape
 // =================================================================================================
-// PyTorch gave the tutorial `loss.backward()`. Here is the same idea at its smallest, micrograd's:
+// PyTorch gave the seed `loss.backward()`. Here is the same idea at its smallest, micrograd's:
 // every number the loss is built from is a node that remembers what made it and from what;
 // backward walks the nodes in reverse and applies each one's chain rule.
 //
@@ -592,7 +592,7 @@ int layer(Tape& t, int weights, int x, Activation activation, bool input_gradien
 // =================================================================================================
 // 3. Networks: linear layers and multilayer perceptrons with compile-time sizes
 // =================================================================================================
-// The tutorial's nn.Sequential(nn.Linear(4, 128), nn.ReLU(), nn.Linear(128, 2)) becomes
+// The seed's nn.Sequential(nn.Linear(4, 128), nn.ReLU(), nn.Linear(128, 2)) becomes
 // Mlp<4, 2, Activation::Relu, 128>: input size, output size, activation, then the hidden widths
 // (any number of them). The parameters are a flat array, layer by layer: W[in][out] row-major,
 // then b[out], so a layer computes z[o] = b[o] + sum_i W[i][o] x[i]. (PyTorch's order is W[out][in];
@@ -745,9 +745,9 @@ private:
 // =================================================================================================
 // 4. Policies: how the actor's outputs become a distribution over actions
 // =================================================================================================
-// The tutorial ends its actor in nn.Softmax and hands the probabilities to Categorical. We keep
+// The seed ends its actor in nn.Softmax and hands the probabilities to Categorical. We keep
 // the actor's outputs as logits and work with log-softmax (logit - logsumexp), which never takes
-// the log of a probability that rounded to zero. For continuous actions the tutorial says "use a
+// the log of a probability that rounded to zero. For continuous actions the seed says "use a
 // Gaussian actor": a diagonal Gaussian whose mean is the actor's output and whose log standard
 // deviation is a learned vector that does not depend on the state.
 //
@@ -879,11 +879,11 @@ struct Gaussian {
 // =================================================================================================
 // 5. The actor-critic
 // =================================================================================================
-// The tutorial's ActorCritic holds two networks that read the same state: the actor (the policy)
+// The seed's ActorCritic holds two networks that read the same state: the actor (the policy)
 // and the critic (the value V(s)). So does ours. Its parameters sit at the front of the tape in
 // the order [actor | policy's own (log_std) | critic], the order of the reference vectors, with
 // up to 7 unused zeros before the critic so that it starts on a cache line.
-// The tutorial's forward(x) returns (probs, value); ours has the same on plain arrays
+// The seed's forward(x) returns (probs, value); ours has the same on plain arrays
 // (`actor_outputs`, `value`) and, for the loss, on the tape (each network's forward, section 9).
 
 template <class PolicyT, class ActorNet, class CriticNet>
@@ -991,13 +991,13 @@ struct ActorCritic {
 // =================================================================================================
 // 6. The memory buffer
 // =================================================================================================
-// The tutorial's PPOMemory appends to Python lists and keeps one `dones` flag. Ours is a fixed
+// The seed's PPOMemory appends to Python lists and keeps one `dones` flag. Ours is a fixed
 // block of arrays, NumEnvs x NumSteps (env-major: each environment's steps are consecutive, so
 // its advantages are one backward pass over contiguous memory). Two differences matter:
 //  - `terminated` and `truncated` are kept apart. A pole that fell (terminated) has no future
 //    reward; an episode cut by the 500-step limit (truncated) would have gone on, so its return is
 //    bootstrapped from the value of the observation it was cut at, kept in `bootstrap_values`.
-//  - What we store are plain numbers. The tutorial stored tensors that still carried their graph,
+//  - What we store are plain numbers. The seed stored tensors that still carried their graph,
 //    which is what makes its second backward fail; here there is no graph to carry.
 
 template <class Model, int NumEnvs, int NumSteps>
@@ -1024,9 +1024,9 @@ struct Memory {
 // =================================================================================================
 // 7. Selecting an action
 // =================================================================================================
-// The tutorial's select_action runs the network, samples from the distribution and appends to
+// The seed's select_action runs the network, samples from the distribution and appends to
 // memory. Ours does the same on plain arrays: no tape, since acting needs no gradient (the
-// tutorial would have needed torch.no_grad() here). It returns log pi(action) and V(s), which the
+// seed would have needed torch.no_grad() here). It returns log pi(action) and V(s), which the
 // caller writes into the memory buffer.
 
 struct ActionChoice {
@@ -1052,7 +1052,7 @@ void deterministic_action(const Model& model, const double* obs, double* action)
 // =================================================================================================
 // 8. Advantages: GAE(lambda)
 // =================================================================================================
-// The tutorial's compute_advantages is the discounted return minus the value, with lambda = 1:
+// The seed's compute_advantages is the discounted return minus the value, with lambda = 1:
 //     A_t = r_t + gamma * V(s_{t+1}) - V(s_t) + gamma * A_{t+1}
 // It used `next_value` (the last value of the rollout) for every step instead of V(s_{t+1}), and
 // treated a time limit like a failure. Generalized Advantage Estimation fixes both and adds lambda,
@@ -1096,7 +1096,7 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
 // =================================================================================================
 // 9. The clipped update
 // =================================================================================================
-// The tutorial's update runs 5 epochs over the whole rollout at once. CleanRL's ppo.py, which we
+// The seed's update runs 5 epochs over the whole rollout at once. CleanRL's ppo.py, which we
 // follow, shuffles the rollout into minibatches and adds the details that make PPO work in
 // practice. For one minibatch of B samples:
 //
@@ -1302,7 +1302,7 @@ inline double clip_gradients(double* grads, int count, double max_norm) {
 //     param -= (lr / (1 - b1^t)) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
 // `step` takes a learning rate for each of two ranges of parameters, [0, split) and
 // [split, count), so the actor and the critic can learn at different rates (a best practice of
-// the tutorial); with one rate for both it is the tutorial's single optimizer. The powers b^t
+// the seed); with one rate for both it is the seed's single optimizer. The powers b^t
 // are running products rather than std::pow, whose last bit varies between C libraries.
 
 template <int NumParams>
@@ -1342,7 +1342,7 @@ private:
 // =================================================================================================
 // 11. Environments: CartPole-v1, Pendulum-v1 and Acrobot-v1, as Gymnasium computes them
 // =================================================================================================
-// The tutorial calls gym.make("CartPole-v1"). We carry three environments ourselves: CartPole (two
+// The seed calls gym.make("CartPole-v1"). We carry three environments ourselves: CartPole (two
 // actions), Pendulum (a continuous torque) and Acrobot (three torques and a goal to reach), with
 // Gymnasium's constants, integrators and time limits, and its shape of API: `reset(seed)` gives the
 // first observation, `step(action)` gives the observation, the reward and the two flags. The tests
@@ -1694,7 +1694,7 @@ struct Acrobot {
 // =================================================================================================
 // 12. Normalization: running statistics of observations and returns
 // =================================================================================================
-// The tutorial's best practices: "normalize observations and rewards". Gymnasium's
+// The seed's best practices: "normalize observations and rewards". Gymnasium's
 // NormalizeObservation and NormalizeReward wrappers (which CleanRL uses for continuous control)
 // keep a running mean and variance, updated with the parallel formula of Chan et al. that merges
 // a batch's statistics into the running ones; with a batch of one it is Welford's update.
@@ -1740,7 +1740,7 @@ struct RewardScaler {
 // =================================================================================================
 // 13. Training
 // =================================================================================================
-// The tutorial's train() plays one episode, then updates on it. CleanRL's loop, which we follow,
+// The seed's train() plays one episode, then updates on it. CleanRL's loop, which we follow,
 // runs NumEnvs environments side by side for NumSteps steps (a rollout of a fixed size, episodes
 // resetting as they end), computes advantages, then updates for several epochs of shuffled
 // minibatches. (A configuration that cannot work is a compile error that says why: appendix B.)
@@ -1757,7 +1757,7 @@ struct Defaults {
     static constexpr int num_envs = 4;                 // environments played side by side
     static constexpr int num_steps = 128;              // steps per environment per rollout (batch: num_envs x num_steps)
     static constexpr double gamma = 0.99;              // discount: how far ahead rewards count
-    static constexpr double gae_lambda = 0.95;         // GAE's bias/variance knob (1: the tutorial's returns)
+    static constexpr double gae_lambda = 0.95;         // GAE's bias/variance knob (1: the seed's returns)
     static constexpr bool bootstrap_truncated = true;  // ours: a time limit bootstraps from V(where it cut);
                                                        // false: that step's advantage is 0 (RLtools). CleanRL: neither,
                                                        // it treats the cut as a termination
@@ -1792,7 +1792,7 @@ struct Defaults {
     static constexpr bool early_stop = false;          // stop once a periodic evaluation passes the threshold
     static constexpr int eval_every_updates = 5;       // how often that deterministic evaluation runs
     static constexpr int periodic_eval_episodes = 20;  // its episodes
-    static constexpr int log_every_episodes = 50;      // a progress line every that many episodes (the tutorial's 50)
+    static constexpr int log_every_episodes = 50;      // a progress line every that many episodes (the seed's 50)
 };
 
 // CleanRL's ppo_continuous_action.py: what it sets otherwise, and the Gaussian policy's own two.
@@ -2182,7 +2182,7 @@ private:
 // =================================================================================================
 // 14. Evaluation and rendering
 // =================================================================================================
-// The tutorial's evaluate_agent: no learning, the most likely action (argmax; the mean for a
+// The seed's evaluate_agent: no learning, the most likely action (argmax; the mean for a
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
 // With `render`, the first episode is drawn in the terminal, one frame per step; with `first`,
 // it is kept there, step by step, for --replay to draw (tools/ppo_tools.hpp).
@@ -2284,7 +2284,7 @@ bool Trainer<S>::periodic_evaluation_passes(TrainResult& result, const TrainOpti
 // #################################################################################################
 
 // ---- the whole run: what `make run` does ----------------------------------------------------------
-// The tutorial's main(): train, save, load, evaluate. run() does each as its options say, and ends
+// The seed's main(): train, save, load, evaluate. run() does each as its options say, and ends
 // with one line of key=value tokens that scripts (and `make bench`) read. The programs read these
 // options, and more, from the command line: tools/ppo_tools.hpp (its parse_options), whose Outputs
 // add the pictures and files a run can write besides the checkpoint (the curve, the dashboard, the

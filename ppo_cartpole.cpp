@@ -6,7 +6,7 @@
 //
 // Every hyperparameter is a constant. The configuration starts from ppo::Defaults (CleanRL's
 // ppo.py, each value explained once in ppo.hpp section 13) and lists below what it changes, and
-// the constants the tutorial turns. Change one, `make run` again (a rebuild of this file alone: the
+// the constants tutorial chapter 5 turns. Change one, `make run` again (a rebuild of this file alone: the
 // rest of the program is compiled once), and watch what happens; a constant not listed can be added
 // here to override its default.
 // "Measured" means chosen by timing seeds 1 to 5 with `make bench` on the 2-core machine the README names.
@@ -18,7 +18,7 @@ struct CartPoleConfig : ppo::Defaults {
     using Env = ppo::CartPole;
 
     // ---- the actor-critic: two networks that read the 4 numbers of the observation -------------
-    // The tutorial's ActorCritic: one hidden layer of 128 relu units each. CleanRL's are 64-64 tanh
+    // The seed's ActorCritic: one hidden layer of 128 relu units each. CleanRL's are 64-64 tanh
     // (`--preset cleanrl`): a forward pass of ours is 6x fewer multiplies, and relu costs nothing
     // (tutorial chapter 5 measures both).
     static constexpr auto activation = ppo::Activation::Relu;  // after each hidden layer
@@ -26,15 +26,15 @@ struct CartPoleConfig : ppo::Defaults {
     using Actor = ppo::Mlp<4, 2, activation, 128>;   // observation -> 2 logits
     using Critic = ppo::Mlp<4, 1, activation, 128>;  // observation -> V(s)
 
-    // ---- what the tutorial turns (the rest is ppo::Defaults) -----------------------------------
+    // ---- what tutorial chapter 5 turns (the rest is ppo::Defaults) ---------------------------
     static constexpr int num_steps = 128;              // steps per env per rollout (the default)
-    static constexpr double gae_lambda = 0.95;         // GAE's bias/variance knob (the default; 1 = the tutorial's)
-    static constexpr int update_epochs = 4;            // passes over each rollout (the default; tutorial: 5)
+    static constexpr double gae_lambda = 0.95;         // GAE's bias/variance knob (the default; 1 = the seed's)
+    static constexpr int update_epochs = 4;            // passes over each rollout (the default; the seed: 5)
     static constexpr int num_minibatches = 4;          // minibatches per pass (the default)
     static constexpr double clip_range = 0.2;          // epsilon: how far the ratio may move (the default)
     static constexpr double entropy_coef = 0.01;       // exploration bonus (the default)
     static constexpr double learning_rate_actor = 1e-3;   // changed: CleanRL's 2.5e-4 is slower here
-    static constexpr double learning_rate_critic = 1e-3;  // the same: one rate, as the tutorial's optimizer
+    static constexpr double learning_rate_critic = 1e-3;  // the same: one rate, as the seed's optimizer
 
     // ---- initialization: changed -------------------------------------------------------------
     // PyTorch's default uniform init instead of CleanRL's orthogonal one. Measured, seeds 1-10,

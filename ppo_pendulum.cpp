@@ -5,11 +5,11 @@
 //   ./ppo_pendulum --preset cleanrl CleanRL's ppo_continuous_action.py settings
 //   ./ppo_pendulum --help           the flags
 //
-// Continuous control needs what the tutorial's best practices list: a Gaussian actor with a
+// Continuous control needs what the seed's best practices list: a Gaussian actor with a
 // state-independent log_std, observation normalization, clipped actions, larger batches, and
 // separate learning rates. All of it is a constant. The configuration starts from
 // ppo::ContinuousDefaults (CleanRL's ppo_continuous_action.py, each value explained once in ppo.hpp
-// section 13) and lists below what it changes, and the constants the tutorial turns; a constant not
+// section 13) and lists below what it changes, and the constants tutorial chapter 5 turns; a constant not
 // listed can be added here to override its default. The presets are in examples/prebuilt/.
 #include "ppo.hpp"
 #include "tools/ppo_tools.hpp"
@@ -18,7 +18,7 @@
 using ppo::Activation;
 
 // Chosen by measuring seeds 1 to 5 with `make bench-pendulum` and tutorial/experiment.sh (the
-// README and the tutorial give the figures). They start from RLtools' recipe (its rollout, gamma,
+// README and tutorial/ give the figures). They start from RLtools' recipe (its rollout, gamma,
 // networks and scaled actions) and change what measurement favoured: 4 epochs instead of 2, a
 // critic learning three times faster than the actor, reward scaling, and early stopping.
 struct PendulumConfig : ppo::ContinuousDefaults {
@@ -50,12 +50,12 @@ struct PendulumConfig : ppo::ContinuousDefaults {
     static constexpr double clip_range = 0.2;            // epsilon: how far the ratio may move (the default)
     static constexpr bool clip_value_loss = false;       // RLtools does not clip the value loss
     static constexpr double max_grad_norm = 0.0;         // 0: no gradient clipping
-    static constexpr double learning_rate_actor = 1e-3;  // separate rates, the tutorial's practice:
+    static constexpr double learning_rate_actor = 1e-3;  // separate rates, the seed's practice:
     static constexpr double learning_rate_critic = 3e-3; // a faster critic (tutorial chapter 5 measures it)
     static constexpr bool anneal_lr = false;             // early stop ends training, not a schedule
     static constexpr double adam_eps = 1e-8;             // PyTorch's default
 
-    // ---- normalization (the defaults, which the tutorial turns off) --------------------------------
+    // ---- normalization (the defaults, which tutorial chapter 10 turns off) --------------------------
     static constexpr bool normalize_observations = true;  // running mean/std, frozen at evaluation
     static constexpr bool normalize_rewards = true;       // divide by the std of the discounted return
 

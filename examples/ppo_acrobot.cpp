@@ -23,7 +23,7 @@ struct AcrobotConfig : ppo::Defaults {
 
     // ---- what ppo_cartpole.cpp changes too -----------------------------------------------------
     static constexpr double learning_rate_actor = 1e-3;   // CleanRL's 2.5e-4 needs ~3x the steps here
-    static constexpr double learning_rate_critic = 1e-3;  // the same: one rate, as the tutorial's optimizer
+    static constexpr double learning_rate_critic = 1e-3;  // the same: one rate, as the seed's optimizer
     static constexpr bool orthogonal_init = false;         // PyTorch's default uniform init (see ppo_cartpole.cpp)
     static constexpr double actor_last_layer_scale = 1.0;  // 1: PyTorch's default init throughout
     static constexpr bool early_stop = true;               // stop once a periodic evaluation solves it

@@ -260,7 +260,7 @@ std::string write_file(const std::string& path, const std::string& text) {
 // 2. Pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
 //    dashboard), the replay (an animated SVG) and one sample's graph (2.2)
 // =================================================================================================
-// The tutorial's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
+// The seed's plt.plot(rewards). We write the points as CSV, and draw the same figure as SVG
 // (plain text, opens in any browser): each training episode's return as a light line, the mean
 // of the last 20 as a dark one, the periodic deterministic evaluations in orange, and the
 // threshold dashed, against environment steps. Training episodes sample their actions, so they
@@ -1158,7 +1158,7 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
 // =================================================================================================
 // 3. The command line
 // =================================================================================================
-// The tutorial's main(): train, save, plot, load, evaluate. Ours does the same, chosen by flags,
+// The seed's main(): train, save, plot, load, evaluate. Ours does the same, chosen by flags,
 // and ends with one line of key=value tokens that scripts (and `make bench`) can read.
 
 struct Options : RunOptions {  // ppo.hpp's (seed, steps, evaluation, render, quiet, early stop, save, load), and:
