@@ -21,8 +21,10 @@
 //     }
 //
 // Build with  g++ -std=c++17 -O2 -ffp-contract=off main.cpp  (the flag keeps the numbers the same
-// on every machine, see below). An impossible constant is a compile error saying which.
-// (tests/use_block_test.sh builds and runs this block as it stands here, beside ppo.hpp alone.)
+// on every machine, see below). An impossible constant is a compile error saying which; one that
+// does not exist (`gama`) is not, since C++ cannot list a struct's members, so the Makefile checks
+// the programs' names first (tools/check_config.sh). (tests/use_block_test.sh builds and runs this
+// block as it stands here, beside ppo.hpp alone.)
 // The programs add tools/ppo_tools.hpp: the command line (flags for the seed, the budget, saving,
 // loading and the pictures), the pictures themselves, and the defended writing of every file:
 //     int main(int argc, char** argv) { return ppo::run<Config>(ppo::parse_options(argc, argv)); }
@@ -69,6 +71,7 @@
 //   ---------------------------------------  the PPO ends there; the appendices are what it needs:
 //   torch.save / load_state_dict             A. saving and loading (the checkpoint's bytes)
 //   (the configuration's checks)             B. a configuration that cannot work: compile errors
+//   (TensorBoard's logs)                     C. training's extras: the safety, the records
 //   (torch's own kernels and math library)   D. portable math   E. the fast layer kernels
 //   nn.init.orthogonal_                      F. orthogonal initialization
 //   (Python's duck typing)                   G. the environment contract, checked at compile time
@@ -2393,7 +2396,7 @@ int run(const RunOptions& options) {
     return run_shape<ShapeOf<Config>>(hyperparameters<Config>(), options);
 }
 
-// THE PPO ENDS HERE. What follows is machinery: each appendix is a piece that sections 1-14
+// THE PPO ENDS HERE. What follows is what it needs: each appendix is a piece that sections 1-14
 // declared where they use it, and says in its first lines why it exists.
 // #################################################################################################
 
