@@ -1496,10 +1496,40 @@ bool write_graph(const Options& o, const std::string& svg, long long minibatches
 // Every hyperparameter by its name in ppo::Defaults, with its value and whether it is the
 // default's: CleanRL's (ppo::Defaults, or ppo::ContinuousDefaults for a Gaussian policy, whichever
 // the configuration derives from) or changed by the configuration. Then the sizes, which are
-// compile-time: the rollout's and the networks'.
+// compile-time: the rollout's and the networks'. (The printing is a plain function, compiled once:
+// as a template it cost every program's rebuild a second.)
 
+// What --config prints, as plain values.
+struct ConfigReport {
+    std::string program, preset, env_name, defaults_name;
+    Hyperparameters hyper, defaults;
+    bool gaussian;
+    int num_envs, default_num_envs, num_steps, default_num_steps;
+    std::vector<int> actor_widths, critic_widths;
+    Activation actor_activation, critic_activation;
+    long long steps;  // --steps, or -1
+};
+void print_config(const ConfigReport& report);
+
+template <class Config>
+void print_config(const Options& options, const Hyperparameters& h) {
+    using Base = std::conditional_t<std::is_base_of<ContinuousDefaults, Config>::value, ContinuousDefaults, Defaults>;
+    using Model = ModelOf<Config>;
+    using Actor = typename Model::Actor;
+    using Critic = typename Model::Critic;
+    print_config(ConfigReport{options.program, options.preset, Config::Env::name,
+                              std::is_same<Base, ContinuousDefaults>::value ? "ppo::ContinuousDefaults, CleanRL's ppo_continuous_action.py"
+                                                                            : "ppo::Defaults, CleanRL's ppo.py",
+                              h, constants_of<Base>(), !Model::Policy::discrete, Config::num_envs, Base::num_envs,
+                              Config::num_steps, Base::num_steps, std::vector<int>(Actor::widths.begin(), Actor::widths.end()),
+                              std::vector<int>(Critic::widths.begin(), Critic::widths.end()), Actor::activation,
+                              Critic::activation, options.steps});
+}
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+namespace config_report {
 // A number as the shortest text that reads back as the same double.
-inline std::string shortest_text(double v) {
+std::string shortest_text(double v) {
     char buf[32];
     if (v == std::floor(v) && std::abs(v) < 1e15) {  // a whole number: 10, not 1e+01
         std::snprintf(buf, sizeof buf, "%.0f", v);
@@ -1511,82 +1541,73 @@ inline std::string shortest_text(double v) {
     }
     return buf;
 }
-inline std::string value_text(double v) { return shortest_text(v); }
-inline std::string value_text(bool v) { return v ? "true" : "false"; }
-inline std::string value_text(int v) { return std::to_string(v); }
-inline std::string value_text(long long v) { return std::to_string(v); }
+std::string text(double v) { return shortest_text(v); }
+std::string text(bool v) { return v ? "true" : "false"; }
+std::string text(int v) { return std::to_string(v); }
+std::string text(long long v) { return std::to_string(v); }
 
-// Calls f(name, value of h, value of d) for every hyperparameter, in ppo::Defaults' order.
-template <class F>
-void for_each_hyperparameter(const Hyperparameters& h, const Hyperparameters& d, bool gaussian, F f) {
-    f("total_steps", h.total_steps, d.total_steps);
-    f("gamma", h.gamma, d.gamma);
-    f("gae_lambda", h.gae_lambda, d.gae_lambda);
-    f("bootstrap_truncated", h.bootstrap_truncated, d.bootstrap_truncated);
-    f("update_epochs", h.update_epochs, d.update_epochs);
-    f("num_minibatches", h.num_minibatches, d.num_minibatches);
-    f("clip_range", h.clip_range, d.clip_range);
-    f("entropy_coef", h.entropy_coef, d.entropy_coef);
-    f("value_coef", h.value_coef, d.value_coef);
-    f("clip_value_loss", h.clip_value_loss, d.clip_value_loss);
-    f("normalize_advantages", h.normalize_advantages, d.normalize_advantages);
-    f("advantage_std_unbiased", h.advantage_std_unbiased, d.advantage_std_unbiased);
-    f("max_grad_norm", h.max_grad_norm, d.max_grad_norm);
-    f("target_kl", h.target_kl, d.target_kl);
-    f("learning_rate_actor", h.learning_rate_actor, d.learning_rate_actor);
-    f("learning_rate_critic", h.learning_rate_critic, d.learning_rate_critic);
-    f("anneal_lr", h.anneal_lr, d.anneal_lr);
-    f("adam_eps", h.adam_eps, d.adam_eps);
-    f("adam_eps_sqrt", h.adam_eps_sqrt, d.adam_eps_sqrt);
-    f("orthogonal_init", h.orthogonal_init, d.orthogonal_init);
-    f("actor_last_layer_scale", h.actor_last_layer_scale, d.actor_last_layer_scale);
-    f("critic_last_layer_scale", h.critic_last_layer_scale, d.critic_last_layer_scale);
-    f("normalize_observations", h.normalize_observations, d.normalize_observations);
-    f("obs_stats_warmup_rollouts", h.obs_stats_warmup_rollouts, d.obs_stats_warmup_rollouts);
-    f("obs_clip", h.obs_clip, d.obs_clip);
-    f("normalize_rewards", h.normalize_rewards, d.normalize_rewards);
-    f("reward_clip", h.reward_clip, d.reward_clip);
-    f("early_stop", h.early_stop, d.early_stop);
-    f("eval_every_updates", h.eval_every_updates, d.eval_every_updates);
-    f("periodic_eval_episodes", h.periodic_eval_episodes, d.periodic_eval_episodes);
-    f("log_every_episodes", h.log_every_episodes, d.log_every_episodes);
-    if (gaussian) {
-        f("initial_log_std", h.initial_log_std, d.initial_log_std);
-        f("scale_actions", h.scale_actions, d.scale_actions);
-    }
+template <class T>
+void line(const char* name, T value, T default_value) {
+    if (value == default_value) std::printf("  %-26s %-12s default\n", name, text(value).c_str());
+    else std::printf("  %-26s %-12s changed (default %s)\n", name, text(value).c_str(), text(default_value).c_str());
 }
 
-template <class Net>
-std::string network_text() {
+std::string network(const std::vector<int>& widths, Activation activation) {
     std::string s;
-    for (int w : Net::widths) s += (s.empty() ? "" : " -> ") + std::to_string(w);
-    return s + ", " + activation_name(Net::activation) + " hidden layers";
+    for (int w : widths) s += (s.empty() ? "" : " -> ") + std::to_string(w);
+    return s + ", " + activation_name(activation) + " hidden layers";
 }
+}  // namespace config_report
 
-template <class Config>
-void print_config(const Options& options, const Hyperparameters& h) {
-    using Base = std::conditional_t<std::is_base_of<ContinuousDefaults, Config>::value, ContinuousDefaults, Defaults>;
-    using Model = ModelOf<Config>;
-    const Hyperparameters defaults = constants_of<Base>();
-    const char* base = std::is_same<Base, ContinuousDefaults>::value ? "ppo::ContinuousDefaults, CleanRL's ppo_continuous_action.py"
-                                                                     : "ppo::Defaults, CleanRL's ppo.py";
-    std::printf("the configuration of %s%s%s, on %s (default: the value of %s)\n", options.program.c_str(),
-                options.preset.empty() ? "" : " --preset ", options.preset.c_str(), Config::Env::name, base);
-    for_each_hyperparameter(h, defaults, !Model::Policy::discrete, [](const char* name, auto value, auto default_value) {
-        if (value == default_value) std::printf("  %-26s %-12s default\n", name, value_text(value).c_str());
-        else std::printf("  %-26s %-12s changed (default %s)\n", name, value_text(value).c_str(), value_text(default_value).c_str());
-    });
+void print_config(const ConfigReport& r) {
+    using config_report::line;
+    const Hyperparameters &h = r.hyper, &d = r.defaults;
+    std::printf("the configuration of %s%s%s, on %s (default: the value of %s)\n", r.program.c_str(),
+                r.preset.empty() ? "" : " --preset ", r.preset.c_str(), r.env_name.c_str(), r.defaults_name.c_str());
+    // In ppo::Defaults' order.
+    line("total_steps", h.total_steps, d.total_steps);
+    line("gamma", h.gamma, d.gamma);
+    line("gae_lambda", h.gae_lambda, d.gae_lambda);
+    line("bootstrap_truncated", h.bootstrap_truncated, d.bootstrap_truncated);
+    line("update_epochs", h.update_epochs, d.update_epochs);
+    line("num_minibatches", h.num_minibatches, d.num_minibatches);
+    line("clip_range", h.clip_range, d.clip_range);
+    line("entropy_coef", h.entropy_coef, d.entropy_coef);
+    line("value_coef", h.value_coef, d.value_coef);
+    line("clip_value_loss", h.clip_value_loss, d.clip_value_loss);
+    line("normalize_advantages", h.normalize_advantages, d.normalize_advantages);
+    line("advantage_std_unbiased", h.advantage_std_unbiased, d.advantage_std_unbiased);
+    line("max_grad_norm", h.max_grad_norm, d.max_grad_norm);
+    line("target_kl", h.target_kl, d.target_kl);
+    line("learning_rate_actor", h.learning_rate_actor, d.learning_rate_actor);
+    line("learning_rate_critic", h.learning_rate_critic, d.learning_rate_critic);
+    line("anneal_lr", h.anneal_lr, d.anneal_lr);
+    line("adam_eps", h.adam_eps, d.adam_eps);
+    line("adam_eps_sqrt", h.adam_eps_sqrt, d.adam_eps_sqrt);
+    line("orthogonal_init", h.orthogonal_init, d.orthogonal_init);
+    line("actor_last_layer_scale", h.actor_last_layer_scale, d.actor_last_layer_scale);
+    line("critic_last_layer_scale", h.critic_last_layer_scale, d.critic_last_layer_scale);
+    line("normalize_observations", h.normalize_observations, d.normalize_observations);
+    line("obs_stats_warmup_rollouts", h.obs_stats_warmup_rollouts, d.obs_stats_warmup_rollouts);
+    line("obs_clip", h.obs_clip, d.obs_clip);
+    line("normalize_rewards", h.normalize_rewards, d.normalize_rewards);
+    line("reward_clip", h.reward_clip, d.reward_clip);
+    line("early_stop", h.early_stop, d.early_stop);
+    line("eval_every_updates", h.eval_every_updates, d.eval_every_updates);
+    line("periodic_eval_episodes", h.periodic_eval_episodes, d.periodic_eval_episodes);
+    line("log_every_episodes", h.log_every_episodes, d.log_every_episodes);
+    if (r.gaussian) {
+        line("initial_log_std", h.initial_log_std, d.initial_log_std);
+        line("scale_actions", h.scale_actions, d.scale_actions);
+    }
     std::printf("sizes (compile time: a new shape is a rebuild)\n");
-    auto size = [](const char* name, int value, int default_value) {
-        if (value == default_value) std::printf("  %-26s %-12d default\n", name, value);
-        else std::printf("  %-26s %-12d changed (default %d)\n", name, value, default_value);
-    };
-    size("num_envs", Config::num_envs, Base::num_envs);
-    size("num_steps", Config::num_steps, Base::num_steps);
-    if (options.steps > 0) std::printf("  (this run's budget: --steps %lld, instead of total_steps)\n", options.steps);
-    std::printf("  %-26s %s\n", "actor", network_text<typename Model::Actor>().c_str());
-    std::printf("  %-26s %s\n", "critic", network_text<typename Model::Critic>().c_str());
+    line("num_envs", r.num_envs, r.default_num_envs);
+    line("num_steps", r.num_steps, r.default_num_steps);
+    std::printf("  %-26s %s\n", "actor", config_report::network(r.actor_widths, r.actor_activation).c_str());
+    std::printf("  %-26s %s\n", "critic", config_report::network(r.critic_widths, r.critic_activation).c_str());
+    if (r.steps > 0) std::printf("  (this run's budget: --steps %lld, instead of total_steps)\n", r.steps);
 }
+#endif
 
 // What the flags ask a run to write besides the checkpoint, at the points ppo.hpp's run_shape
 // gives them (its NoOutputs has the same members, and does nothing in each).
