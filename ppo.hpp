@@ -102,17 +102,16 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>  // the checkpoint: is it a regular file, its size
 #include <limits>
 #include <memory>
 #include <string>
-#include <thread>      // --render's frame rate
 #include <type_traits>
 #include <utility>
 #include <vector>
-#if __has_include(<unistd.h>)
-#include <unistd.h>    // isatty (POSIX): --render clears the screen only on a terminal
-#define PPO_HAVE_ISATTY 1
+#if __has_include(<unistd.h>) && __has_include(<sys/stat.h>)
+#include <sys/stat.h>  // stat (POSIX): is a checkpoint a regular file, and how large; is an output one
+#include <unistd.h>    // isatty, usleep (POSIX): --render's frames on a terminal
+#define PPO_HAVE_POSIX 1  // (not <filesystem> and <thread>: they cost every rebuild 0.4 s to read)
 #endif
 
 namespace ppo {
@@ -2222,15 +2221,15 @@ inline bool passes_threshold(const EvalResult& evaluation, int episodes, double 
 // On a terminal, each frame replaces the last (clear the screen, cursor home) at about 50 frames a
 // second; into a file or a pipe, the frames follow one another, without escape codes or waiting.
 inline void draw_frame(const std::string& picture, double total) {
-#ifdef PPO_HAVE_ISATTY
-    static const bool terminal = isatty(fileno(stdout)) != 0;
-#else
-    static const bool terminal = true;
-#endif
+#ifdef PPO_HAVE_POSIX
+    const bool terminal = isatty(fileno(stdout)) != 0;
     std::printf("%s%s  return %.1f\n", terminal ? "\033[H\033[2J" : "\n", picture.c_str(), total);
     if (!terminal) return;
     std::fflush(stdout);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    usleep(20000);
+#else
+    std::printf("\n%s  return %.1f\n", picture.c_str(), total);
+#endif
 }
 
 template <class S>
@@ -2492,10 +2491,11 @@ inline std::vector<unsigned char> checkpoint_file_bytes(const CheckpointContents
 // agent kept when the rename fails).
 // (Declared with run, which uses it.)
 inline std::string write_file_plainly(const std::string& path, const void* data, std::size_t size, bool) {
-    std::error_code error;
-    const std::filesystem::file_status status = std::filesystem::symlink_status(path, error);
-    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+#ifdef PPO_HAVE_POSIX
+    struct stat info {};
+    if (lstat(path.c_str(), &info) == 0 && !S_ISREG(info.st_mode))
         return path + " exists and is not a regular file (a device, a folder, a link or a pipe): it is not replaced";
+#endif
     Rng rng(std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count()));
     std::string temporary;
     std::FILE* file = nullptr;
@@ -2537,19 +2537,23 @@ inline LoadResult load_checkpoint(const std::string& path, const std::vector<std
     auto fail = [&](LoadStatus status, const std::string& why) { return LoadResult{status, path + ": " + why}; };
     // Only a regular file of a plausible size is read: a device (/dev/zero) could be endless, a pipe
     // would block, and a huge file would fill the memory.
-    namespace fs = std::filesystem;
-    std::error_code error;
-    const fs::file_status status = fs::status(path, error);
-    if (!fs::exists(status)) return fail(LoadStatus::Missing, "cannot open the checkpoint: no such file");
-    if (fs::is_directory(status)) return fail(LoadStatus::Missing, "is a directory, not a checkpoint file");
-    if (!fs::is_regular_file(status)) return fail(LoadStatus::NotACheckpoint, "is not a regular file (a device or a pipe), not a checkpoint");
-    const std::uintmax_t file_size = fs::file_size(path, error);
-    if (error) return fail(LoadStatus::Missing, "cannot read the checkpoint's size: " + error.message());
+    std::uintmax_t file_size = 0;
+#ifdef PPO_HAVE_POSIX
+    struct stat info {};
+    if (::stat(path.c_str(), &info) != 0) return fail(LoadStatus::Missing, "cannot open the checkpoint: no such file");
+    if (S_ISDIR(info.st_mode)) return fail(LoadStatus::Missing, "is a directory, not a checkpoint file");
+    if (!S_ISREG(info.st_mode)) return fail(LoadStatus::NotACheckpoint, "is not a regular file (a device or a pipe), not a checkpoint");
+    file_size = std::uintmax_t(info.st_size);
+#endif
     // Never more than this build's own checkpoint is read: a larger file is refused from its first
     // bytes (other sizes, or bytes too many), without holding all of it.
     const std::size_t own_size = checkpoint_bytes(mine.size(), own_params, own_obs_dim);
     std::FILE* file = std::fopen(path.c_str(), "rb");
     if (!file) return fail(LoadStatus::Missing, std::string("cannot open the checkpoint (missing or unreadable): ") + std::strerror(errno));
+#ifndef PPO_HAVE_POSIX
+    if (std::fseek(file, 0, SEEK_END) == 0 && std::ftell(file) >= 0) file_size = std::uintmax_t(std::ftell(file));
+    std::rewind(file);
+#endif
     // One byte more than we would accept, to see a file that is too long (or grew since its size).
     std::vector<unsigned char> bytes(std::size_t(std::min<std::uintmax_t>(file_size, own_size)) + 1);
     const std::size_t got = std::fread(bytes.data(), 1, bytes.size(), file);

@@ -29,6 +29,7 @@
 #include "ppo.hpp"
 
 #ifdef PPO_TOOLS_IMPLEMENTATION
+#include <filesystem>  // the files a run writes, and the command line's checks of them
 #if __has_include(<unistd.h>)
 #include <fcntl.h>     // open: a leftover temporary, without following a link
 #include <signal.h>    // kill(pid, 0): is a temporary's writer still running
@@ -266,7 +267,16 @@ std::string write_file(const std::string& path, const std::string& text) {
 // threshold dashed, against environment steps. Training episodes sample their actions, so they
 // score below the evaluations, which take the most likely action.
 
-inline std::string csv_text(const std::vector<CurvePoint>& curve) {
+// The curve and the statistics as CSV; the curve, and the statistics with the curve, as SVG (their
+// definitions, and the axes' and labels' helpers, are compiled once: PPO_TOOLS_IMPLEMENTATION).
+std::string csv_text(const std::vector<CurvePoint>& curve);
+std::string stats_csv_text(const std::vector<UpdateRecord>& log);
+std::string svg_escaped(const std::string& text);
+std::string svg_plot(const TrainResult& result, double threshold, const std::string& title);
+std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title);
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+std::string csv_text(const std::vector<CurvePoint>& curve) {
     std::string s = "env_steps,episode,return\n";
     char line[96];
     for (const CurvePoint& p : curve) {
@@ -278,7 +288,7 @@ inline std::string csv_text(const std::vector<CurvePoint>& curve) {
 
 // One row per update, CleanRL's statistics (each the mean over the update's minibatches) with what
 // the update was given: read it with any spreadsheet, or see it drawn with --dashboard.
-inline std::string stats_csv_text(const std::vector<UpdateRecord>& log) {
+std::string stats_csv_text(const std::vector<UpdateRecord>& log) {
     std::string s = "update,env_steps,learning_rate_actor,learning_rate_critic,pg_loss,v_loss,entropy,approx_kl,old_approx_kl,"
                     "clipfrac,explained_variance,grad_norm,policy_std,mean_value,mean_return\n";
     char line[512];
@@ -417,7 +427,7 @@ inline SvgAxis svg_axis(double lo, double hi) {
 
 // Text for an SVG (a title, a label): &, < and > written as entities, so that any text (an
 // environment's own name in it, say) keeps the file valid XML and is shown as it reads.
-inline std::string svg_escaped(const std::string& text) {
+std::string svg_escaped(const std::string& text) {
     std::string out;
     for (char c : text) {
         if (c == '&') out += "&amp;";
@@ -428,7 +438,7 @@ inline std::string svg_escaped(const std::string& text) {
     return out;
 }
 
-inline std::string svg_plot(const TrainResult& result, double threshold, const std::string& title) {
+std::string svg_plot(const TrainResult& result, double threshold, const std::string& title) {
     const std::vector<CurvePoint>& curve = result.curve;
     double x_max = 1, y_min = threshold, y_max = threshold;
     auto include = [&](long long env_steps, double episode_return) {
@@ -629,7 +639,7 @@ inline void svg_panel(std::string& s, double x0, double y0, double w, double h, 
     svg_panel_with_threshold(s, x0, y0, w, h, title, series, x_max, std::numeric_limits<double>::quiet_NaN());
 }
 
-inline std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title) {
+std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title) {
     const double panel_w = 320, panel_h = 170;
     const int columns = 3;
     double x_max = 1;
@@ -688,6 +698,7 @@ inline std::string svg_dashboard(const TrainResult& result, double threshold, bo
     }
     return s + "</svg>\n";
 }
+#endif
 
 // ---- 2.1 Watching the agent: one episode as an animated SVG (--replay) ------------------------
 // --render draws the first evaluation episode in the terminal; --replay writes the same episode to
