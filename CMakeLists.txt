@@ -88,23 +88,6 @@ find_package(Threads REQUIRED)
 target_link_libraries(check_numbers PRIVATE Threads::Threads)
 add_test(NAME CheckNumbers.TheCheckerBites COMMAND sh ${CMAKE_SOURCE_DIR}/tests/check_numbers_test.sh $<TARGET_FILE:check_numbers>)
 
-# The fuzz targets (the checkpoint loader, the command line, seed_band's curves, the markdown
-# reader), each built as a plain program that replays its corpus (make fuzz builds the same files
-# with libFuzzer).
-add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
-target_include_directories(fuzz_checkpoint PRIVATE ${CMAKE_SOURCE_DIR})
-add_test(NAME Fuzz.CheckpointCorpusReplays COMMAND fuzz_checkpoint ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/checkpoint)
-add_executable(fuzz_command_line tests/fuzz/fuzz_command_line.cpp)
-target_include_directories(fuzz_command_line PRIVATE ${CMAKE_SOURCE_DIR})
-add_test(NAME Fuzz.CommandLineCorpusReplays COMMAND fuzz_command_line ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/command_line)
-add_executable(fuzz_curve_csv tests/fuzz/fuzz_curve_csv.cpp)
-target_include_directories(fuzz_curve_csv PRIVATE ${CMAKE_SOURCE_DIR})
-add_test(NAME Fuzz.CurveCsvCorpusReplays COMMAND fuzz_curve_csv ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/curve_csv)
-add_executable(fuzz_markdown tests/fuzz/fuzz_markdown.cpp)
-target_include_directories(fuzz_markdown PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(fuzz_markdown PRIVATE Threads::Threads)
-add_test(NAME Fuzz.MarkdownCorpusReplays COMMAND fuzz_markdown ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/markdown)
-
 # The "Use" block at the top of ppo.hpp is a whole program: cut out, built as it says, run briefly.
 add_test(NAME UseBlock.ACompleteProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/use_block_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CXX_COMPILER})
 
@@ -143,24 +126,52 @@ foreach(bad IN LISTS PPO_BAD_CONFIGS)
   set_tests_properties(StaticAssert.BadConfig${number} PROPERTIES PASS_REGULAR_EXPRESSION "${message}")
 endforeach()
 
-# The same numbers on every build: the programs built by make with several flag sets and both
-# compilers (where present), and by this CMake build, must give identical results, curves and
-# saved agents (tests/same_numbers.sh; about 40 s on 2 cores).
-# (.ci/run turns it off for the sanitizer build, which would only repeat it, two minutes more.)
-option(PPO_SAME_NUMBERS_TEST "build the programs several ways and compare their results" ON)
-if(PPO_SAME_NUMBERS_TEST)
-  add_test(NAME SameNumbers.EveryBuildAndCompiler
-    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/same_numbers.sh ${CMAKE_SOURCE_DIR}
-            $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
-  set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES TIMEOUT 600)
-endif()
-
+option(PPO_SAME_NUMBERS_TEST "build the programs several ways and compare their results (Presets, and SameNumbers with PPO_MAINTAINER_TESTS)" ON)
 # A preset is the recipe it names, whatever the programs' configurations say (tests/presets_test.sh:
 # both programs changed as tutorial/experiment.sh changes them; every preset's result line and
 # checkpoint must stay the same). It builds with make, as experiment.sh does; about 25 s.
 if(PPO_SAME_NUMBERS_TEST)
   add_test(NAME Presets.TheSameWhateverTheProgramsSay COMMAND bash ${CMAKE_SOURCE_DIR}/tests/presets_test.sh ${CMAKE_SOURCE_DIR})
   set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES TIMEOUT 600)
+endif()
+
+# ---- the maintainers' tests (make test-all; make test leaves them out) -----------------------------
+# They prove the project rather than teach it, and take minutes: the same numbers on every build,
+# and the fuzzers' corpora replayed. Labelled `maintainer`, so `ctest -L maintainer` runs them.
+option(PPO_MAINTAINER_TESTS "also build and run the maintainers' tests (make test-all)" OFF)
+if(PPO_MAINTAINER_TESTS)
+  # The fuzz targets (the checkpoint loader, the command line, seed_band's curves, the markdown
+  # reader), each built as a plain program that replays its corpus (make fuzz builds the same files
+  # with libFuzzer).
+  add_executable(fuzz_checkpoint tests/fuzz/fuzz_checkpoint.cpp)
+  target_include_directories(fuzz_checkpoint PRIVATE ${CMAKE_SOURCE_DIR})
+  add_test(NAME Fuzz.CheckpointCorpusReplays COMMAND fuzz_checkpoint ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/checkpoint)
+  add_executable(fuzz_command_line tests/fuzz/fuzz_command_line.cpp)
+  target_include_directories(fuzz_command_line PRIVATE ${CMAKE_SOURCE_DIR})
+  add_test(NAME Fuzz.CommandLineCorpusReplays COMMAND fuzz_command_line ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/command_line)
+  add_executable(fuzz_curve_csv tests/fuzz/fuzz_curve_csv.cpp)
+  target_include_directories(fuzz_curve_csv PRIVATE ${CMAKE_SOURCE_DIR})
+  add_test(NAME Fuzz.CurveCsvCorpusReplays COMMAND fuzz_curve_csv ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/curve_csv)
+  add_executable(fuzz_markdown tests/fuzz/fuzz_markdown.cpp)
+  target_include_directories(fuzz_markdown PRIVATE ${CMAKE_SOURCE_DIR})
+  target_link_libraries(fuzz_markdown PRIVATE Threads::Threads)
+  add_test(NAME Fuzz.MarkdownCorpusReplays COMMAND fuzz_markdown ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/markdown)
+
+  # The same numbers on every build: the programs built by make with several flag sets and both
+  # compilers (where present), and by this CMake build, must give identical results, curves and
+  # saved agents (tests/same_numbers.sh; about 2 minutes on 2 cores, and 8 more with the ARM64
+  # build under qemu). (The sanitizer build turns it off: it would only repeat it.)
+  if(PPO_SAME_NUMBERS_TEST)
+    add_test(NAME SameNumbers.EveryBuildAndCompiler
+      COMMAND bash ${CMAKE_SOURCE_DIR}/tests/same_numbers.sh ${CMAKE_SOURCE_DIR}
+              $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
+    set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES TIMEOUT 600)
+  endif()
+  set_tests_properties(Fuzz.CheckpointCorpusReplays Fuzz.CommandLineCorpusReplays Fuzz.CurveCsvCorpusReplays
+                       Fuzz.MarkdownCorpusReplays PROPERTIES LABELS maintainer)
+  if(PPO_SAME_NUMBERS_TEST)
+    set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES LABELS maintainer)
+  endif()
 endif()
 
 include(GoogleTest)

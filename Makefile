@@ -2,7 +2,8 @@
 # make run        train PPO on CartPole-v1 and evaluate it
 # make run-pendulum  the same on Pendulum-v1
 # make run-acrobot   the same on Acrobot-v1
-# make test       configure CMake in build/, build the tests, run them with CTest (README.md: The tests)
+# make test       configure CMake in build/, build the tests, run them with CTest: the learner's suite (README.md: The tests)
+# make test-all   make test, then the maintainers' proof: SameNumbers, the fuzz corpora, check-numbers, the sanitizers, the page
 # make gradcheck  every autograd op, a layer, the networks, the policies and the loss against central differences
 # make bench      time the activations, then CartPole (per step, per sample, to solve, seeds 1-5), then tanh against relu
 # make bench-pendulum  the same timings for ppo_pendulum, with its defaults and with --preset rltools
@@ -35,7 +36,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno $(WA
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all experiment-build web test-web bench-web run run-pendulum run-acrobot test gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean help
+.PHONY: all experiment-build web test-web bench-web run run-pendulum run-acrobot test test-all gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean help
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -110,10 +111,36 @@ ppo_acrobot: build/examples/ppo_acrobot.o $(ACROBOT_OBJECTS)
 run-acrobot: ppo_acrobot
 	./ppo_acrobot
 
+# The learner's suite: every piece against PyTorch and Gymnasium, the gradient checks, the
+# tutorial's quotes, the presets, the refusals of bad input (README.md: The tests, with its time).
 test:
-	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+	@echo "== make test: configure and build the tests in build/, then run them with CTest (README.md: The tests)"
+	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPPO_MAINTAINER_TESTS=OFF
 	+cmake --build build
 	cd build && ctest -j 2 --output-on-failure
+
+# The maintainers' proof, after the learner's suite: the same numbers on every build and the fuzz
+# corpora (CTest's `maintainer` label), every quoted figure run again, the suite again under the
+# sanitizers, the page in headless Chromium. Each phase says what it does and how long it took.
+# (LEARNER_SUITE_DONE=1 skips the first phase: .ci/run has just run make test.)
+SANITIZER_FLAGS = -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+test-all:
+	@start=$$(date +%s); phase() { echo "== make test-all [$$1/5] $$2 (at $$(( $$(date +%s) - start )) s)"; }; \
+	if [ -z "$(LEARNER_SUITE_DONE)" ]; then phase 1 "make test: the learner's suite"; $(MAKE) --no-print-directory test || exit 1; \
+	else phase 1 "make test: done before (LEARNER_SUITE_DONE)"; fi; \
+	phase 2 "SameNumbers' builds and the fuzz corpora, the maintainers' CTest tests (minutes)"; \
+	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPPO_MAINTAINER_TESTS=ON > /dev/null && cmake --build build -j 2 && \
+	  (cd build && ctest -j 2 -L maintainer --output-on-failure) || exit 1; \
+	cmake -S . -B build -DPPO_MAINTAINER_TESTS=OFF > /dev/null; \
+	phase 3 "make check-numbers: every quoted figure run again (minutes; each command as it ends)"; \
+	$(MAKE) --no-print-directory check-numbers || exit 1; \
+	phase 4 "the suite built with -fsanitize=address,undefined in build-asan, and run (minutes)"; \
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DPPO_SAME_NUMBERS_TEST=OFF -DPPO_MAINTAINER_TESTS=ON \
+	  -DCMAKE_CXX_FLAGS="$(SANITIZER_FLAGS)" > /dev/null && cmake --build build-asan -j 2 && \
+	  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j 2 -E '^(StaticAssert|UseBlock)[.]' --output-on-failure) || exit 1; \
+	phase 5 "make test-web: the page in headless Chromium (emscripten, Chromium, npm)"; \
+	$(MAKE) --no-print-directory test-web || exit 1; \
+	echo "== make test-all: every phase passed in $$(( $$(date +%s) - start )) s"
 
 # The gradient checks, a program to read as much as to run. At -O1 it builds in a few seconds; the
 # required flags still apply.
