@@ -3,7 +3,6 @@
 # make run-pendulum  the same on Pendulum-v1
 # make run-acrobot   the same on Acrobot-v1
 # make test       configure CMake in build/, build the tests, run them with CTest: the learner's suite (README.md: The tests)
-# make test-all   make test, then the maintainers' proof: SameNumbers, the fuzz corpora, check-numbers, the sanitizers, the page
 # make gradcheck  every autograd op, a layer, the networks, the policies and the loss against central differences
 # make bench      time the activations, then CartPole (per step, per sample, to solve, seeds 1-5), then tanh against relu
 # make bench-pendulum  the same timings for ppo_pendulum, with its defaults and with --preset rltools
@@ -13,6 +12,7 @@
 # make help       print this list
 # make experiment-build  tutorial/experiment.sh's own: build its changed copy of a program as the program is built
 # For the maintainers (below the banner further down; they need more than g++):
+# make test-all   make test, then the maintainers' proof: SameNumbers, the fuzz corpora, check-numbers, the sanitizers, the page
 # make figures    redraw tutorial/figures/ and the README's replays, then the three targets below (minutes)
 # make seed-bands      ten seeds of each program drawn as a median and a band (tutorial/figures/*_seeds.svg)
 # make tuning-bands    chapter 5's figures: ten seeds of each setting, side by side
@@ -119,28 +119,6 @@ test:
 	+cmake --build build
 	cd build && ctest -j 2 --output-on-failure
 
-# The maintainers' proof, after the learner's suite: the same numbers on every build and the fuzz
-# corpora (CTest's `maintainer` label), every quoted figure run again, the suite again under the
-# sanitizers, the page in headless Chromium. Each phase says what it does and how long it took.
-# (LEARNER_SUITE_DONE=1 skips the first phase: .ci/run has just run make test.)
-SANITIZER_FLAGS = -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-test-all:
-	@start=$$(date +%s); phase() { echo "== make test-all [$$1/5] $$2 (at $$(( $$(date +%s) - start )) s)"; }; \
-	if [ -z "$(LEARNER_SUITE_DONE)" ]; then phase 1 "make test: the learner's suite"; $(MAKE) --no-print-directory test || exit 1; \
-	else phase 1 "make test: done before (LEARNER_SUITE_DONE)"; fi; \
-	phase 2 "SameNumbers' builds and the fuzz corpora, the maintainers' CTest tests (minutes)"; \
-	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPPO_MAINTAINER_TESTS=ON > /dev/null && cmake --build build -j 2 && \
-	  (cd build && ctest -j 2 -L maintainer --output-on-failure) || exit 1; \
-	cmake -S . -B build -DPPO_MAINTAINER_TESTS=OFF > /dev/null; \
-	phase 3 "make check-numbers: every quoted figure run again (minutes; each command as it ends)"; \
-	$(MAKE) --no-print-directory check-numbers || exit 1; \
-	phase 4 "the suite built with -fsanitize=address,undefined in build-asan, and run (minutes)"; \
-	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DPPO_SAME_NUMBERS_TEST=OFF -DPPO_MAINTAINER_TESTS=ON \
-	  -DCMAKE_CXX_FLAGS="$(SANITIZER_FLAGS)" > /dev/null && cmake --build build-asan -j 2 && \
-	  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j 2 -E '^(StaticAssert|UseBlock)[.]' --output-on-failure) || exit 1; \
-	phase 5 "make test-web: the page in headless Chromium (emscripten, Chromium, npm)"; \
-	$(MAKE) --no-print-directory test-web || exit 1; \
-	echo "== make test-all: every phase passed in $$(( $$(date +%s) - start )) s"
 
 # The gradient checks, a program to read as much as to run. At -O1 it builds in a few seconds; the
 # required flags still apply.
@@ -195,6 +173,29 @@ clean:
 # For the maintainers: the tutorial's figures, the fuzzers and the page. A learner needs none of
 # these; each needs more than g++ (minutes of training, clang++, emscripten, Chromium).
 # =================================================================================================
+
+# The maintainers' proof, after the learner's suite: the same numbers on every build and the fuzz
+# corpora (CTest's `maintainer` label), every quoted figure run again, the suite again under the
+# sanitizers, the page in headless Chromium. Each phase says what it does and how long it took.
+# (LEARNER_SUITE_DONE=1 skips the first phase: .ci/run has just run make test.)
+SANITIZER_FLAGS = -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+test-all:
+	@start=$$(date +%s); phase() { echo "== make test-all [$$1/5] $$2 (at $$(( $$(date +%s) - start )) s)"; }; \
+	if [ -z "$(LEARNER_SUITE_DONE)" ]; then phase 1 "make test: the learner's suite"; $(MAKE) --no-print-directory test || exit 1; \
+	else phase 1 "make test: done before (LEARNER_SUITE_DONE)"; fi; \
+	phase 2 "SameNumbers' builds and the fuzz corpora, the maintainers' CTest tests (minutes)"; \
+	cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPPO_MAINTAINER_TESTS=ON > /dev/null && cmake --build build -j 2 && \
+	  (cd build && ctest -j 2 -L maintainer --output-on-failure) || exit 1; \
+	cmake -S . -B build -DPPO_MAINTAINER_TESTS=OFF > /dev/null; \
+	phase 3 "make check-numbers: every quoted figure run again (minutes; each command as it ends)"; \
+	$(MAKE) --no-print-directory check-numbers || exit 1; \
+	phase 4 "the suite built with -fsanitize=address,undefined in build-asan, and run (minutes)"; \
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DPPO_SAME_NUMBERS_TEST=OFF -DPPO_MAINTAINER_TESTS=ON \
+	  -DCMAKE_CXX_FLAGS="$(SANITIZER_FLAGS)" > /dev/null && cmake --build build-asan -j 2 && \
+	  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest -j 2 -E '^(StaticAssert|UseBlock)[.]' --output-on-failure) || exit 1; \
+	phase 5 "make test-web: the page in headless Chromium (emscripten, Chromium, npm)"; \
+	$(MAKE) --no-print-directory test-web || exit 1; \
+	echo "== make test-all: every phase passed in $$(( $$(date +%s) - start )) s"
 
 figures: ppo_cartpole ppo_pendulum
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv \
