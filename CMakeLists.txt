@@ -41,6 +41,9 @@ file(GLOB PPO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cp
 add_executable(ppo_tests ${PPO_TEST_SOURCES})
 target_include_directories(ppo_tests PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(ppo_tests PRIVATE ppo_tools GTest::gtest_main)
+# The tests build at -O1, which compiles them much faster than -O3, and what they train is small.
+# (The programs and the prebuilt trainers they run stay at the build type's -O3.)
+target_compile_options(ppo_tests PRIVATE -O1)
 # g++ 12 at -O1 (the sanitizer build) warns, wrongly, inside libstdc++'s <regex>, which the
 # tutorial checker and check-numbers use: -Wmaybe-uninitialized on std::function in the regex's
 # automaton (GCC bug 105562). The warning is in the library's header, not in the tests' code.

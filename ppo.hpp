@@ -2674,6 +2674,14 @@ struct ModelParts<Config, false> : ModelCheck<Config> {  // a stand-in, so that 
     using type = ActorCritic<Categorical<2>, Mlp<1, 2, Activation::Relu, 1>, Mlp<1, 1, Activation::Relu, 1>>;
 };
 
+// The minibatches must divide the batch: a check of its own, so that the error names both numbers
+// ("In instantiation of MinibatchesDivideTheBatch<512, 3>": 512 samples, 3 minibatches).
+template <int BatchSize, int NumMinibatches>
+struct MinibatchesDivideTheBatch {
+    static_assert(BatchSize % NumMinibatches == 0, "the minibatches must divide the batch (num_envs * num_steps)");
+    static constexpr bool value = true;
+};
+
 // Every check of a configuration, at compile time: a setting that cannot work is a compile error
 // that says why (tests/bad_config.cpp tries each).
 template <class Config>
@@ -2693,7 +2701,8 @@ struct ConfigChecks {
     static_assert(Config::periodic_eval_episodes >= 1, "periodic_eval_episodes must be at least 1");
     static_assert(Config::log_every_episodes >= 1, "log_every_episodes must be at least 1");
     static_assert(Config::obs_clip > 0.0 && Config::reward_clip > 0.0, "obs_clip and reward_clip must be positive");
-    static_assert(batch_size % Config::num_minibatches == 0, "the minibatches must divide the batch (num_envs * num_steps)");
+    static_assert(MinibatchesDivideTheBatch<batch_size, Config::num_minibatches >= 1 ? Config::num_minibatches : 1>::value,
+                  "the minibatches must divide the batch (num_envs * num_steps)");
     static_assert(minibatch_size >= 2, "a minibatch needs two samples to normalize advantages (std uses n - 1)");
     static_assert(Config::clip_range > 0.0 && Config::clip_range < 1.0, "the clip range must lie in (0, 1)");
     static_assert(Config::gamma > 0.0 && Config::gamma <= 1.0, "gamma must lie in (0, 1]");
