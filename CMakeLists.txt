@@ -177,6 +177,14 @@ if(PPO_MAINTAINER_TESTS)
   endif()
 endif()
 
+# Three tests build with make in the source tree (tutorial/experiment.sh, the Makefile's prebuilt
+# objects): never two at once, which would write the same objects side by side.
+set_tests_properties(Experiment.ValuesAreTakenLiterallyOrRefused ConfigFlag.EveryConstantItsValueAndWhetherItChanged
+                     PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
+if(PPO_SAME_NUMBERS_TEST)
+  set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
+endif()
+
 include(GoogleTest)
 # The test binary decides at start-up which vector files are test cases (tests/vectors/, and the
 # folder PPO_EXTRA_VECTORS names), so the list of tests must be read afresh at every ctest run.

@@ -197,7 +197,12 @@ test-all:
 	$(MAKE) --no-print-directory test-web || exit 1; \
 	echo "== make test-all: every phase passed in $$(( $$(date +%s) - start )) s"
 
+# A long target says what it does as it goes, on a terminal (stderr; not into a pipe, where
+# make check-numbers compares what these targets print).
+progress = @[ -t 2 ] && echo "== make $@: $(1)" >&2 || true
+
 figures: ppo_cartpole ppo_pendulum
+	$(call progress,CartPole's and Pendulum's figures of seed 1; the graphs; then seed-bands and tuning-bands and figures-diagnose (minutes))
 	./ppo_cartpole --seed 1 --quiet --plot tutorial/figures/cartpole.svg --csv tutorial/figures/cartpole.csv \
 	  --stats tutorial/figures/cartpole_stats.csv --dashboard tutorial/figures/cartpole_dashboard.svg \
 	  --replay tutorial/figures/cartpole_replay.svg
@@ -216,6 +221,7 @@ BAND_SEEDS = 1 2 3 4 5 6 7 8 9 10
 examples/seed_band: examples/seed_band.cpp ppo.hpp $(TOOLS_HEADER)
 	$(CXX) -std=c++17 -O1 $(PPO_REQUIRED_FLAGS) -I. -o $@ examples/seed_band.cpp
 seed-bands: ppo_cartpole ppo_pendulum examples/seed_band
+	$(call progress,ten seeds of CartPole for 100000 steps each; then ten of Pendulum for 200704)
 	mkdir -p build/seeds
 	for s in $(BAND_SEEDS); do ./ppo_cartpole --seed $$s --quiet --no-early-stop --steps 100000 --csv build/seeds/cartpole_$$s.csv || exit 1; done
 	for s in $(BAND_SEEDS); do ./ppo_pendulum --seed $$s --quiet --no-early-stop --steps 200704 --csv build/seeds/pendulum_$$s.csv || exit 1; done
@@ -228,6 +234,7 @@ seed-bands: ppo_cartpole ppo_pendulum examples/seed_band
 TUNING_CARTPOLE = --no-early-stop --steps 100000
 TUNING_PENDULUM = --no-early-stop --steps 200704
 define tuning_runs
+	$(call progress,ten seeds of $(2) $(3))
 	rm -rf build/tuning/$(1) && mkdir -p build/tuning/$(1) && \
 	  CSV_DIR=build/tuning/$(1) SEEDS="$(BAND_SEEDS)" tutorial/experiment.sh $(2) $(3) -- $(4) > build/tuning/$(1).txt
 endef
@@ -254,6 +261,7 @@ tuning-bands: examples/seed_band
 # changed copy first, so this takes a few minutes.
 TRUNCATION_AS_FAILURE = 's/= step.terminated;/= step.terminated || step.truncated;/'
 figures-diagnose: ppo_cartpole
+	$(call progress,six runs that go wrong; five build a changed copy first (minutes))
 	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp learning_rate_actor=1e-1 -- --steps 204800 --dashboard tutorial/figures/diag_lr.svg
 	SEEDS=1 tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.01 -- --dashboard tutorial/figures/diag_clip.svg
 	SEEDS=1 tutorial/experiment.sh ppo_pendulum.cpp initial_log_std=-2.5 -- --steps 102400 --dashboard tutorial/figures/diag_entropy.svg
