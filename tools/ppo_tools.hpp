@@ -21,8 +21,9 @@
 //      asked before training), one_file (two names, one file?).
 //   2. The pictures: the training curve (CSV and SVG), the statistics of every update (CSV and a
 //      dashboard), the replay (an animated SVG), and one sample's graph (--graph).
-//   3. The command line: Options, parse_options (a bad flag: what was wrong, exit 2), --help, and
-//      Outputs, which write what the flags ask for at the points ppo.hpp's run_shape gives them.
+//   3. The command line: Options, parse_options (a bad flag: what was wrong, exit 2), --help,
+//      --config (the configuration a run uses, default or changed), and Outputs, which write what
+//      the flags ask for at the points ppo.hpp's run_shape gives them.
 #ifndef PPO_TOOLS_HPP
 #define PPO_TOOLS_HPP
 
