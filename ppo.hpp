@@ -111,7 +111,7 @@
 #if __has_include(<unistd.h>) && __has_include(<sys/stat.h>)
 #include <sys/stat.h>  // stat (POSIX): is a checkpoint a regular file, and how large; is an output one
 #include <unistd.h>    // isatty, usleep (POSIX): --render's frames on a terminal
-#define PPO_HAVE_POSIX 1  // (not <filesystem> and <thread>: they cost every rebuild 0.4 s to read)
+#define PPO_HAVE_POSIX 1  // (not <filesystem> and <thread>, which every rebuild of a program would read)
 #endif
 
 namespace ppo {

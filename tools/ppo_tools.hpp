@@ -1508,8 +1508,8 @@ bool write_graph(const Options& o, const std::string& svg, long long minibatches
 // Every hyperparameter by its name in ppo::Defaults, with its value and whether it is the
 // default's: CleanRL's (ppo::Defaults, or ppo::ContinuousDefaults for a Gaussian policy, whichever
 // the configuration derives from) or changed by the configuration. Then the sizes, which are
-// compile-time: the rollout's and the networks'. (The printing is a plain function, compiled once:
-// as a template it cost every program's rebuild a second.)
+// compile-time: the rollout's and the networks'. (The printing is a plain function, compiled once,
+// so that a program's own file, rebuilt after each changed constant, only fills ConfigReport.)
 
 // What --config prints, as plain values.
 struct ConfigReport {
