@@ -78,6 +78,10 @@ add_test(NAME Outputs.ALeftoverTemporaryIsRemovedByTheNextSaveAndNothingElse COM
 # A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
 add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
 
+# --set NAME=VALUE: bit for bit the program rebuilt with the constant (experiment.sh's copy), and
+# what it refuses.
+add_test(NAME SetFlag.TheRunOfTheRebuiltProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/set_flag_test.sh ${CMAKE_SOURCE_DIR})
+
 # --config: every constant once, its value, default or changed (a copy rebuilt by experiment.sh).
 add_test(NAME ConfigFlag.EveryConstantItsValueAndWhetherItChanged COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_flag_test.sh ${CMAKE_SOURCE_DIR}
          $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
@@ -96,14 +100,14 @@ add_test(NAME UseBlock.ACompleteProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/u
 
 # A configuration that cannot work must fail to compile, with a message that says why.
 set(PPO_BAD_CONFIGS
-  "1|the minibatches must divide the batch"
-  "2|the clip range must lie in \\(0, 1\\)"
+  "1|the minibatches must divide the batch \\(num_envs \\* num_steps\\)|num_minibatches=3"
+  "2|the clip range must lie in \\(0, 1\\)|clip_range=1.5"
   "3|the networks' input size must be the environment's observation size"
-  "4|num_minibatches must be at least 1"
-  "5|eval_every_updates must be at least 1"
-  "6|periodic_eval_episodes must be at least 1"
-  "7|obs_clip and reward_clip must be positive"
-  "8|total_steps must lie in"
+  "4|num_minibatches must be at least 1|num_minibatches=0"
+  "5|eval_every_updates must be at least 1 \\(an evaluation every that many updates\\)|eval_every_updates=0"
+  "6|periodic_eval_episodes must be at least 1|periodic_eval_episodes=0"
+  "7|obs_clip and reward_clip must be positive|obs_clip=-1"
+  "8|total_steps must lie in \\[1, 2\\^40\\]|total_steps=4611686018427387904"
   "9|does not fit in memory"
   "10|the environment needs `static constexpr const char\\* name`"
   "11|the environment needs `static constexpr int obs_dim`"
@@ -116,7 +120,7 @@ set(PPO_BAD_CONFIGS
   "18|a Gaussian policy needs an environment with `static constexpr double action_low, action_high`"
   "19|the environment's action_low must be below its action_high"
   "20|a configuration names Policy, Actor and Critic, not a Model"
-  "21|a categorical policy has no initial_log_std or scale_actions"
+  "21|a categorical policy has no initial_log_std or scale_actions \\(a Gaussian policy's: ppo::ContinuousDefaults\\)|initial_log_std=0.5"
   "22|a Gaussian policy needs initial_log_std and scale_actions"
   "23|a configuration needs `using Policy`")
 foreach(bad IN LISTS PPO_BAD_CONFIGS)
@@ -127,6 +131,15 @@ foreach(bad IN LISTS PPO_BAD_CONFIGS)
     COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -DBAD_CASE=${number}
             -I${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/bad_config.cpp)
   set_tests_properties(StaticAssert.BadConfig${number} PROPERTIES PASS_REGULAR_EXPRESSION "${message}")
+  # A value that makes the case (its third part) given with --set instead is refused at run time,
+  # exit 2, in the same words (ppo::hyperparameter_problem).
+  list(LENGTH parts length)
+  if(length GREATER 2)
+    list(GET parts 2 setting)
+    add_test(NAME SetRefused.BadConfig${number}
+      COMMAND sh -c "\"$0\" --set \"$1\" --quiet 2>&1; echo \"exit $?\"" $<TARGET_FILE:ppo_cartpole> ${setting})
+    set_tests_properties(SetRefused.BadConfig${number} PROPERTIES PASS_REGULAR_EXPRESSION "--set ${setting}: ${message}\nexit 2\n$")
+  endif()
 endforeach()
 
 option(PPO_SAME_NUMBERS_TEST "build the programs several ways and compare their results (Presets, and SameNumbers with PPO_MAINTAINER_TESTS)" ON)
@@ -177,10 +190,10 @@ if(PPO_MAINTAINER_TESTS)
   endif()
 endif()
 
-# Three tests build with make in the source tree (tutorial/experiment.sh, the Makefile's prebuilt
+# Four tests build with make in the source tree (tutorial/experiment.sh, the Makefile's prebuilt
 # objects): never two at once, which would write the same objects side by side.
 set_tests_properties(Experiment.ValuesAreTakenLiterallyOrRefused ConfigFlag.EveryConstantItsValueAndWhetherItChanged
-                     PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
+                     SetFlag.TheRunOfTheRebuiltProgram PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
 if(PPO_SAME_NUMBERS_TEST)
   set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
 endif()

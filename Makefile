@@ -101,9 +101,11 @@ run-pendulum: ppo_pendulum
 OBJECTS_ppo_cartpole = $(CARTPOLE_OBJECTS)
 OBJECTS_ppo_pendulum = $(PENDULUM_OBJECTS)
 OBJECTS_ppo_acrobot = $(ACROBOT_OBJECTS)
+# EXPERIMENT_SOURCE and EXPERIMENT_OUTPUT come in the environment and are read by the shell as
+# "$$NAME": a path is data, whatever it holds (a space, a ';'), never part of the command.
 experiment-build: $(PREBUILT_HEADER) $(OBJECTS_$(EXPERIMENT_PROGRAM))
-	@$(CHECK_CONFIG) $(EXPERIMENT_SOURCE)
-	$(CXX) $(PROGRAM_FLAGS) -o $(EXPERIMENT_OUTPUT) $(EXPERIMENT_SOURCE) $(OBJECTS_$(EXPERIMENT_PROGRAM))
+	@$(CHECK_CONFIG) "$$EXPERIMENT_SOURCE"
+	$(CXX) $(PROGRAM_FLAGS) -o "$$EXPERIMENT_OUTPUT" "$$EXPERIMENT_SOURCE" $(OBJECTS_$(EXPERIMENT_PROGRAM))
 
 ppo_acrobot: build/examples/ppo_acrobot.o $(ACROBOT_OBJECTS)
 	$(CXX) $(PROGRAM_FLAGS) -o $@ $^

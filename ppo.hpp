@@ -1935,6 +1935,7 @@ struct Hyperparameters : LossSettings {
     bool scale_actions;      // the same
 };
 template <class Config> constexpr Hyperparameters hyperparameters();  // Config's, checked (appendix B)
+inline const char* hyperparameter_problem(const Hyperparameters& h, int batch_size);  // the same checks, at run time
 
 // The agent of one shape: the model, the observation statistics, and the hyperparameters it was
 // made with (the trainer reads them from here). What is saved, loaded and evaluated.
@@ -2338,6 +2339,7 @@ template <class S, template <class> class Outputs = NoOutputs>
 int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& options) {
     using A = Agent<S>;
     using Env = typename A::Env;
+    if (const char* why = hyperparameter_problem(hyper, A::batch_size)) { std::fprintf(stderr, "error: %s\n", why); return 2; }
     auto agent = std::make_unique<A>(hyper, options.seed);  // large (the tape, the buffers): heap, once
     Outputs<S> outputs(options, *agent);
     if (const int refused = outputs.refusal()) return refused;
@@ -2767,6 +2769,30 @@ template <class Config>
 constexpr Hyperparameters hyperparameters() {
     static_assert(sizeof(ConfigChecks<Config>) > 0, "the checks above");
     return constants_of<Config>();
+}
+
+// The same rules for values chosen at run time (the tools' --set, or an engineer's own
+// Hyperparameters): what is wrong with `h` for a batch of `batch_size` samples, in the words of the
+// static_asserts above (tests/CMakeLists.txt's SetRefused tests compare the two), or null if none is.
+inline const char* hyperparameter_problem(const Hyperparameters& h, int batch_size) {
+    if (h.num_minibatches < 1) return "num_minibatches must be at least 1";
+    if (h.total_steps < 1 || h.total_steps > (1LL << 40)) return "total_steps must lie in [1, 2^40]";
+    if (h.eval_every_updates < 1) return "eval_every_updates must be at least 1 (an evaluation every that many updates)";
+    if (h.periodic_eval_episodes < 1) return "periodic_eval_episodes must be at least 1";
+    if (h.log_every_episodes < 1) return "log_every_episodes must be at least 1";
+    if (!(h.obs_clip > 0.0 && h.reward_clip > 0.0)) return "obs_clip and reward_clip must be positive";
+    if (batch_size % h.num_minibatches != 0) return "the minibatches must divide the batch (num_envs * num_steps)";
+    if (batch_size / h.num_minibatches < 2) return "a minibatch needs two samples to normalize advantages (std uses n - 1)";
+    if (!(h.clip_range > 0.0 && h.clip_range < 1.0)) return "the clip range must lie in (0, 1)";
+    if (!(h.gamma > 0.0 && h.gamma <= 1.0)) return "gamma must lie in (0, 1]";
+    if (!(h.gae_lambda >= 0.0 && h.gae_lambda <= 1.0)) return "GAE lambda must lie in [0, 1]";
+    if (h.update_epochs < 1) return "at least one epoch per update";
+    if (!(h.learning_rate_actor > 0.0 && h.learning_rate_critic > 0.0)) return "learning rates must be positive";
+    if (!(h.adam_eps_sqrt >= 0.0)) return "adam_eps_sqrt must be at least 0 (0: no floor)";
+    if (h.obs_stats_warmup_rollouts < 0) return "obs_stats_warmup_rollouts must be at least 0 (0: no warm-up)";
+    if (h.obs_stats_warmup_rollouts != 0 && !h.normalize_observations)
+        return "a warm-up of the observation statistics needs normalize_observations";
+    return nullptr;
 }
 
 // =================================================================================================

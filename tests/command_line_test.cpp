@@ -125,6 +125,51 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
     EXPECT_NE(split.err.find("--bogus"), std::string::npos) << split.err;
 }
 
+// --set NAME=VALUE: what it refuses, before anything runs, and why (its runs: tests/set_flag_test.sh;
+// the values the configuration's checks refuse: CMakeLists.txt's SetRefused tests).
+TEST_F(Cli, SetRefusesWhatARebuildWouldNotGive) {
+    const std::vector<std::pair<std::string, std::string>> cases{
+        {"--set", "--set needs a value"},
+        {"--set gamma", "--set needs NAME=VALUE, not 'gamma'"},
+        {"--set gama=0.5", "--set: unknown hyperparameter 'gama' (did you mean gamma?)"},
+        {"--set learning_rate=1e-3", "--set: unknown hyperparameter 'learning_rate' (did you mean learning_rate_actor?)"},
+        {"--set zzz=1", "--set: unknown hyperparameter 'zzz' (--config lists them)"},
+        // A size is the trainer's shape, compiled: it says so, and how to change it.
+        {"--set num_envs=8", "--set num_envs: num_envs is a size, fixed when the program is compiled"},
+        {"--set num_steps=64", "--set num_steps: num_steps is a size"},
+        {"--set activation=tanh", "--set activation: activation is a size"},
+        // The value is the whole text, of the constant's kind, as C++ would take the constant.
+        {"--set update_epochs=2.7", "--set update_epochs=2.7: update_epochs is a whole number, not '2.7'"},
+        {"--set update_epochs=+3", "update_epochs is a whole number, not '+3'"},
+        {"--set 'update_epochs= 3'", "update_epochs is a whole number, not ' 3'"},
+        {"--set 'update_epochs=3 '", "update_epochs is a whole number, not '3 '"},
+        {"--set update_epochs=99999999999", "update_epochs must fit an int, not 99999999999"},
+        {"--set gamma=", "gamma is a number, not ''"},
+        {"--set gamma=0.9x", "gamma is a number, not '0.9x'"},
+        {"--set gamma=nan", "gamma is a number, not 'nan'"},
+        {"--set gamma=1e999", "gamma is a number, not '1e999'"},
+        {"--set anneal_lr=2", "anneal_lr is true or false, not '2'"},
+        {"--set anneal_lr=1", "anneal_lr is true or false, not '1'"},
+        // One value per name, and per meaning.
+        {"--set gamma=0.9 --set gamma=0.8", "--set gamma is given twice"},
+        {"--steps 1000 --set total_steps=2000", "--steps and --set total_steps both give the budget"},
+        {"--no-early-stop --set early_stop=true", "--no-early-stop and --set early_stop both say whether to stop early"},
+        {"--load a.ckpt --set gamma=0.9", "--set does nothing with --load"},
+    };
+    for (const auto& [args, message] : cases) {
+        SCOPED_TRACE(args);
+        const Outcome o = run(args, true);
+        EXPECT_EQ(o.status, 2) << o.out;
+        EXPECT_NE(o.out.find(message), std::string::npos) << o.out;
+        EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
+    }
+    // Taken: a change of every kind, in one run (what it changes: tests/set_flag_test.sh).
+    const Outcome kinds = run("--quiet --eval-episodes 2 --set total_steps=1024 --set gamma=0.9 --set update_epochs=1 "
+                              "--set anneal_lr=false --set clip_range=.25 --set learning_rate_actor=0x1p-9");
+    EXPECT_EQ(kinds.status, 0) << kinds.err;
+    EXPECT_NE(kinds.out.find("env_steps=1024 "), std::string::npos) << kinds.out;
+}
+
 TEST_F(Cli, HelpExitsZeroAndPrintsUsage) {
     const Outcome o = run("--help");
     EXPECT_EQ(o.status, 0);

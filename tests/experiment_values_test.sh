@@ -18,6 +18,30 @@ for arg in "gamma=1;touch $dir/pwned #/e;#" 'gamma=0.9&' 'gamma=$(touch '"$dir"'
   grep -q "not a value experiment.sh takes\|is not the name of a constant" "$dir/out.txt" || fail "'$arg': no reason given"
 done
 [ ! -e "$dir/pwned" ] && [ ! -e "$dir/pwned2" ] || fail "a value ran a command"
+# A value of the wrong kind (2.7 for an int, 2 for a bool), a constant given twice, and a comment
+# that would hide the rest of the line are refused, exit 2, with the reason.
+for case in "update_epochs=2.7|update_epochs is a whole number" "early_stop=2|early_stop is true or false" \
+    "clip_range=0.1 clip_range=0.3|clip_range is given twice" "entropy_coef=0.01 /*|not a value experiment.sh takes" \
+    "learning_rate_actor=*/ * 1|not a value experiment.sh takes"; do
+  status=0
+  # shellcheck disable=SC2086
+  case ${case%|*} in
+    *" "*[a-z]*=*) tutorial/experiment.sh ppo_cartpole.cpp ${case%|*} > "$dir/out.txt" 2>&1 || status=$? ;;
+    *) tutorial/experiment.sh ppo_cartpole.cpp "${case%|*}" > "$dir/out.txt" 2>&1 || status=$? ;;
+  esac
+  [ "$status" = 2 ] || fail "'${case%|*}': exit status $status, not 2"
+  grep -q "${case#*|}" "$dir/out.txt" || fail "'${case%|*}': not '${case#*|}'"
+done
+# The temporary folder's path is data: a TMPDIR with a ';' runs nothing, one with a space builds.
+for tmp in "$dir/t;touch $dir/injected;#" "$dir/a b"; do
+  mkdir -p "$tmp"
+  status=0
+  TMPDIR=$tmp BUILD_ONLY=$dir/built tutorial/experiment.sh ppo_cartpole.cpp gamma=0.9 -- --seed 2 > "$dir/out.txt" 2>&1 || status=$?
+  [ "$status" = 0 ] || fail "TMPDIR='$tmp': exit status $status, not 0"
+  [ ! -e "$dir/injected" ] || fail "TMPDIR='$tmp' ran a command"
+  grep -q "the flags after -- (--seed 2) are not used" "$dir/out.txt" || fail "BUILD_ONLY with flags after --: not said"
+  rm -f "$dir/built"
+done
 # BUILD_ONLY names an output: a source file there (cp wrote the binary over it), a folder, a link
 # or a missing folder is refused before the build, exit 2, and nothing is changed.
 mkdir "$dir/folder"

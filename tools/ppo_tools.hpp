@@ -1173,6 +1173,35 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
 // The seed's main(): train, save, plot, load, evaluate. Ours does the same, chosen by flags,
 // and ends with one line of key=value tokens that scripts (and `make bench`) can read.
 
+// ---- the hyperparameters by name: --set, --config and the page's form ------------------------------
+// Every field of ppo::Hyperparameters, by its constant's name in ppo::Defaults and in that order,
+// with a line on what it does: what --set changes, --config prints and the page's form shows.
+// The sizes (the rollout's, the networks') are not here: they are compile-time, the shape of the
+// trainer, and --set refuses them (size_names).
+struct HyperparameterField {
+    const char* name;
+    const char* meaning;
+    double Hyperparameters::*real = nullptr;  // the field: exactly one of these four
+    int Hyperparameters::*whole = nullptr;
+    long long Hyperparameters::*big = nullptr;
+    bool Hyperparameters::*flag = nullptr;
+    bool gaussian_only = false;  // initial_log_std, scale_actions: a Gaussian policy's
+
+    std::string text(const Hyperparameters& h) const;        // the value, as --set takes it
+    bool same(const Hyperparameters& a, const Hyperparameters& b) const;
+    std::string set(Hyperparameters& h, const std::string& text) const;  // "" if taken, else why not
+    const char* kind() const;                                // "number", "whole number", "true or false"
+};
+const std::vector<HyperparameterField>& hyperparameter_fields();
+extern const char* const size_names[5];  // num_envs, num_steps, activation, actor, critic
+
+// The field named `name`, or null.
+const HyperparameterField* hyperparameter_field(const std::string& name);
+
+// Options::settings applied to `h`, a configuration's values, for a policy that is Gaussian or
+// not, with a batch of `batch_size`: "" if every one is taken, else why not (exit 2).
+std::string apply_settings(const std::vector<std::string>& settings, Hyperparameters& h, bool gaussian, int batch_size);
+
 struct Options : RunOptions {  // ppo.hpp's (seed, steps, evaluation, render, quiet, early stop, save, load), and:
     std::string csv_path, plot_path, stats_path, dashboard_path, replay_path, live_replay_path, preset;
     std::string graph_path;         // --graph: one sample's graph
@@ -1181,6 +1210,7 @@ struct Options : RunOptions {  // ppo.hpp's (seed, steps, evaluation, render, qu
     // --help: run() prints the usage, with the configuration's budget, and returns 0.
     bool help = false;
     bool show_config = false;          // --config: run() prints the configuration, and returns 0
+    std::vector<std::string> settings; // --set NAME=VALUE, each as given, in order
     std::string program;               // argv[0], for the usage
     std::vector<std::string> presets;  // the program's presets, for the usage
 };
@@ -1213,6 +1243,8 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "                      sample from there on whose policy loss took the clipped term\n"
                  "  --no-early-stop     train for the whole budget (no periodic evaluations either)\n"
                  "  --quiet             print only the final result line\n"
+                 "  --set NAME=VALUE    this run with hyperparameter NAME at VALUE instead of the program's\n"
+                 "                      constant (repeatable; --config lists the names; sizes need a rebuild)\n"
                  "  --config            print the configuration a run uses: every hyperparameter, its value,\n"
                  "                      and whether it is the default; then exit\n");
     if (!presets.empty()) {
@@ -1239,6 +1271,160 @@ struct RefusedFlag {
 };
 
 #ifdef PPO_TOOLS_IMPLEMENTATION
+// A number as the shortest text that reads back as the same double.
+std::string shortest_text(double v) {
+    char buf[32];
+    if (v == std::floor(v) && std::abs(v) < 1e15) {  // a whole number: 10, not 1e+01
+        std::snprintf(buf, sizeof buf, "%.0f", v);
+        return buf;
+    }
+    for (int digits = 1; digits <= 17; ++digits) {
+        std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+        if (std::strtod(buf, nullptr) == v) break;
+    }
+    return buf;
+}
+
+const std::vector<HyperparameterField>& hyperparameter_fields() {
+    using H = Hyperparameters;
+    auto real = [](const char* n, double H::*f, const char* m, bool g = false) { HyperparameterField x{n, m}; x.real = f; x.gaussian_only = g; return x; };
+    auto whole = [](const char* n, int H::*f, const char* m) { HyperparameterField x{n, m}; x.whole = f; return x; };
+    auto flag = [](const char* n, bool H::*f, const char* m, bool g = false) { HyperparameterField x{n, m}; x.flag = f; x.gaussian_only = g; return x; };
+    HyperparameterField budget{"total_steps", "budget of environment steps, rounded up to whole rollouts"};
+    budget.big = &H::total_steps;
+    static const std::vector<HyperparameterField> fields{
+        budget,
+        real("gamma", &H::gamma, "discount: how far ahead rewards count"),
+        real("gae_lambda", &H::gae_lambda, "GAE's bias/variance knob (1: the seed's returns)"),
+        flag("bootstrap_truncated", &H::bootstrap_truncated, "a time limit bootstraps from V where it cut (false: that step's advantage is 0)"),
+        whole("update_epochs", &H::update_epochs, "passes over each rollout"),
+        whole("num_minibatches", &H::num_minibatches, "minibatches per pass (they must divide the batch)"),
+        real("clip_range", &H::clip_range, "epsilon: how far the ratio may move from 1"),
+        real("entropy_coef", &H::entropy_coef, "weight of the entropy bonus (exploration)"),
+        real("value_coef", &H::value_coef, "weight of the critic's loss"),
+        flag("clip_value_loss", &H::clip_value_loss, "the critic's loss clipped around the old values"),
+        flag("normalize_advantages", &H::normalize_advantages, "advantages per minibatch to mean 0, std 1"),
+        flag("advantage_std_unbiased", &H::advantage_std_unbiased, "that std over n - 1, as torch.std (false: over n, RLtools)"),
+        real("max_grad_norm", &H::max_grad_norm, "global gradient-norm clip (0: off)"),
+        real("target_kl", &H::target_kl, "stop an update's epochs past this KL (0: off)"),
+        real("learning_rate_actor", &H::learning_rate_actor, "Adam's step for the actor (and its log std)"),
+        real("learning_rate_critic", &H::learning_rate_critic, "Adam's step for the critic"),
+        flag("anneal_lr", &H::anneal_lr, "both rates fall linearly over the budget"),
+        real("adam_eps", &H::adam_eps, "Adam's epsilon (PyTorch's default: 1e-8)"),
+        real("adam_eps_sqrt", &H::adam_eps_sqrt, "a floor under Adam's sqrt (RLtools: 1e-8; 0: none, PyTorch)"),
+        flag("orthogonal_init", &H::orthogonal_init, "CleanRL's orthogonal init, gain sqrt(2) (false: PyTorch's uniform)"),
+        real("actor_last_layer_scale", &H::actor_last_layer_scale, "the actor's output layer gain (small: a near-uniform first policy)"),
+        real("critic_last_layer_scale", &H::critic_last_layer_scale, "the critic's output layer gain"),
+        flag("normalize_observations", &H::normalize_observations, "running mean/std of observations (frozen at evaluation)"),
+        whole("obs_stats_warmup_rollouts", &H::obs_stats_warmup_rollouts, "above 0: the statistics freeze after that many rollouts (RLtools)"),
+        real("obs_clip", &H::obs_clip, "bound of a normalized observation"),
+        flag("normalize_rewards", &H::normalize_rewards, "rewards divided by the std of the discounted return"),
+        real("reward_clip", &H::reward_clip, "bound of a scaled reward"),
+        flag("early_stop", &H::early_stop, "stop once a periodic evaluation passes the threshold"),
+        whole("eval_every_updates", &H::eval_every_updates, "how often that deterministic evaluation runs, in updates"),
+        whole("periodic_eval_episodes", &H::periodic_eval_episodes, "the episodes of each periodic evaluation"),
+        whole("log_every_episodes", &H::log_every_episodes, "a progress line every that many episodes"),
+        real("initial_log_std", &H::initial_log_std, "the Gaussian's log std at the start (learned)", true),
+        flag("scale_actions", &H::scale_actions, "actions in [-1, 1] stretched to the bounds (false: clipped to them)", true),
+    };
+    return fields;
+}
+const char* const size_names[5] = {"num_envs", "num_steps", "activation", "actor", "critic"};
+
+const HyperparameterField* hyperparameter_field(const std::string& name) {
+    for (const HyperparameterField& f : hyperparameter_fields())
+        if (name == f.name) return &f;
+    return nullptr;
+}
+
+std::string HyperparameterField::text(const Hyperparameters& h) const {
+    if (real) return shortest_text(h.*real);
+    if (whole) return std::to_string(h.*whole);
+    if (big) return std::to_string(h.*big);
+    return h.*flag ? "true" : "false";
+}
+bool HyperparameterField::same(const Hyperparameters& a, const Hyperparameters& b) const {
+    if (real) return a.*real == b.*real;
+    if (whole) return a.*whole == b.*whole;
+    if (big) return a.*big == b.*big;
+    return a.*flag == b.*flag;
+}
+const char* HyperparameterField::kind() const {
+    return real ? "a number" : flag ? "true or false" : "a whole number";
+}
+// One rule for every kind: the whole text is the value, with nothing around it (no spaces, no
+// '+'), as C++ would read the constant: strtod's and strtoll's own rounding and range.
+std::string HyperparameterField::set(Hyperparameters& h, const std::string& value) const {
+    const std::string refused = std::string(name) + " is " + kind() + ", not '" + value + "'";
+    if (flag) {
+        if (value != "true" && value != "false") return refused;
+        h.*flag = value == "true";
+        return "";
+    }
+    if (value.empty() || !(value[0] == '-' || value[0] == '.' || (value[0] >= '0' && value[0] <= '9'))) return refused;
+    char* end = nullptr;
+    errno = 0;
+    if (real) {
+        const double v = std::strtod(value.c_str(), &end);
+        if (*end != '\0' || errno == ERANGE || !std::isfinite(v)) return refused;
+        h.*real = v;
+        return "";
+    }
+    const long long v = std::strtoll(value.c_str(), &end, 10);
+    if (*end != '\0' || errno == ERANGE) return refused;
+    if (whole && (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())) return std::string(name) + " must fit an int, not " + value;
+    if (whole) h.*whole = int(v);
+    else h.*big = v;
+    return "";
+}
+
+std::string apply_settings(const std::vector<std::string>& settings, Hyperparameters& h, bool gaussian, int batch_size) {
+    if (settings.empty()) return "";
+    std::string all;
+    for (const std::string& given : settings) {
+        const std::size_t equals = given.find('=');
+        const HyperparameterField* field = hyperparameter_field(given.substr(0, equals));
+        if (!field) return "--set: unknown hyperparameter '" + given.substr(0, equals) + "'";
+        if (field->gaussian_only && !gaussian)
+            return "--set " + given + ": a categorical policy has no initial_log_std or scale_actions (a Gaussian policy's: ppo::ContinuousDefaults)";
+        const std::string refused = field->set(h, given.substr(equals + 1));
+        if (!refused.empty()) return "--set " + given + ": " + refused;
+        all += " " + given;
+    }
+    if (const char* why = hyperparameter_problem(h, batch_size)) return "--set" + all + ": " + why;
+    return "";
+}
+
+// For a name that is not one: " (did you mean NEAREST?)", the known name fewest edits away, if it
+// is near enough to be a slip.
+std::string nearest_name(const std::string& name) {
+    auto distance = [](const std::string& a, const std::string& b) {
+        std::vector<std::size_t> row(b.size() + 1);
+        for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+        for (std::size_t i = 1; i <= a.size(); ++i) {
+            std::size_t diagonal = row[0];
+            row[0] = i;
+            for (std::size_t j = 1; j <= b.size(); ++j) {
+                const std::size_t up = row[j];
+                row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+                diagonal = up;
+            }
+        }
+        return row[b.size()];
+    };
+    // The start of a name counts as near (CleanRL's learning_rate: learning_rate_actor).
+    std::vector<std::string> names;
+    for (const HyperparameterField& f : hyperparameter_fields()) names.push_back(f.name);
+    names.insert(names.end(), std::begin(size_names), std::end(size_names));
+    std::string best;
+    std::size_t best_distance = std::string::npos;
+    for (const std::string& known : names) {
+        const std::size_t d = known.rfind(name, 0) == 0 && name.size() >= 4 ? 1 : distance(name, known);
+        if (d < best_distance) best_distance = d, best = known;
+    }
+    return best_distance <= std::max<std::size_t>(2, name.size() / 3) ? " (did you mean " + best + "?)" : " (--config lists them)";
+}
+
 // Reads every flag into `o`; returns true for --help; throws RefusedFlag on the first bad one.
 inline bool read_flags(int argc, char** argv, const std::vector<std::string>& presets, Options& o) {
     auto bad = [](const std::string& why) { throw RefusedFlag{why}; };
@@ -1260,10 +1446,28 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
             bad(flag + " needs a whole number from " + std::to_string(low) + " to " + std::to_string(high) + ", not '" + text + "'");
         return n;
     };
+    // --set NAME=VALUE: a known name, not a size, not given before, and a value of its kind.
+    auto setting = [&](int& i) -> std::string {
+        const std::string given = value(i), name = given.substr(0, given.find('='));
+        if (given.find('=') == std::string::npos) bad("--set needs NAME=VALUE, not '" + given + "'");
+        for (const char* size : size_names)
+            if (name == size)
+                bad("--set " + name + ": " + name + " is a size, fixed when the program is compiled (the trainer's arrays "
+                    "are that big): change it in the program's source and make, or build a changed copy with "
+                    "tutorial/experiment.sh PROGRAM.cpp " + name + "=VALUE");
+        const HyperparameterField* field = hyperparameter_field(name);
+        if (!field) bad("--set: unknown hyperparameter '" + name + "'" + nearest_name(name));
+        for (const std::string& before : o.settings)
+            if (before.substr(0, before.find('=')) == name) bad("--set " + name + " is given twice");
+        Hyperparameters scratch{};
+        const std::string refused = field->set(scratch, given.substr(given.find('=') + 1));
+        if (!refused.empty()) bad("--set " + given + ": " + refused);
+        return given;
+    };
     std::vector<std::string> seen;  // a flag given twice is refused: which one was meant?
     for (int i = 1; i < argc; ++i) {
         const std::string flag = argv[i];
-        if (std::find(seen.begin(), seen.end(), flag) != seen.end()) bad(flag + " is given twice");
+        if (flag != "--set" && std::find(seen.begin(), seen.end(), flag) != seen.end()) bad(flag + " is given twice");
         seen.push_back(flag);
         if (flag == "--help" || flag == "-h") return true;
         else if (flag == "--seed") o.seed = std::uint64_t(number(i, 0, 1LL << 62));
@@ -1287,6 +1491,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--no-early-stop") o.early_stop = false;
         else if (flag == "--quiet") o.quiet = true;
         else if (flag == "--config") o.show_config = true;
+        else if (flag == "--set") o.settings.push_back(setting(i));
         else if (flag == "--preset" && !presets.empty()) {
             o.preset = value(i);
             if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) bad("unknown preset '" + o.preset + "'");
@@ -1294,6 +1499,10 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else bad("unknown flag '" + flag + "'");
     }
     if (o.render && o.quiet) bad("--render draws the episode, --quiet prints only the result line: choose one");
+    for (const std::string& given : o.settings) {
+        if (o.steps > 0 && given.rfind("total_steps=", 0) == 0) bad("--steps and --set total_steps both give the budget: choose one");
+        if (!o.early_stop && given.rfind("early_stop=", 0) == 0) bad("--no-early-stop and --set early_stop both say whether to stop early: choose one");
+    }
     const bool graph_sample_given = std::find(seen.begin(), seen.end(), "--graph-sample") != seen.end();
     const bool graph_minibatch_given = std::find(seen.begin(), seen.end(), "--graph-minibatch") != seen.end();
     if (o.graph_path.empty() && (graph_sample_given || graph_minibatch_given))
@@ -1309,6 +1518,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.dashboard_path.empty()) bad("--dashboard does nothing with --load (there are no updates)");
         if (!o.live_replay_path.empty()) bad("--live-replay does nothing with --load (there is no training to watch)");
         if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
+        if (!o.settings.empty()) bad("--set does nothing with --load (the checkpoint holds what it was trained with)");
         if (graph_minibatch_given && o.graph_minibatch > 1)
             bad("--graph-minibatch: with --load nothing is trained, so --graph draws from the fresh rollout's first minibatch");
         if (o.graph_sample == 0)
@@ -1514,7 +1724,8 @@ bool write_graph(const Options& o, const std::string& svg, long long minibatches
 // What --config prints, as plain values.
 struct ConfigReport {
     std::string program, preset, env_name, defaults_name;
-    Hyperparameters hyper, defaults;
+    Hyperparameters hyper, defaults, programs;  // the run's (after --set), the defaults', the program's
+    std::vector<std::string> settings;          // --set
     bool gaussian;
     int num_envs, default_num_envs, num_steps, default_num_steps;
     std::vector<int> actor_widths, critic_widths;
@@ -1524,7 +1735,7 @@ struct ConfigReport {
 void print_config(const ConfigReport& report);
 
 template <class Config>
-void print_config(const Options& options, const Hyperparameters& h) {
+void print_config(const Options& options, const Hyperparameters& h, const Hyperparameters& programs) {
     using Base = std::conditional_t<std::is_base_of<ContinuousDefaults, Config>::value, ContinuousDefaults, Defaults>;
     using Model = ModelOf<Config>;
     using Actor = typename Model::Actor;
@@ -1532,7 +1743,7 @@ void print_config(const Options& options, const Hyperparameters& h) {
     print_config(ConfigReport{options.program, options.preset, Config::Env::name,
                               std::is_same<Base, ContinuousDefaults>::value ? "ppo::ContinuousDefaults, CleanRL's ppo_continuous_action.py"
                                                                             : "ppo::Defaults, CleanRL's ppo.py",
-                              h, constants_of<Base>(), !Model::Policy::discrete, Config::num_envs, Base::num_envs,
+                              h, constants_of<Base>(), programs, options.settings, !Model::Policy::discrete, Config::num_envs, Base::num_envs,
                               Config::num_steps, Base::num_steps, std::vector<int>(Actor::widths.begin(), Actor::widths.end()),
                               std::vector<int>(Critic::widths.begin(), Critic::widths.end()), Actor::activation,
                               Critic::activation, options.steps});
@@ -1540,28 +1751,10 @@ void print_config(const Options& options, const Hyperparameters& h) {
 
 #ifdef PPO_TOOLS_IMPLEMENTATION
 namespace config_report {
-// A number as the shortest text that reads back as the same double.
-std::string shortest_text(double v) {
-    char buf[32];
-    if (v == std::floor(v) && std::abs(v) < 1e15) {  // a whole number: 10, not 1e+01
-        std::snprintf(buf, sizeof buf, "%.0f", v);
-        return buf;
-    }
-    for (int digits = 1; digits <= 17; ++digits) {
-        std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-        if (std::strtod(buf, nullptr) == v) break;
-    }
-    return buf;
-}
-std::string text(double v) { return shortest_text(v); }
-std::string text(bool v) { return v ? "true" : "false"; }
-std::string text(int v) { return std::to_string(v); }
-std::string text(long long v) { return std::to_string(v); }
 
-template <class T>
-void line(const char* name, T value, T default_value) {
-    if (value == default_value) std::printf("  %-26s %-12s default\n", name, text(value).c_str());
-    else std::printf("  %-26s %-12s changed (default %s)\n", name, text(value).c_str(), text(default_value).c_str());
+void line(const char* name, int value, int default_value, const char* meaning) {
+    const std::string status = value == default_value ? "default" : "changed (default " + std::to_string(default_value) + ")";
+    std::printf("  %-26s %-12d %-34s  %s\n", name, value, status.c_str(), meaning);
 }
 
 std::string network(const std::vector<int>& widths, Activation activation) {
@@ -1573,48 +1766,19 @@ std::string network(const std::vector<int>& widths, Activation activation) {
 
 void print_config(const ConfigReport& r) {
     using config_report::line;
-    const Hyperparameters &h = r.hyper, &d = r.defaults;
     std::printf("the configuration of %s%s%s, on %s (default: the value of %s)\n", r.program.c_str(),
                 r.preset.empty() ? "" : " --preset ", r.preset.c_str(), r.env_name.c_str(), r.defaults_name.c_str());
-    // In ppo::Defaults' order.
-    line("total_steps", h.total_steps, d.total_steps);
-    line("gamma", h.gamma, d.gamma);
-    line("gae_lambda", h.gae_lambda, d.gae_lambda);
-    line("bootstrap_truncated", h.bootstrap_truncated, d.bootstrap_truncated);
-    line("update_epochs", h.update_epochs, d.update_epochs);
-    line("num_minibatches", h.num_minibatches, d.num_minibatches);
-    line("clip_range", h.clip_range, d.clip_range);
-    line("entropy_coef", h.entropy_coef, d.entropy_coef);
-    line("value_coef", h.value_coef, d.value_coef);
-    line("clip_value_loss", h.clip_value_loss, d.clip_value_loss);
-    line("normalize_advantages", h.normalize_advantages, d.normalize_advantages);
-    line("advantage_std_unbiased", h.advantage_std_unbiased, d.advantage_std_unbiased);
-    line("max_grad_norm", h.max_grad_norm, d.max_grad_norm);
-    line("target_kl", h.target_kl, d.target_kl);
-    line("learning_rate_actor", h.learning_rate_actor, d.learning_rate_actor);
-    line("learning_rate_critic", h.learning_rate_critic, d.learning_rate_critic);
-    line("anneal_lr", h.anneal_lr, d.anneal_lr);
-    line("adam_eps", h.adam_eps, d.adam_eps);
-    line("adam_eps_sqrt", h.adam_eps_sqrt, d.adam_eps_sqrt);
-    line("orthogonal_init", h.orthogonal_init, d.orthogonal_init);
-    line("actor_last_layer_scale", h.actor_last_layer_scale, d.actor_last_layer_scale);
-    line("critic_last_layer_scale", h.critic_last_layer_scale, d.critic_last_layer_scale);
-    line("normalize_observations", h.normalize_observations, d.normalize_observations);
-    line("obs_stats_warmup_rollouts", h.obs_stats_warmup_rollouts, d.obs_stats_warmup_rollouts);
-    line("obs_clip", h.obs_clip, d.obs_clip);
-    line("normalize_rewards", h.normalize_rewards, d.normalize_rewards);
-    line("reward_clip", h.reward_clip, d.reward_clip);
-    line("early_stop", h.early_stop, d.early_stop);
-    line("eval_every_updates", h.eval_every_updates, d.eval_every_updates);
-    line("periodic_eval_episodes", h.periodic_eval_episodes, d.periodic_eval_episodes);
-    line("log_every_episodes", h.log_every_episodes, d.log_every_episodes);
-    if (r.gaussian) {
-        line("initial_log_std", h.initial_log_std, d.initial_log_std);
-        line("scale_actions", h.scale_actions, d.scale_actions);
+    for (const HyperparameterField& f : hyperparameter_fields()) {
+        if (f.gaussian_only && !r.gaussian) continue;
+        bool set = false;
+        for (const std::string& given : r.settings) set = set || given.substr(0, given.find('=')) == f.name;
+        std::string status = f.same(r.hyper, r.defaults) ? "default" : "changed (default " + f.text(r.defaults) + ")";
+        if (set) status = "--set (the program's " + f.text(r.programs) + ", default " + f.text(r.defaults) + ")";
+        std::printf("  %-26s %-12s %-34s  %s\n", f.name, f.text(r.hyper).c_str(), status.c_str(), f.meaning);
     }
     std::printf("sizes (compile time: a new shape is a rebuild)\n");
-    line("num_envs", r.num_envs, r.default_num_envs);
-    line("num_steps", r.num_steps, r.default_num_steps);
+    line("num_envs", r.num_envs, r.default_num_envs, "environments played side by side");
+    line("num_steps", r.num_steps, r.default_num_steps, "steps per environment per rollout (batch: num_envs x num_steps)");
     std::printf("  %-26s %s\n", "actor", config_report::network(r.actor_widths, r.actor_activation).c_str());
     std::printf("  %-26s %s\n", "critic", config_report::network(r.critic_widths, r.critic_activation).c_str());
     if (r.steps > 0) std::printf("  (this run's budget: --steps %lld, instead of total_steps)\n", r.steps);
@@ -1693,17 +1857,23 @@ struct Outputs {
     }
 };
 
-// The programs' run: the configuration's checks, --help (which needs its budget), then ppo.hpp's
-// run_shape with the Outputs above.
+// The programs' run: the configuration's checks, --set, --help (which needs its budget), --config,
+// then ppo.hpp's run_shape with the Outputs above.
 template <class Config>
 int run(const Options& options) {
-    const Hyperparameters hyper = hyperparameters<Config>();
+    const Hyperparameters programs = hyperparameters<Config>();
+    Hyperparameters hyper = programs;
+    const std::string refused = apply_settings(options.settings, hyper, !ModelOf<Config>::Policy::discrete, Config::num_envs * Config::num_steps);
+    if (!refused.empty()) {
+        std::fprintf(stderr, "%s: %s\n", options.program.c_str(), refused.c_str());
+        return 2;
+    }
     if (options.help) {
         print_usage(stdout, options.program.c_str(), options.presets, hyper.total_steps, Config::num_envs * Config::num_steps);
         return 0;
     }
     if (options.show_config) {
-        print_config<Config>(options, hyper);
+        print_config<Config>(options, hyper, programs);
         return 0;
     }
     return run_shape<ShapeOf<Config>, Outputs>(hyper, options);
