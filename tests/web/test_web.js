@@ -13,7 +13,13 @@
 //     --stats: the steps after that update), read back from the canvas's pixels, and the axes may
 //     grow but never shrink. Every live replay the program wrote must be kept, and on CartPole the
 //     learning is played back in order when training ends. A screenshot of the Pendulum run is
-//     saved to web/screenshot.png.
+//     saved to web/screenshot.png. The page's faults stay fixed: every column of the statistics
+//     fits its box, no key=value token of the result line is broken, the curve has its y label,
+//     and Pendulum's curve grows while it trains.
+//  3. The page as a lab: three runs with values changed in the form (--set, from the URL) give the
+//     native program's result line with the same --set; two experiments of tutorial chapter 5,
+//     opened from their links, show the seed=1 line the chapter quotes; two runs compared on one
+//     chart are named by what differs (web/compare.png).
 // Prints "N passed, N failed" and exits 1 if any failed.
 'use strict';
 const { execFileSync } = require('child_process');
@@ -92,7 +98,7 @@ function recordDrawings(truthSteps) {
         return [[4, 0], [-4, 0], [0, 4], [0, -4]].every(([dx, dy]) => orangeAt(x + dx, y + dy));
       });
       const logged = (document.getElementById('log').textContent.match(/: evaluation over /g) || []).length;
-      window.drawings.push({ state: document.body.dataset.state, axis, drawn, atTrueStep, logged });
+      window.drawings.push({ state: document.body.dataset.state, axis, drawn, atTrueStep, logged, progress: +canvas.dataset.progress });
     }).observe(canvas, { attributes: true, attributeFilter: ['data-axis'] });
   });
 }
@@ -122,6 +128,106 @@ function checkDrawings(what, drawings, truth) {
       shrunk.push(`drawing ${i} (${drawings[i].state}): x up to ${a.xMax} -> ${b.xMax}, y ${a.yMin}..${a.yMax} -> ${b.yMin}..${b.yMax}`);
   }
   check(shrunk.length === 0, what + ': the curve\'s axes never shrink (' + drawings.length + ' drawings)', '  ' + shrunk.slice(0, 5).join('\n  '));
+}
+
+// The page's faults a learner met, each checked where it showed.
+async function checkFaults(page, what) {
+  const fit = await page.evaluate(() => {
+    const box = document.getElementById('stats-box'), table = document.getElementById('stats');
+    return { table: table.scrollWidth, box: box.clientWidth, columns: table.rows[0] ? table.rows[0].cells.length : 0 };
+  });
+  check(fit.columns > 0 && fit.table <= fit.box, what + ': every column of the statistics fits its box (' + fit.columns + ' columns)',
+        `  table ${fit.table} px wide, box ${fit.box} px`);
+  const broken = await page.evaluate(() => Array.from(document.querySelectorAll('#result span'))
+    .filter((s) => s.getClientRects().length !== 1).map((s) => s.textContent));
+  const tokens = await page.evaluate(() => document.querySelectorAll('#result span').length);
+  check(tokens > 10 && broken.length === 0, what + ': no token of the result line is broken across lines (' + tokens + ' tokens)', '  ' + broken.join(' '));
+  const yLabel = await page.evaluate(() => {  // dark pixels left of the tick labels, mid-height: the rotated "return"
+    const c = document.getElementById('curve'), g = c.getContext('2d'), mid = Math.round(c.height / 2);
+    const d = g.getImageData(6, mid - 40, 20, 80).data;
+    let dark = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i + 3] > 128 && d[i] < 120) dark++;
+    return dark;
+  });
+  check(yLabel > 20, what + ': the curve\'s y axis is labelled (' + yLabel + ' dark pixels where its label goes)');
+  const graph = await page.evaluate(() => { const img = document.querySelector('#graph-box img'); return img ? img.naturalWidth : 0; });
+  check(graph > 0, what + ': one sample\'s graph (--graph) is shown');
+}
+
+// Runs the page at `query` to its end; returns what it shows.
+async function pageRun(browser, url, query) {
+  const page = await browser.newPage({ viewport: { width: 1360, height: 1100 } });
+  await page.goto(url + '?' + query);
+  await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 60000 });
+  await page.waitForFunction(() => document.body.dataset.state !== 'running', null, { timeout: 600000 });
+  const shown = {
+    state: await page.evaluate(() => document.body.dataset.state),
+    result: (await page.textContent('#result')).trim(),
+    command: (await page.textContent('#command')).trim(),
+  };
+  return { page, shown };
+}
+// The native program's result line for the page's command ("./ppo_cartpole --seed 1 --set ..."),
+// run as the page shows it.
+function nativeOf(command) {
+  const words = command.split(/\s+/);
+  return resultLine(run(path.join(root, words[0].replace('./', '')), words.slice(1).concat(['--quiet']), root));
+}
+// Chapter 5's experiments with a change and VERBOSE=1: the command's changes, its link, and the
+// seed=1 result line the chapter quotes.
+function chapterExperiments() {
+  const text = fs.readFileSync(path.join(root, 'tutorial', '05-hyperparameter-tuning.md'), 'utf8');
+  const found = [];
+  for (const block of text.matchAll(/```console check\n([\s\S]*?)\n```\n(.*)/g)) {
+    const links = [...block[2].matchAll(/\[([^\]]+)\]\(\.\.\/web\/index\.html\?([^)]+)\)/g)];
+    for (const command of block[1].split(/^\$ /m).slice(1)) {
+      const m = /^VERBOSE=1 tutorial\/experiment\.sh \S+\.cpp ([^\n(]*?)\s*(\(\d[^)]*\))?\n/.exec(command);
+      const seed1 = /^result .* seed=1 .*$/m.exec(command);
+      if (!m || !m[1] || /--/.test(m[1]) || !seed1) continue;
+      const link = links.find((l) => l[1] === m[1]);
+      if (link) found.push({ changes: m[1], query: link[2].replace(/&amp;/g, '&'), quoted: seed1[0] });
+    }
+  }
+  return found;
+}
+
+async function labTests(browser, fileUrl) {
+  // Values changed in the form (from the URL's set=NAME=VALUE): the native program with the same --set.
+  const settings = [
+    'program=ppo_cartpole&seed=1&set=clip_range=0.1',
+    'program=ppo_pendulum&seed=2&set=learning_rate_critic=1e-2&set=normalize_rewards=false&flags=--steps%2016384',
+    'program=ppo_cartpole&preset=cleanrl&seed=2&set=update_epochs=2&set=gamma=0.95&flags=--steps%204096%20--eval-episodes%205',
+  ];
+  for (const query of settings) {
+    const { page, shown } = await pageRun(browser, fileUrl, query + '&run=1');
+    const what = 'the page, ' + shown.command;
+    const sets = [...query.matchAll(/(?:^|&)set=([^&]+)/g)].map((m) => '--set ' + decodeURIComponent(m[1]));
+    check(sets.every((s) => shown.command.includes(s)), what + ': the form passed every value of the URL as --set', '  ' + sets.join(' '));
+    const native = nativeOf(shown.command);
+    check(shown.state === 'done' && withoutTimings(shown.result) === withoutTimings(native), what + ': the native result line with the same --set',
+          `  native: ${withoutTimings(native)}\n  page:   ${withoutTimings(shown.result)}`);
+    await page.close();
+  }
+  // Two of chapter 5's experiments, from their links: the seed=1 line the chapter quotes.
+  const experiments = chapterExperiments();
+  check(experiments.length >= 2, 'tutorial chapter 5: experiments with their seed=1 line and a link to the page (' + experiments.length + ')');
+  for (const e of experiments.slice(0, 2)) {
+    const { page, shown } = await pageRun(browser, fileUrl, e.query);
+    check(withoutTimings(shown.result) === withoutTimings(e.quoted), `chapter 5's ${e.changes}, on the page: the seed=1 line the chapter quotes`,
+          `  chapter: ${withoutTimings(e.quoted)}\n  page:    ${withoutTimings(shown.result)}`);
+    await page.close();
+  }
+  // Two runs on one chart, named by what differs.
+  const { page } = await pageRun(browser, fileUrl, 'program=ppo_cartpole&seed=1&run=1');
+  await page.evaluate(() => { const i = document.querySelector('[data-name="clip_range"]'); i.value = '0.1'; i.oninput(); });
+  await page.click('#train');
+  await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 60000 });
+  await page.waitForFunction(() => document.body.dataset.state !== 'running', null, { timeout: 600000 });
+  const legend = await page.evaluate(() => document.body.dataset.legend);
+  check(legend === JSON.stringify(['defaults', 'clip_range=0.1']), 'two runs kept on one chart, named by what differs', '  legend: ' + legend);
+  await page.locator('#curve-box').screenshot({ path: path.join(root, 'web', 'compare.png') });
+  console.log('saved web/compare.png');
+  await page.close();
 }
 
 async function browserTests() {
@@ -182,7 +288,10 @@ async function browserTests() {
       const inOrder = film[0] === 1 && film.every((u, i) => i === 0 || u > film[i - 1]) && film.every((u) => written.split(',').includes(String(u)));
       check(inOrder, what + ': when training ends, the learning is played back in order (after updates ' + film.join(',') + ', ...)');
     }
+    await checkFaults(page, what);
     if (program === 'ppo_pendulum') {
+      const most = Math.max(...(await page.evaluate(() => window.drawings)).filter((d) => d.state === 'running').map((d) => d.progress));
+      check(most >= 3, what + ': the training curve grows while training (' + most + ' progress points before the end)');
       await page.waitForTimeout(1500);  // the replay plays a little
       await page.screenshot({ path: path.join(root, 'web', 'screenshot.png'), fullPage: false });
       console.log('saved web/screenshot.png');
@@ -201,6 +310,7 @@ async function browserTests() {
           JSON.stringify(argv));
   }
   await page.close();
+  await labTests(browser, fileUrl);
   await browser.close();
   server.close();
 }
