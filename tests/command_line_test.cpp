@@ -78,6 +78,11 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--steps -5", "--steps"},
         {"--eval-episodes 0", "--eval-episodes"},
         {"--steps 12x", "--steps"},
+        // A number is its digits alone: no sign, no space before or after.
+        {"--graph g.svg --graph-minibatch ' 3'", "--graph-minibatch needs a whole number"},
+        {"--graph g.svg --graph-minibatch '+3'", "--graph-minibatch needs a whole number"},
+        {"--graph g.svg --graph-minibatch '3 '", "--graph-minibatch needs a whole number"},
+        {"--seed ' 7'", "--seed needs a whole number"},
         {"--quiet --load", "--load"},
         // An empty name is refused, not taken for "not given" (--load "$UNSET" must not train).
         {"--load ''", "--load needs a file name"},
@@ -596,6 +601,26 @@ TEST_F(Cli, GraphChangesNoNumbers) {
 
 // --load X --graph G draws from a fresh rollout on a copy of the agent: the loaded agent is
 // evaluated as it was loaded, so the result line is --load X's.
+// A checkpoint that loads (its checksum right, every number finite) but whose loss is not finite:
+// --graph draws it, and the run exits 1, as training does when its loss is not finite.
+TEST_F(Cli, GraphWithLoadOfAnAgentWhoseLossIsNotFiniteExits1) {
+    const std::string ckpt = path("agent.ckpt"), huge = path("huge.ckpt"), g = path("g.svg");
+    ASSERT_EQ(run(std::string(kShortRun) + " --save " + shell_quote(ckpt)).status, 0);
+    std::vector<char> bytes = read_bytes(ckpt);
+    std::uint32_t count = 0;
+    std::memcpy(&count, bytes.data() + 12, 4);
+    const std::size_t params_at = 16 + 4 * std::size_t(count);
+    const std::size_t stats_at = bytes.size() - 8 - 8 * (2 * 4 + 1);  // CartPole's 4 means, 4 variances, a count
+    const double big = 1e300;
+    for (std::size_t at = params_at; at < stats_at; at += 8) std::memcpy(bytes.data() + at, &big, 8);  // every weight
+    const std::uint64_t sum = ppo::fnv1a(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size() - 8);
+    std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
+    write_bytes(huge, bytes);
+    const Outcome drawn = run("--quiet --eval-episodes 2 --load " + shell_quote(huge) + " --graph " + shell_quote(g));
+    EXPECT_EQ(drawn.status, 1) << drawn.err;
+    EXPECT_NE(drawn.err.find("is not finite"), std::string::npos) << drawn.err;
+}
+
 TEST_F(Cli, GraphWithLoadEvaluatesTheLoadedAgentUnchanged) {
     const std::string ckpt = path("agent.ckpt"), g = path("g.svg");
     ASSERT_EQ(run(std::string(kShortRun) + " --save " + shell_quote(ckpt)).status, 0);

@@ -1442,7 +1442,8 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         char* end = nullptr;
         errno = 0;
         const long long n = std::strtoll(text.c_str(), &end, 10);
-        if (text.empty() || *end != '\0' || errno == ERANGE || n < low || n > high)
+        // One rule: the digits and nothing else (strtoll alone would take " 3" and "+3", not "3 ").
+        if (text.empty() || !(text[0] >= '0' && text[0] <= '9') || *end != '\0' || errno == ERANGE || n < low || n > high)
             bad(flag + " needs a whole number from " + std::to_string(low) + " to " + std::to_string(high) + ", not '" + text + "'");
         return n;
     };
@@ -1681,8 +1682,9 @@ void draw_requested_graph(const TrainingMoment& now, void* context) {
 
 // --graph with --load: the loaded agent plays a fresh rollout (as training's first would) and its
 // first minibatch is drawn. A copy plays it, so the agent evaluated after is the one loaded.
+// Returns false if its loss was not finite (said on stderr, as in training, which exits 1 too).
 template <class S>
-void draw_graph_of_loaded(const Agent<S>& loaded, GraphRequest<Agent<S>>& graph) {
+bool draw_graph_of_loaded(const Agent<S>& loaded, GraphRequest<Agent<S>>& graph) {
     auto copy = std::make_unique<Agent<S>>(loaded);
     copy->hyper.obs_stats_warmup_rollouts = 0;  // its statistics are the checkpoint's
     graph.agent = copy.get();
@@ -1695,7 +1697,7 @@ void draw_graph_of_loaded(const Agent<S>& loaded, GraphRequest<Agent<S>>& graph)
     train_options.watch = draw_requested_graph<Agent<S>>;
     train_options.watch_context = &graph;
     auto trainer = std::make_unique<Trainer<S>>(*copy, graph.options->seed);
-    trainer->train(train_options);
+    return !trainer->train(train_options).diverged;
 }
 
 // --graph: writes the picture if it was drawn (`svg` not empty); returns whether it was.
@@ -1836,7 +1838,7 @@ struct Outputs {
     // curve, the statistics, the dashboard, the plot and the graph are written.
     bool after_training(const TrainResult& result) {
         bool ok = true;
-        if (!options.load_path.empty() && !options.graph_path.empty()) draw_graph_of_loaded<S>(agent, graph);
+        if (!options.load_path.empty() && !options.graph_path.empty()) ok = draw_graph_of_loaded<S>(agent, graph);
         if (live_failed > 0) {  // reported as they happened; a run whose picture was not kept is not a success
             std::fprintf(stderr, "error: --live-replay: %d of %d rewrites of %s failed\n", live_failed, live_failed + live_written,
                          options.live_replay_path.c_str());
