@@ -8,6 +8,7 @@
 # make bench-pendulum  the same timings for ppo_pendulum, with its defaults and with --preset rltools
 # make bench-acrobot   the same timings for ppo_acrobot
 # make check-numbers   run again the commands README.md and tutorial/*.md quote in `console check` blocks, compare
+# make exported-cartpole  train CartPole, --export its actor as a C header, drive the environment with it alone
 # make clean      remove what the targets built
 # make help       print this list
 # make experiment-build  tutorial/experiment.sh's own: build its changed copy of a program as the program is built
@@ -36,7 +37,7 @@ CXXFLAGS ?= -std=c++17 -O3 -march=native -fno-trapping-math -fno-math-errno $(WA
 PPO_REQUIRED_FLAGS = -ffp-contract=off
 SEEDS    ?= 1 2 3 4 5
 
-.PHONY: all experiment-build web test-web bench-web run run-pendulum run-acrobot test test-all gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean help
+.PHONY: all experiment-build exported-cartpole web test-web bench-web run run-pendulum run-acrobot test test-all gradcheck bench bench-pendulum bench-acrobot figures seed-bands tuning-bands figures-diagnose check-numbers fuzz clean help
 
 all: ppo_cartpole ppo_pendulum ppo_acrobot
 
@@ -161,6 +162,14 @@ tests/check_numbers: tests/check_numbers.cpp tests/markdown.hpp
 
 check-numbers: tests/check_numbers ppo_cartpole ppo_pendulum ppo_acrobot
 	./tests/check_numbers -j $(CHECK_JOBS) $(CHECK_MARKDOWN)
+
+# --export's header at work (examples/exported_cartpole.cpp, tutorial chapter 4): the trained
+# actor as C, driving CartPole with the physics alone.
+exported-cartpole: ppo_cartpole
+	@mkdir -p build
+	./ppo_cartpole --seed 1 --quiet --export build/cartpole_policy.h
+	$(CXX) $(PROGRAM_FLAGS) -Ibuild -o build/exported_cartpole examples/exported_cartpole.cpp
+	./build/exported_cartpole
 
 # The list above is this file's first lines: help prints them, so the two cannot differ
 # (tests/tutorial_test.cpp checks that every target in .PHONY is in it).

@@ -2324,7 +2324,7 @@ struct NoOutputs {
     void watch(TrainOptions&) {}                   // sets TrainOptions::watch
     bool after_training(const TrainResult&) { return true; }      // after training or loading, and saving
     PlayedEpisode<typename S::Env>* first_episode() { return nullptr; }  // where the evaluation keeps its first
-    bool after_evaluation() { return true; }
+    bool after_evaluation(const EvalResult&) { return true; }
 };
 
 // Prints an error, if there is one; returns whether there was none.
@@ -2373,7 +2373,7 @@ int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& 
     // times seed + 1 lies far above both).
     const EvalResult eval = evaluate(*agent, options.eval_episodes, final_evaluation_seed(options.seed), options.render,
                                      outputs.first_episode());
-    ok = outputs.after_evaluation() && ok;
+    ok = outputs.after_evaluation(eval) && ok;
     const double per_step_us = result.env_steps ? 1e6 * result.rollout_seconds / double(result.env_steps) : 0.0;
     const double per_sample_us = result.update_samples ? 1e6 * result.update_seconds / double(result.update_samples) : 0.0;
     std::printf("result env=%s seed=%llu env_steps=%lld updates=%lld train_seconds=%.2f solved=%d eval_episodes=%d eval_mean=%.1f eval_std=%.1f"

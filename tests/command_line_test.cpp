@@ -106,6 +106,8 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--load a.ckpt --csv c.csv", "--csv does nothing with --load"},
         {"--load a.ckpt --stats s.csv", "--stats does nothing with --load"},
         {"--csv x.out --stats x.out", "--csv and --stats name the same file"},
+        {"--save x.out --export x.out", "--save and --export name the same file"},
+        {"--export ''", "--export needs a file name"},
         // An output that is not a regular file, or in no folder, is refused before training.
         {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
         {"--replay /dev/null", "--replay: /dev/null exists and is not a regular file"},
@@ -619,6 +621,22 @@ TEST_F(Cli, GraphWithLoadOfAnAgentWhoseLossIsNotFiniteExits1) {
     const Outcome drawn = run("--quiet --eval-episodes 2 --load " + shell_quote(huge) + " --graph " + shell_quote(g));
     EXPECT_EQ(drawn.status, 1) << drawn.err;
     EXPECT_NE(drawn.err.find("is not finite"), std::string::npos) << drawn.err;
+}
+
+// --export after training and after --load: the same header (what made it aside), a C99 program's
+// whole source with what the flags say in its first lines.
+TEST_F(Cli, ExportWritesTheActorAsAHeaderAfterTrainingOrLoading) {
+    const std::string ckpt = path("agent.ckpt"), trained = path("trained.h"), loaded = path("loaded.h");
+    const Outcome train = run(std::string(kShortRun) + " --save " + shell_quote(ckpt) + " --export " + shell_quote(trained));
+    ASSERT_EQ(train.status, 0) << train.err;
+    const Outcome load = run("--quiet --eval-episodes 3 --seed 3 --load " + shell_quote(ckpt) + " --export " + shell_quote(loaded));
+    ASSERT_EQ(load.status, 0) << load.err;
+    const std::string a = read_text(trained), b = read_text(loaded);
+    EXPECT_EQ(a.rfind("/* " + std::string(PPO_CARTPOLE_BIN) + " --seed 3, on CartPole-v1: trained 2048 steps in 4 updates;", 0), 0u) << a.substr(0, 200);
+    EXPECT_EQ(b.rfind("/* " + std::string(PPO_CARTPOLE_BIN) + " --seed 3, on CartPole-v1: loaded from " + ckpt + ";", 0), 0u) << b.substr(0, 200);
+    EXPECT_NE(a.find("#define PPO_POLICY_ACTION_SIZE 2\n"), std::string::npos);
+    EXPECT_EQ(a.substr(a.find("#ifndef PPO_POLICY_H")), b.substr(b.find("#ifndef PPO_POLICY_H"))) << "the same actor";
+    EXPECT_EQ(std::system(("gcc -std=c99 -Wall -Wextra -pedantic -Werror -fsyntax-only -x c " + shell_quote(trained)).c_str()), 0);
 }
 
 TEST_F(Cli, GraphWithLoadEvaluatesTheLoadedAgentUnchanged) {

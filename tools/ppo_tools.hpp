@@ -1167,6 +1167,232 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
 }
 #endif
 
+// ---- 2.3 Taking the policy away: the trained actor as a C header (--export) -----------------------
+// RLtools writes a trained actor as source for a microcontroller; --export does the same: one
+// header that compiles as C99 and as C++ with no other file, holding the actor's weights as hex
+// literals (the same bits), the observation statistics frozen into it, the activation, and
+//     static inline void ppo_policy_act(const double *observation, double *action)
+// from a raw observation to the action the evaluation takes: the most likely one (its index in
+// action[0]), or the Gaussian's mean, clipped or stretched to the bounds as in training. Every sum
+// is added in the order ppo.hpp's layer_forward adds it, and tanh is appendix D's, step for step,
+// so the action is the agent's to the last bit (tests/export_test.cpp checks it, built with gcc
+// -std=c99 and g++). Like ppo.hpp it must be compiled without fused multiply-adds: ISO modes
+// (-std=c99, -std=c++17) are; GNU modes on a CPU with FMA need -ffp-contract=off.
+
+// What the header is made of, as plain values (the template below fills it from an agent).
+struct PolicyExport {
+    std::string made_by;             // its first lines: what made it
+    int obs_dim = 0, action_size = 0;
+    bool discrete = true;
+    std::vector<int> widths;         // the actor's, input to output
+    Activation activation = Activation::Relu;
+    std::vector<double> params;      // the actor's: per layer W[in][out], then b[out]
+    bool normalize = false;          // the observation statistics, frozen: (x - mean) / std, clipped
+    std::vector<double> obs_mean, obs_std;
+    double obs_clip = 0;
+    bool scale_actions = false;      // a Gaussian's: stretched from [-1, 1], or clipped, to the bounds
+    double action_low = 0, action_high = 0;
+};
+std::string policy_header(const PolicyExport& p);
+
+template <class S>
+PolicyExport policy_export(const Agent<S>& agent, const std::string& made_by) {
+    using Model = typename S::Model;
+    using Actor = typename Model::Actor;
+    PolicyExport p;
+    p.made_by = made_by;
+    p.obs_dim = Model::obs_dim;
+    p.action_size = Model::Policy::actor_outputs;  // the number of actions, or the action's dimension
+    p.discrete = Model::Policy::discrete;
+    p.widths.assign(Actor::widths.begin(), Actor::widths.end());
+    p.activation = Actor::activation;
+    p.params.assign(agent.model.params() + Model::actor_offset, agent.model.params() + Model::actor_offset + Actor::num_params);
+    p.normalize = agent.hyper.normalize_observations;
+    for (int i = 0; i < Model::obs_dim; ++i) {
+        p.obs_mean.push_back(agent.obs_stats.mean[i]);
+        p.obs_std.push_back(std::sqrt(agent.obs_stats.var[i] + 1e-8));  // as Agent::prepare divides
+    }
+    p.obs_clip = agent.hyper.obs_clip;
+    if constexpr (!Model::Policy::discrete) {
+        p.scale_actions = agent.hyper.scale_actions;
+        p.action_low = S::Env::action_low;
+        p.action_high = S::Env::action_high;
+    }
+    return p;
+}
+
+#ifdef PPO_TOOLS_IMPLEMENTATION
+namespace policy_text {
+std::string hex(double v) {  // a C99 hex literal: the same bits
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%a", v);
+    return buf;
+}
+std::string list(const double* v, std::size_t n) {
+    std::string s;
+    for (std::size_t i = 0; i < n; ++i) s += (i % 4 == 0 ? "\n    " : " ") + hex(v[i]) + (i + 1 < n ? "," : "");
+    return s;
+}
+// tanh of appendix D, in C: the same operations in the same order (its constants written out).
+std::string tanh_code() {
+    std::array<double, 12> inverse_factorial{};
+    double f = 2.0;
+    for (int n = 0; n < 12; ++n) { inverse_factorial[n] = 1.0 / f; f *= n + 3; }
+    std::array<double, 20> series{};
+    series[0] = 1.0;
+    for (int n = 1; n < 20; ++n) {
+        double s = 0.0;
+        for (int k = 0; k < n; ++k) s += series[k] * series[n - 1 - k];
+        series[n] = -s / (2 * n + 1);
+    }
+    return "/* tanh, as ppo.hpp's portable::tanh (appendix D): below 0.55 its Taylor series, above\n"
+           "   m / (m + 2) with m = e^(2a) - 1, both computed, one chosen. */\n"
+           "static const double ppo_policy_inverse_factorial[12] = {" + list(inverse_factorial.data(), 12) + "};\n"
+           "static const double ppo_policy_tanh_series[20] = {" + list(series.data(), 20) + "};\n"
+           "static inline double ppo_policy_two_to(long long k) {  /* 2^k, written into the exponent bits */\n"
+           "    unsigned long long bits = (unsigned long long)(k + 1023) << 52;\n"
+           "    double d;\n"
+           "    memcpy(&d, &bits, sizeof d);\n"
+           "    return d;\n"
+           "}\n"
+           "static inline double ppo_policy_expm1_tail(double r) {  /* Estrin's scheme, as ppo.hpp's estrin<12> */\n"
+           "    const double *c = ppo_policy_inverse_factorial;\n"
+           "    double level[6], power = r * r;\n"
+           "    int k;\n"
+           "    for (k = 0; k < 6; ++k) level[k] = c[2 * k] + c[2 * k + 1] * r;\n"
+           "    for (k = 0; k < 3; ++k) level[k] = level[2 * k] + level[2 * k + 1] * power;\n"
+           "    power *= power;\n"
+           "    level[0] = level[0] + level[1] * power;\n"
+           "    level[1] = level[2];\n"
+           "    power *= power;\n"
+           "    level[0] = level[0] + level[1] * power;\n"
+           "    return (r * r) * level[0];\n"
+           "}\n"
+           "static inline double ppo_policy_tanh(double x) {\n"
+           "    const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;\n"
+           "    double a = (x < 0 ? -x : x) + 0.0, z, p, small, t, k, r, two_k, m, large, y;  /* + 0.0: |-0| is +0 */\n"
+           "    int n;\n"
+           "    a = a > 20.0 ? 20.0 : a;\n"
+           "    z = a * a;\n"
+           "    p = ppo_policy_tanh_series[19];\n"
+           "    for (n = 18; n >= 1; --n) p = p * z + ppo_policy_tanh_series[n];\n"
+           "    small = a + a * z * p;\n"
+           "    t = 2.0 * a;\n"
+           "    k = (t * 1.4426950408889634 + 0x1.8p52) - 0x1.8p52;\n"
+           "    r = (t - k * ln2_hi) - k * ln2_lo;\n"
+           "    two_k = ppo_policy_two_to((long long)k);\n"
+           "    m = ((two_k - 1.0) + two_k * r) + two_k * ppo_policy_expm1_tail(r);\n"
+           "    large = m / (m + 2.0);\n"
+           "    y = a < 0.55 ? small : large;\n"
+           "    return x < 0 || (x == 0 && 1.0 / x < 0) ? -y : y;\n"
+           "}\n\n";
+}
+}  // namespace policy_text
+
+std::string policy_header(const PolicyExport& p) {
+    using policy_text::hex;
+    using policy_text::list;
+    const int layers = int(p.widths.size()) - 1;
+    const bool tanh = p.activation == Activation::Tanh;
+    std::string h = "/* " + p.made_by + "\n"
+                    "   A trained PPO policy, written by --export (ppo.hpp, tools/ppo_tools.hpp section 2.3): it compiles\n"
+                    "   as C99 and as C++ with no other file, without fused multiply-adds (ISO modes, or -ffp-contract=off).\n"
+                    "     ppo_policy_act(observation, action): PPO_POLICY_OBS_DIM numbers in, as the environment gives them;\n"
+                    "     out the action the evaluation takes, " +
+                    std::string(p.discrete ? "the index of the most likely one in action[0]"
+                                           : "the Gaussian's mean, " + std::string(p.scale_actions ? "stretched from [-1, 1] to the bounds"
+                                                                                                   : "clipped to the bounds")) +
+                    ". */\n#ifndef PPO_POLICY_H\n#define PPO_POLICY_H\n\n";
+    if (tanh) h += "#include <string.h> /* memcpy */\n\n";
+    h += "#define PPO_POLICY_OBS_DIM " + std::to_string(p.obs_dim) + "\n#define PPO_POLICY_DISCRETE " + (p.discrete ? "1" : "0") +
+         "\n#define PPO_POLICY_ACTION_SIZE " + std::to_string(p.action_size) + "\n\n";
+    if (p.normalize)
+        h += "/* The observation statistics, frozen: x = (observation - mean) / std, clipped to +-" + hex(p.obs_clip) + ". */\n"
+             "static const double ppo_policy_obs_mean[" + std::to_string(p.obs_dim) + "] = {" + list(p.obs_mean.data(), p.obs_mean.size()) +
+             "};\nstatic const double ppo_policy_obs_std[" + std::to_string(p.obs_dim) + "] = {" + list(p.obs_std.data(), p.obs_std.size()) + "};\n\n";
+    h += "/* The actor's layers, each W[in][out] (row i: input i's weights to every output) then b[out]. */\n";
+    std::size_t at = 0;
+    for (int l = 0; l < layers; ++l) {
+        const std::size_t n = std::size_t(p.widths[l]) * std::size_t(p.widths[l + 1]) + std::size_t(p.widths[l + 1]);
+        h += "static const double ppo_policy_layer" + std::to_string(l) + "[" + std::to_string(n) + "] = {" + list(p.params.data() + at, n) + "};\n";
+        at += n;
+    }
+    h += "\n/* One layer, z = b + x W, its sums added in the order of ppo.hpp's layer_forward (the same bits):\n"
+         "   with 8 outputs or more, each output's sum split into its even and its odd inputs; with fewer,\n"
+         "   into P = 8 / out partial sums over interleaved inputs, added pairwise. */\n"
+         "static inline void ppo_policy_layer(int in, int out, const double *w, const double *x, double *z) {\n"
+         "    const double *b = w + in * out;\n"
+         "    double sum[8][8];\n"
+         "    int i, o, p, P, whole, half;\n"
+         "    if (out >= 8) {\n"
+         "        for (o = 0; o < out; ++o) {\n"
+         "            double even = 0.0, odd = 0.0;\n"
+         "            for (i = 0; i + 1 < in; i += 2) {\n"
+         "                even += w[i * out + o] * x[i];\n"
+         "                odd += w[(i + 1) * out + o] * x[i + 1];\n"
+         "            }\n"
+         "            if (i < in) even += w[i * out + o] * x[i];\n"
+         "            z[o] = b[o] + (even + odd);\n"
+         "        }\n"
+         "        return;\n"
+         "    }\n"
+         "    P = 8 / out;\n"
+         "    whole = in - in % P;\n"
+         "    for (p = 0; p < P; ++p)\n"
+         "        for (o = 0; o < out; ++o) sum[p][o] = 0.0;\n"
+         "    for (i = 0; i < whole; i += P)\n"
+         "        for (p = 0; p < P; ++p)\n"
+         "            for (o = 0; o < out; ++o) sum[p][o] += w[(i + p) * out + o] * x[i + p];\n"
+         "    for (i = whole; i < in; ++i)\n"
+         "        for (o = 0; o < out; ++o) sum[0][o] += w[i * out + o] * x[i];\n"
+         "    for (half = P / 2; half >= 1; half /= 2)\n"
+         "        for (p = 0; p < half; ++p)\n"
+         "            for (o = 0; o < out; ++o) sum[p][o] = sum[2 * p][o] + sum[2 * p + 1][o];\n"
+         "    for (o = 0; o < out; ++o) z[o] = b[o] + sum[0][o];\n"
+         "}\n\n";
+    if (tanh) h += policy_text::tanh_code();
+    int widest = 0;
+    for (int w : p.widths) widest = std::max(widest, w);
+    const std::string n_in = std::to_string(p.obs_dim), wide = std::to_string(widest);
+    h += "static inline void ppo_policy_act(const double *observation, double *action) {\n"
+         "    double a[" + wide + "], b[" + wide + "];\n"
+         "    int i;\n";
+    if (p.normalize)
+        h += "    for (i = 0; i < " + n_in + "; ++i) {\n"
+             "        const double z = (observation[i] - ppo_policy_obs_mean[i]) / ppo_policy_obs_std[i];\n"
+             "        a[i] = z < -" + hex(p.obs_clip) + " ? -" + hex(p.obs_clip) + " : " + hex(p.obs_clip) + " < z ? " + hex(p.obs_clip) + " : z;\n"
+             "    }\n";
+    else
+        h += "    for (i = 0; i < " + n_in + "; ++i) a[i] = observation[i];\n";
+    for (int l = 0; l < layers; ++l) {
+        const char* from = l % 2 ? "b" : "a";
+        const char* to = l % 2 ? "a" : "b";
+        h += "    ppo_policy_layer(" + std::to_string(p.widths[l]) + ", " + std::to_string(p.widths[l + 1]) + ", ppo_policy_layer" +
+             std::to_string(l) + ", " + from + ", " + to + ");\n";
+        if (l + 1 < layers && p.activation == Activation::Relu)
+            h += "    for (i = 0; i < " + std::to_string(p.widths[l + 1]) + "; ++i) " + to + "[i] = " + to + "[i] > 0.0 ? " + to + "[i] : 0.0;\n";
+        else if (l + 1 < layers && tanh)
+            h += "    for (i = 0; i < " + std::to_string(p.widths[l + 1]) + "; ++i) " + to + "[i] = ppo_policy_tanh(" + to + "[i]);\n";
+    }
+    const char* out = layers % 2 ? "b" : "a";
+    if (p.discrete)
+        h += "    {\n        int best = 0;  /* the first of the largest, as std::max_element */\n"
+             "        for (i = 1; i < " + std::to_string(p.action_size) + "; ++i)\n"
+             "            if (" + out + "[best] < " + out + "[i]) best = i;\n"
+             "        action[0] = (double)best;\n    }\n";
+    else if (p.scale_actions)
+        h += "    for (i = 0; i < " + std::to_string(p.action_size) + "; ++i) {\n"
+             "        const double unit = " + out + "[i] < -1.0 ? -1.0 : 1.0 < " + out + "[i] ? 1.0 : " + out + "[i];\n"
+             "        action[i] = " + hex(p.action_low) + " + (unit + 1.0) * 0.5 * " + hex(p.action_high - p.action_low) + ";\n    }\n";
+    else
+        h += "    for (i = 0; i < " + std::to_string(p.action_size) + "; ++i)\n"
+             "        action[i] = " + out + "[i] < " + hex(p.action_low) + " ? " + hex(p.action_low) + " : " + hex(p.action_high) + " < " + out +
+             "[i] ? " + hex(p.action_high) + " : " + out + "[i];\n";
+    h += "}\n\n#endif /* PPO_POLICY_H */\n";
+    return h;
+}
+#endif
+
 // =================================================================================================
 // 3. The command line
 // =================================================================================================
@@ -1205,6 +1431,7 @@ std::string apply_settings(const std::vector<std::string>& settings, Hyperparame
 struct Options : RunOptions {  // ppo.hpp's (seed, steps, evaluation, render, quiet, early stop, save, load), and:
     std::string csv_path, plot_path, stats_path, dashboard_path, replay_path, live_replay_path, preset;
     std::string graph_path;         // --graph: one sample's graph
+    std::string export_path;        // --export: the trained actor as a C header
     long long graph_minibatch = 1;  // the minibatch it comes from, counted over training
     int graph_sample = 1;           // the sample within it; 0: the first whose ratio was clipped
     // --help: run() prints the usage, with the configuration's budget, and returns 0.
@@ -1236,6 +1463,8 @@ inline void print_usage(std::FILE* out, const char* program, const std::vector<s
                  "  --replay PATH       write the first evaluation episode as an animated SVG\n"
                  "  --live-replay PATH  while training, rewrite PATH with one episode of the current\n"
                  "                      policy as an animated SVG, after update 1 and every few updates\n"
+                 "  --export PATH       write the trained (or loaded) actor as a C header: its weights and\n"
+                 "                      ppo_policy_act(observation, action), C99 and C++, no other file\n"
                  "  --graph PATH        draw one sample's loss as an SVG of its graph: the op, value and gradient\n"
                  "                      of every node (sample 1 of minibatch 1; with --load, of a fresh rollout)\n"
                  "  --graph-minibatch M the M-th minibatch of training instead (counted over epochs and updates)\n"
@@ -1484,6 +1713,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         else if (flag == "--replay") o.replay_path = file_name(i);  // with --load too: watch a saved agent
         else if (flag == "--live-replay") o.live_replay_path = file_name(i);
         else if (flag == "--graph") o.graph_path = file_name(i);
+        else if (flag == "--export") o.export_path = file_name(i);  // with --load too: export a saved agent
         else if (flag == "--graph-minibatch") o.graph_minibatch = number(i, 1, 1LL << 40);
         else if (flag == "--graph-sample") {
             if (i + 1 < argc && std::string(argv[i + 1]) == "clipped") o.graph_sample = 0, ++i;
@@ -1530,7 +1760,7 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
     const std::vector<std::pair<const char*, const std::string*>> files{
         {"--load", &o.load_path}, {"--save", &o.save_path}, {"--csv", &o.csv_path}, {"--plot", &o.plot_path},
         {"--stats", &o.stats_path}, {"--dashboard", &o.dashboard_path}, {"--replay", &o.replay_path},
-        {"--live-replay", &o.live_replay_path}, {"--graph", &o.graph_path}};
+        {"--live-replay", &o.live_replay_path}, {"--graph", &o.graph_path}, {"--export", &o.export_path}};
     for (std::size_t i = 0; i < files.size(); ++i)
         for (std::size_t j = i + 1; j < files.size(); ++j) {
             const std::string &a = *files[i].second, &b = *files[j].second;
@@ -1801,6 +2031,7 @@ struct Outputs {
     GraphRequest<A> graph;
     PlayedEpisode<Env> first;  // the final evaluation's first episode, for --replay
     int live_written = 0, live_failed = 0;
+    TrainResult trained;       // what training did (its steps and updates), for --export's first lines
 
     Outputs(const Options& o, A& a) : options(o), agent(a), graph(graph_request(o, a)) {}
 
@@ -1844,6 +2075,8 @@ struct Outputs {
                          options.live_replay_path.c_str());
             ok = false;
         }
+        trained.env_steps = result.env_steps;
+        trained.updates = result.updates;
         ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, run_title(Env::name, options.seed)) && ok;
         if (!options.graph_path.empty()) ok = write_graph(options, graph.svg, graph.minibatches_seen) && ok;
         return ok;
@@ -1851,11 +2084,23 @@ struct Outputs {
 
     PlayedEpisode<Env>* first_episode() { return options.replay_path.empty() ? nullptr : &first; }
 
-    bool after_evaluation() {
+    bool after_evaluation(const EvalResult& eval) {
+        bool ok = true;
         if constexpr (contract::has_svg_drawing<Env>::value)
             if (!options.replay_path.empty())
-                return report_error(write_replay(options.replay_path, replay_frames(first), run_title(Env::name, options.seed)));
-        return true;
+                ok = report_error(write_replay(options.replay_path, replay_frames(first), run_title(Env::name, options.seed)));
+        if (!options.export_path.empty()) {
+            const std::string origin = options.load_path.empty()
+                ? "trained " + std::to_string(trained.env_steps) + " steps in " + std::to_string(trained.updates) + " updates"
+                : "loaded from " + options.load_path;
+            char evaluation[160];
+            std::snprintf(evaluation, sizeof evaluation, "final evaluation over %d episodes: mean return %.1f (std %.1f), %s",
+                          options.eval_episodes, eval.mean, eval.std, eval.mean >= Env::solved_return ? "solved" : "not solved");
+            const std::string made_by = options.program + " --seed " + std::to_string(options.seed) + (options.preset.empty() ? "" : " --preset " + options.preset) +
+                                        ", on " + Env::name + ": " + origin + ";\n   " + evaluation + ".";
+            ok = report_error(ppo::write_file(options.export_path, policy_header(policy_export(agent, made_by)))) && ok;
+        }
+        return ok;
     }
 };
 
