@@ -1,7 +1,34 @@
 # The same targets as the Makefile, for CMake users; the tests run under CTest.
 #   cmake -S . -B build && cmake --build build && (cd build && ctest --output-on-failure)
+# And ppo.hpp as a package for an outside project (README.md: Use it from CMake): the INTERFACE
+# target ppo::ppo, by add_subdirectory, FetchContent, or find_package(ppo CONFIG) after
+# `cmake --install`. An outside project builds nothing else of this file.
 cmake_minimum_required(VERSION 3.18)
-project(ppo_cpp CXX)
+project(ppo VERSION 1.0.0 LANGUAGES CXX)
+
+# ---- ppo::ppo: the header, C++17, and what its numbers need ------------------------------------
+# -ffp-contract=off is a usage requirement: without it a compiler may fuse a multiply and an add
+# into one rounding (FMA) on a CPU that has it, and the same seed would train another agent.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+add_library(ppo INTERFACE)
+add_library(ppo::ppo ALIAS ppo)
+target_include_directories(ppo INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(ppo INTERFACE cxx_std_17)
+target_compile_options(ppo INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang,AppleClang>:-ffp-contract=off>)
+install(FILES ppo.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS ppo EXPORT ppoTargets)
+install(EXPORT ppoTargets NAMESPACE ppo:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ppo)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/ppoConfig.cmake "include(\"\${CMAKE_CURRENT_LIST_DIR}/ppoTargets.cmake\")\n")
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ppoConfigVersion.cmake COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ppoConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ppoConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ppo)
+
+# ---- the project's own programs and tests: only when this is the project being built -----------
+if(NOT CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  return()  # an outside project's add_subdirectory or FetchContent: ppo::ppo alone
+endif()
+option(PPO_BUILD_TESTS "build the tests (GoogleTest) and run them under CTest" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +49,7 @@ add_compile_options(-ffp-contract=off)
 # library, the trainers of the programs' shapes and the presets (examples/prebuilt/) in another.
 add_library(ppo_tools STATIC tools/ppo_tools.cpp)
 target_include_directories(ppo_tools PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(ppo_tools PUBLIC ppo::ppo)
 file(GLOB PPO_PREBUILT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/examples/prebuilt/*.cpp)
 add_library(ppo_prebuilt STATIC ${PPO_PREBUILT_SOURCES})
 target_include_directories(ppo_prebuilt PUBLIC ${CMAKE_SOURCE_DIR})
@@ -33,6 +61,9 @@ foreach(program ppo_cartpole ppo_pendulum ppo_acrobot)
   target_link_libraries(${program} PRIVATE ppo_prebuilt)
 endforeach()
 
+if(NOT PPO_BUILD_TESTS)
+  return()
+endif()
 enable_testing()
 find_package(GTest REQUIRED)
 # The GoogleTest files, each named after the sections of ppo.hpp it proves. README.md's table says
