@@ -109,6 +109,9 @@ add_test(NAME Outputs.ALeftoverTemporaryIsRemovedByTheNextSaveAndNothingElse COM
 # A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
 add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
 
+# ppo.hpp as a CMake package: ppo::ppo by add_subdirectory, find_package after install, FetchContent.
+add_test(NAME CMakePackage.ThreeWaysToLinkPpo COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cmake_package_test.sh ${CMAKE_SOURCE_DIR})
+
 # --set NAME=VALUE: bit for bit the program rebuilt with the constant (experiment.sh's copy), and
 # what it refuses.
 add_test(NAME SetFlag.TheRunOfTheRebuiltProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/set_flag_test.sh ${CMAKE_SOURCE_DIR})
