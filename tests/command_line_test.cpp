@@ -112,6 +112,9 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--csv /dev/null", "--csv: /dev/null exists and is not a regular file"},
         {"--replay /dev/null", "--replay: /dev/null exists and is not a regular file"},
         {"--save /nonexistent_folder/x.ckpt", "--save: the folder /nonexistent_folder does not exist"},
+        // A name longer than a folder allows is refused before training, not after it (both renames failed).
+        {"--graph " + std::string(300, 'g') + ".svg", "--graph: the name gggggggggggggggggggggggg... is 304 bytes long; this folder allows at most 255"},
+        {"--save " + std::string(256, 's'), "--save: the name ssssssssssssssssssssssss... is 256 bytes long"},
         // A repeated flag is refused (which value was meant?), and so are flags that contradict.
         {"--seed 1 --seed 2", "--seed is given twice"},
         {"--quiet --quiet", "--quiet is given twice"},
@@ -554,11 +557,18 @@ TEST_F(Cli, AGraphPastTheMinibatchOrTheTrainingIsAnError) {
     EXPECT_NE(sample.err.find("--graph-sample 129: a minibatch has 128 samples"), std::string::npos) << sample.err;
     EXPECT_EQ(sample.out, "") << "it must not have trained";
     EXPECT_FALSE(fs::exists(g));
+    // A minibatch past what the budget can reach is refused before training (it trained, then exited 1).
     const Outcome past = run(short_run + " --graph-minibatch 17");
-    EXPECT_EQ(past.status, 1) << past.err;
-    EXPECT_NE(past.err.find("error: --graph: training ended after 16 minibatches, before the chosen minibatch"), std::string::npos) << past.err;
-    EXPECT_NE(past.err.find(g + " was not written"), std::string::npos) << past.err;
-    EXPECT_NE(past.out.find("result env="), std::string::npos) << "the run itself is reported: " << past.out;
+    EXPECT_EQ(past.status, 2) << past.err;
+    EXPECT_NE(past.err.find("error: --graph-minibatch 17: training has at most 16 minibatches (1 updates x 4 epochs x 4)"), std::string::npos) << past.err;
+    EXPECT_EQ(past.out, "") << "it must not have trained";
+    EXPECT_FALSE(fs::exists(g));
+    // One the budget could reach but training does not (it stops early): said after training, exit 1.
+    const Outcome early = run("--quiet --eval-episodes 1 --graph " + shell_quote(g) + " --graph-minibatch 15000");
+    EXPECT_EQ(early.status, 1) << early.err;
+    EXPECT_NE(early.err.find("before the chosen minibatch"), std::string::npos) << early.err;
+    EXPECT_NE(early.err.find(g + " was not written"), std::string::npos) << early.err;
+    EXPECT_NE(early.out.find("result env="), std::string::npos) << "the run itself is reported: " << early.out;
     EXPECT_FALSE(fs::exists(g));
     for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
     const Outcome last = run(short_run + " --graph-minibatch 16 --graph-sample 128");
@@ -621,6 +631,21 @@ TEST_F(Cli, GraphWithLoadOfAnAgentWhoseLossIsNotFiniteExits1) {
     const Outcome drawn = run("--quiet --eval-episodes 2 --load " + shell_quote(huge) + " --graph " + shell_quote(g));
     EXPECT_EQ(drawn.status, 1) << drawn.err;
     EXPECT_NE(drawn.err.find("is not finite"), std::string::npos) << drawn.err;
+}
+
+// Past a file size limit (ulimit -f) the writes fail cleanly: exit 1, said, no temporary left (the
+// program was killed by SIGXFSZ, exit 153, and left its graph's temporary).
+TEST_F(Cli, AFileSizeLimitFailsTheWritesCleanly) {
+    const std::string g = path("uf.svg"), ckpt = path("uf.ckpt");
+    const std::string command = "sh -c 'ulimit -f 20; exec \"$0\" \"$@\"' " + shell_quote(program) + " " + kShortRun +
+                                " --graph " + shell_quote(g) + " --save " + shell_quote(ckpt) + " > " + shell_quote(path("out")) +
+                                " 2> " + shell_quote(path("err"));
+    const int raw = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(raw)) << command;
+    EXPECT_EQ(WEXITSTATUS(raw), 1) << read_text(path("err"));
+    EXPECT_NE(read_text(path("err")).find("error: "), std::string::npos);
+    for (const auto& entry : fs::directory_iterator(dir))
+        EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << "left behind: " << entry.path();
 }
 
 // --export after training and after --load: the same header (what made it aside), a C99 program's

@@ -692,6 +692,66 @@ TEST(Pictures, ATitleIsWrittenWholeAndEscapedInEveryPicture) {
     }
 }
 
+// Is `s` well-formed XML text, character by character: strict UTF-8, only characters XML allows
+// (tab, newline, return, and from space on, but surrogates and U+FFFE, U+FFFF), no '<' but the tags'
+// and no '&' but an entity's? (Tags are checked only for their '<'; the tests' SVGs have no others.)
+bool valid_xml_characters(const std::string& s) {
+    for (std::size_t i = 0; i < s.size();) {
+        const unsigned char c = static_cast<unsigned char>(s[i]);
+        if (c == '&') {
+            static const char* const entities[] = {"&amp;", "&lt;", "&gt;", "&apos;", "&quot;"};
+            bool entity = false;
+            for (const char* e : entities) entity = entity || s.compare(i, std::strlen(e), e) == 0;
+            if (!entity) return false;
+            ++i;
+            continue;
+        }
+        if (c < 0x80) {
+            if (c < 0x20 && c != '\t' && c != '\n' && c != '\r') return false;
+            ++i;
+            continue;
+        }
+        const int n = c >= 0xC2 && c <= 0xDF ? 2 : c >= 0xE0 && c <= 0xEF ? 3 : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+        if (n == 0 || i + std::size_t(n) > s.size()) return false;
+        std::uint32_t code = n == 2 ? c & 0x1Fu : n == 3 ? c & 0x0Fu : c & 0x07u;
+        for (int k = 1; k < n; ++k) {
+            const unsigned char next = static_cast<unsigned char>(s[i + std::size_t(k)]);
+            if ((next & 0xC0) != 0x80) return false;
+            code = (code << 6) | (next & 0x3Fu);
+        }
+        if ((n == 3 && code < 0x800) || (n == 4 && (code < 0x10000 || code > 0x10FFFF)) || (code >= 0xD800 && code <= 0xDFFF) ||
+            code == 0xFFFE || code == 0xFFFF)
+            return false;
+        i += std::size_t(n);
+    }
+    return true;
+}
+
+// A title (a file's name, in --graph's) may hold any bytes: every picture stays well formed, and the
+// bytes that cannot be text are written as visible \xHH (was: only & < > were escaped).
+TEST(Pictures, ATitleOfAnyBytesKeepsEveryPictureWellFormed) {
+    EXPECT_EQ(ppo::svg_escaped("bad\xff.ckpt"), "bad\\xFF.ckpt");
+    EXPECT_EQ(ppo::svg_escaped(std::string("a\x01\n\x7f", 4) + "b"), "a\\x01\\x0A\\x7Fb");
+    EXPECT_EQ(ppo::svg_escaped("caf\xc3\xa9 \xe2\x82\xac"), "caf\xc3\xa9 \xe2\x82\xac") << "well-formed UTF-8 stays";
+    EXPECT_EQ(ppo::svg_escaped("\xc0\xaf"), "\\xC0\\xAF") << "an overlong '/'";
+    EXPECT_EQ(ppo::svg_escaped("\xed\xa0\x80"), "\\xED\\xA0\\x80") << "a surrogate";
+    EXPECT_EQ(ppo::svg_escaped("\xe2\x82"), "\\xE2\\x82") << "a sequence cut short";
+    EXPECT_EQ(ppo::svg_escaped("it's \"q\""), "it&apos;s &quot;q&quot;");
+    std::string every_byte;
+    for (int b = 1; b < 256; ++b) every_byte += char(b);
+    ppo_test::Agent<TinyCartPole> agent(5);
+    ppo::PlayedEpisode<ppo::CartPole> recorded;
+    ppo::evaluate(agent, 1, 77, false, &recorded);
+    const ppo::TrainResult run = negative_run();
+    for (const std::string& title : {std::string("bad\xff\x01.ckpt"), every_byte, std::string("\xf4\x90\x80\x80 \xef\xbf\xbe")}) {
+        const std::vector<std::pair<std::string, std::string>> pictures{
+            {"the curve", ppo::svg_plot(run, -200, title)},
+            {"the dashboard", ppo::svg_dashboard(run, -200, true, title)},
+            {"the replay", ppo::svg_replay(ppo::replay_frames(recorded), title)}};
+        for (const auto& [name, svg] : pictures) EXPECT_TRUE(valid_xml_characters(svg)) << name << " of a title of " << title.size() << " bytes";
+    }
+}
+
 // The figures the README and the chapters show, as `make figures` drew them.
 TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
     for (const char* name : {"cartpole.svg", "pendulum.svg", "cartpole_dashboard.svg", "pendulum_dashboard.svg", "diag_lr.svg", "diag_clip.svg",

@@ -33,7 +33,7 @@
 #include <filesystem>  // the files a run writes, and the command line's checks of them
 #if __has_include(<unistd.h>)
 #include <fcntl.h>     // open: a leftover temporary, without following a link
-#include <signal.h>    // kill(pid, 0): is a temporary's writer still running
+#include <signal.h>    // kill(pid, 0): is a temporary's writer still running; SIGXFSZ ignored
 #include <sys/file.h>  // flock: a temporary is locked while it is written
 #include <sys/stat.h>  // stat: who owns an output, and its mode
 #include <unistd.h>    // fsync, geteuid, pathconf (POSIX)
@@ -142,6 +142,15 @@ std::string check_output(const std::string& path) {
     fs::path folder = fs::path(path).parent_path();
     if (folder.empty()) folder = ".";
     if (!fs::is_directory(folder, error)) return "the folder " + folder.string() + " does not exist";
+#ifdef PPO_HAVE_POSIX
+    // The probe below shortens a name too long for its temporary's suffix, so it would pass where
+    // the file's own name cannot be made (both renames would fail after training).
+    const std::string name = fs::path(path).filename().string();
+    const long name_max = pathconf(folder.c_str(), _PC_NAME_MAX);
+    if (name_max > 0 && name.size() > std::size_t(name_max))
+        return "the name " + name.substr(0, 24) + "... is " + std::to_string(name.size()) + " bytes long; this folder allows at most " +
+               std::to_string(name_max);
+#endif
     std::string probe;
     std::FILE* file = create_temporary(path, probe);
     if (!file) return "cannot write in " + folder.string() + ": " + std::strerror(errno);
@@ -428,13 +437,47 @@ inline SvgAxis svg_axis(double lo, double hi) {
 
 // Text for an SVG (a title, a label): &, < and > written as entities, so that any text (an
 // environment's own name in it, say) keeps the file valid XML and is shown as it reads.
+// Any bytes as SVG text: & < > ' " as entities; a well-formed UTF-8 character as it is; every byte
+// that is not one (a file name may hold any bytes), and every control character, which XML does not
+// allow, as the four visible characters \xHH, so the picture stays well formed and the name readable.
 std::string svg_escaped(const std::string& text) {
     std::string out;
-    for (char c : text) {
+    auto byte_text = [&](unsigned char c) {
+        char buf[8];
+        std::snprintf(buf, sizeof buf, "\\x%02X", c);
+        out += buf;
+    };
+    for (std::size_t i = 0; i < text.size();) {
+        const unsigned char c = static_cast<unsigned char>(text[i]);
         if (c == '&') out += "&amp;";
         else if (c == '<') out += "&lt;";
         else if (c == '>') out += "&gt;";
-        else out += c;
+        else if (c == '\'') out += "&apos;";
+        else if (c == '"') out += "&quot;";
+        else if (c < 0x20 || c == 0x7F) byte_text(c);
+        else if (c < 0x80) out += char(c);
+        else {
+            // The length of the sequence c starts, and the smallest code point it may encode (so
+            // an overlong form is refused), then its continuation bytes.
+            const int length = c >= 0xC2 && c <= 0xDF ? 2 : c >= 0xE0 && c <= 0xEF ? 3 : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+            std::uint32_t code = length == 2 ? c & 0x1Fu : length == 3 ? c & 0x0Fu : c & 0x07u;
+            bool ok = length > 0 && i + std::size_t(length) <= text.size();
+            for (int k = 1; ok && k < length; ++k) {
+                const unsigned char next = static_cast<unsigned char>(text[i + std::size_t(k)]);
+                ok = (next & 0xC0) == 0x80;
+                code = (code << 6) | (next & 0x3Fu);
+            }
+            ok = ok && !(length == 3 && code < 0x800) && !(length == 4 && (code < 0x10000 || code > 0x10FFFF)) &&
+                 !(code >= 0xD800 && code <= 0xDFFF) && !(code >= 0x80 && code <= 0x9F) &&  // surrogates, C1 controls
+                 code != 0xFFFE && code != 0xFFFF;  // not characters in XML
+            if (ok) {
+                out.append(text, i, std::size_t(length));
+                i += std::size_t(length);
+                continue;
+            }
+            byte_text(c);
+        }
+        ++i;
     }
     return out;
 }
@@ -1793,6 +1836,11 @@ CommandLine read_command_line(int argc, char** argv, const std::vector<std::stri
 Options parse_options(int argc, char** argv, const std::vector<std::string>& presets = {});
 #ifdef PPO_TOOLS_IMPLEMENTATION
 Options parse_options(int argc, char** argv, const std::vector<std::string>& presets) {
+#ifdef PPO_HAVE_POSIX
+    // Past a file size limit (ulimit -f) a write would kill the program (SIGXFSZ) and leave its
+    // temporary behind; ignored, the write fails (EFBIG) and write_file cleans up and says so.
+    signal(SIGXFSZ, SIG_IGN);
+#endif
     const CommandLine command_line = read_command_line(argc, argv, presets);
     if (command_line.help) {  // printed by run(), which knows the configuration's budget
         Options options = command_line.options;
@@ -2041,6 +2089,17 @@ struct Outputs {
             std::fprintf(stderr, "error: --%s: %s has no SVG drawing (seconds_per_step, svg_scene, svg_pose)\n",
                          options.replay_path.empty() ? "live-replay" : "replay", Env::name);
             return 2;
+        }
+        if (!options.graph_path.empty() && options.load_path.empty()) {  // a minibatch the budget never reaches
+            const Hyperparameters& h = agent.hyper;
+            const long long budget = options.steps > 0 ? options.steps : h.total_steps;
+            const long long updates = (budget + A::batch_size - 1) / A::batch_size;
+            const long long most = updates * h.update_epochs * h.num_minibatches;
+            if (options.graph_minibatch > most) {
+                std::fprintf(stderr, "error: --graph-minibatch %lld: training has at most %lld minibatches (%lld updates x %d epochs x %d)\n",
+                             options.graph_minibatch, most, updates, h.update_epochs, h.num_minibatches);
+                return 2;
+            }
         }
         if (!options.graph_path.empty() && options.graph_sample > A::batch_size / agent.hyper.num_minibatches) {
             std::fprintf(stderr, "error: --graph-sample %d: a minibatch has %d samples\n", options.graph_sample,

@@ -30,7 +30,7 @@ void check_accepted(const ppo::Options& o) {
     if (o.render && o.quiet) std::abort();
     if (!o.preset.empty() && std::find(presets.begin(), presets.end(), o.preset) == presets.end()) std::abort();
     const std::string* files[] = {&o.load_path, &o.save_path, &o.csv_path, &o.plot_path, &o.stats_path,
-                                  &o.dashboard_path, &o.replay_path, &o.live_replay_path, &o.graph_path};
+                                  &o.dashboard_path, &o.replay_path, &o.live_replay_path, &o.graph_path, &o.export_path};
     for (const std::string* a : files)
         for (const std::string* b : files)
             if (a != b && !a->empty() && *a == *b) std::abort();  // two flags naming one file
@@ -41,6 +41,19 @@ void check_accepted(const ppo::Options& o) {
     if (o.graph_sample < 0 || o.graph_sample > 1000000 || o.graph_minibatch < 1 || o.graph_minibatch > (1LL << 40)) std::abort();
     if (o.graph_path.empty() && (o.graph_sample != 1 || o.graph_minibatch != 1)) std::abort();
     if (!o.load_path.empty() && (o.graph_minibatch != 1 || o.graph_sample == 0)) std::abort();
+    // --set: each a known name, once, its value of the field's kind (the table takes it again), never with --load.
+    if (!o.load_path.empty() && !o.settings.empty()) std::abort();
+    std::vector<std::string> names;
+    for (const std::string& given : o.settings) {
+        const std::size_t equals = given.find('=');
+        if (equals == std::string::npos) std::abort();
+        const ppo::HyperparameterField* field = ppo::hyperparameter_field(given.substr(0, equals));
+        if (!field) std::abort();
+        ppo::Hyperparameters h{};
+        if (!field->set(h, given.substr(equals + 1)).empty()) std::abort();
+        if (std::find(names.begin(), names.end(), field->name) != names.end()) std::abort();
+        names.push_back(field->name);
+    }
 }
 
 }  // namespace
