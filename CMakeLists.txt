@@ -106,6 +106,10 @@ add_test(NAME Outputs.StickyFolderRefusedBeforeTrainingAndTheAgentKept COMMAND s
 # it, and nothing that is not provably one (as nobody, run by root; skipped otherwise).
 add_test(NAME Outputs.ALeftoverTemporaryIsRemovedByTheNextSaveAndNothingElse COMMAND sh ${CMAKE_SOURCE_DIR}/tests/stale_temporary_test.sh $<TARGET_FILE:ppo_cartpole>)
 
+# Two names of one new file through a bind mount (in a mount namespace of its own; skipped without one).
+add_test(NAME Outputs.TwoNamesOfOneNewFileThroughABindMountAreRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/bind_mount_alias_test.sh $<TARGET_FILE:ppo_cartpole>)
+set_tests_properties(Outputs.TwoNamesOfOneNewFileThroughABindMountAreRefused PROPERTIES SKIP_RETURN_CODE 77)
+
 # A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
 add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
 

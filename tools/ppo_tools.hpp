@@ -129,7 +129,11 @@ bool one_file(const std::string& a, const std::string& b) {
         return error ? absolute.lexically_normal() : resolved;
     };
     std::error_code error;
-    return a == b || where(a) == where(b) || fs::equivalent(a, b, error);
+    if (a == b || where(a) == where(b) || fs::equivalent(a, b, error)) return true;
+    // Names of files not made yet: the same name in one folder reached by two paths (a bind
+    // mount; a link is resolved above) will be one file too.
+    const fs::path pa = where(a), pb = where(b);
+    return pa.filename() == pb.filename() && fs::equivalent(pa.parent_path(), pb.parent_path(), error);
 }
 
 // Before training: can PATH be written at all? (A temporary is made in its folder and removed.)
