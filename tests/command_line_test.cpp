@@ -648,6 +648,44 @@ TEST_F(Cli, AFileSizeLimitFailsTheWritesCleanly) {
         EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << "left behind: " << entry.path();
 }
 
+#ifdef PPO_PENDULUM_BIN
+// A checkpoint a preset saved loads in the program that wrote it: with --preset, and with --load
+// alone where its sizes are one preset's (CartPole's cleanrl); where two presets of other settings
+// have its sizes (Pendulum's cleanrl and rltools-tanh), --load alone says which to give. (Was:
+// "made for other sizes", and --preset refused with --load.)
+TEST_F(Cli, APresetsCheckpointLoadsInTheProgramThatSavedIt) {
+    auto eval_of = [](const std::string& out) {  // the final evaluation's tokens
+        const std::size_t from = out.find(" eval_episodes="), to = out.find(" rollout_us_per_step=");
+        return from == std::string::npos || to == std::string::npos ? out : out.substr(from, to - from);
+    };
+    const std::string ckpt = path("preset.ckpt");
+    const Outcome trained = run("--preset cleanrl --steps 2048 --quiet --eval-episodes 5 --save " + shell_quote(ckpt));
+    ASSERT_EQ(trained.status, 0) << trained.err;
+    for (const std::string how : {"", "--preset cleanrl "}) {
+        SCOPED_TRACE(how);
+        const Outcome loaded = run(how + "--eval-episodes 5 --load " + shell_quote(ckpt));
+        ASSERT_EQ(loaded.status, 0) << loaded.err;
+        EXPECT_EQ(eval_of(loaded.out), eval_of(trained.out)) << "the same agent, evaluated the same";
+        if (how.empty()) {
+            EXPECT_NE(loaded.out.find("has the sizes of --preset cleanrl: loaded as that"), std::string::npos) << loaded.out;
+        }
+    }
+    program = PPO_PENDULUM_BIN;
+    for (const std::string preset : {"cleanrl", "rltools-tanh"}) {
+        SCOPED_TRACE(preset);
+        const Outcome saved = run("--preset " + preset + " --steps 4096 --quiet --eval-episodes 3 --save " + shell_quote(ckpt));
+        ASSERT_EQ(saved.status, 0) << saved.err;
+        const Outcome named = run("--preset " + preset + " --quiet --eval-episodes 3 --load " + shell_quote(ckpt));
+        ASSERT_EQ(named.status, 0) << named.err;
+        EXPECT_EQ(eval_of(named.out), eval_of(saved.out));
+        const Outcome alone = run("--quiet --eval-episodes 3 --load " + shell_quote(ckpt));
+        EXPECT_EQ(alone.status, 2) << alone.out;
+        EXPECT_NE(alone.err.find("its sizes are those of --preset cleanrl and --preset rltools-tanh, which evaluate differently"), std::string::npos)
+            << alone.err;
+    }
+}
+#endif
+
 // --export after training and after --load: the same header (what made it aside), a C99 program's
 // whole source with what the flags say in its first lines.
 TEST_F(Cli, ExportWritesTheActorAsAHeaderAfterTrainingOrLoading) {

@@ -1795,7 +1795,6 @@ inline bool read_flags(int argc, char** argv, const std::vector<std::string>& pr
         if (!o.stats_path.empty()) bad("--stats does nothing with --load (there are no updates)");
         if (!o.dashboard_path.empty()) bad("--dashboard does nothing with --load (there are no updates)");
         if (!o.live_replay_path.empty()) bad("--live-replay does nothing with --load (there is no training to watch)");
-        if (!o.preset.empty()) bad("--preset does nothing with --load (the checkpoint's sizes decide)");
         if (!o.settings.empty()) bad("--set does nothing with --load (the checkpoint holds what it was trained with)");
         if (graph_minibatch_given && o.graph_minibatch > 1)
             bad("--graph-minibatch: with --load nothing is trained, so --graph draws from the fresh rollout's first minibatch");
@@ -2167,8 +2166,58 @@ struct Outputs {
     }
 };
 
+// ---- --load of a preset's checkpoint, without --preset -------------------------------------------
+// A checkpoint records its sizes (appendix A), and a preset's are not the program's (CleanRL's
+// 64-64 tanh networks): so each preset's file registers itself here (its name, its environment,
+// whether a checkpoint is of its sizes, its run), and --load alone of a checkpoint the program's
+// own configuration cannot read runs the preset whose sizes it has. Sizes are all a checkpoint
+// records: where two presets have the same (ppo_pendulum's cleanrl and rltools-tanh) and evaluate
+// differently (their clip of the actions and the observations), --load asks which with --preset;
+// where a preset has the program's own sizes (rltools, ppo_pendulum's), the program's reads it.
+struct PresetEntry {
+    const char* name;
+    const char* env_name;
+    bool (*fits)(const std::string& checkpoint);
+    int (*run)(const Options& options);
+    Hyperparameters (*hyper)();  // its configuration's: what an evaluation reads of them
+};
+std::vector<PresetEntry>& registered_presets();
+struct RegisterPreset {
+    explicit RegisterPreset(const PresetEntry& entry) { registered_presets().push_back(entry); }
+};
+#ifdef PPO_TOOLS_IMPLEMENTATION
+std::vector<PresetEntry>& registered_presets() {
+    static std::vector<PresetEntry> presets;
+    return presets;
+}
+#endif
+// Of the presets a checkpoint fits, "" if they evaluate alike (none, one, or several that read the
+// same of their configuration: the observations' normalization and clip, the actions' clip),
+// else why --preset must choose.
+std::string preset_of_checkpoint(const std::vector<const PresetEntry*>& fitting, const std::string& path);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+std::string preset_of_checkpoint(const std::vector<const PresetEntry*>& fitting, const std::string& path) {
+    std::string names;
+    bool alike = true;
+    for (const PresetEntry* p : fitting) {
+        const Hyperparameters a = fitting[0]->hyper(), b = p->hyper();
+        alike = alike && a.normalize_observations == b.normalize_observations && a.obs_clip == b.obs_clip && a.scale_actions == b.scale_actions;
+        names += std::string(names.empty() ? "" : " and ") + "--preset " + p->name;
+    }
+    return alike ? "" : "--load " + path + ": its sizes are those of " + names + ", which evaluate differently: give the one that saved it";
+}
+#endif
+
+// Does the checkpoint at `path` load, whole and checked, into an agent of shape S?
+template <class S>
+bool checkpoint_fits(const std::string& path) {
+    using Model = typename S::Model;
+    CheckpointContents contents;
+    return load_checkpoint(path, checkpoint_shape<Model>(), Model::num_params, Model::obs_dim, contents).status == LoadStatus::Ok;
+}
+
 // The programs' run: the configuration's checks, --set, --help (which needs its budget), --config,
-// then ppo.hpp's run_shape with the Outputs above.
+// a preset's checkpoint given to --load alone, then ppo.hpp's run_shape with the Outputs above.
 template <class Config>
 int run(const Options& options) {
     const Hyperparameters programs = hyperparameters<Config>();
@@ -2185,6 +2234,24 @@ int run(const Options& options) {
     if (options.show_config) {
         print_config<Config>(options, hyper, programs);
         return 0;
+    }
+    if (!options.load_path.empty() && options.preset.empty() && !checkpoint_fits<ShapeOf<Config>>(options.load_path)) {
+        std::vector<const PresetEntry*> fitting;
+        for (const PresetEntry& preset : registered_presets())
+            if (std::strcmp(preset.env_name, Config::Env::name) == 0 && preset.fits(options.load_path)) fitting.push_back(&preset);
+        std::sort(fitting.begin(), fitting.end(),  // by name: the same whatever order the linker ran the registrations in
+                  [](const PresetEntry* a, const PresetEntry* b) { return std::strcmp(a->name, b->name) < 0; });
+        const std::string refused = preset_of_checkpoint(fitting, options.load_path);
+        if (!refused.empty()) {
+            std::fprintf(stderr, "%s: %s\n", options.program.c_str(), refused.c_str());
+            return 2;
+        }
+        if (!fitting.empty()) {
+            Options as_preset = options;
+            as_preset.preset = fitting[0]->name;
+            if (!options.quiet) std::printf("%s has the sizes of --preset %s: loaded as that\n", options.load_path.c_str(), fitting[0]->name);
+            return fitting[0]->run(as_preset);
+        }
     }
     return run_shape<ShapeOf<Config>, Outputs>(hyper, options);
 }

@@ -30,3 +30,9 @@ struct CleanRLCartPole : ppo::Defaults {
 }  // namespace
 
 int presets::cartpole_cleanrl(const ppo::Options& options) { return ppo::run<CleanRLCartPole<>>(options); }
+
+// Registered, so that --load of a checkpoint this preset saved finds it by its sizes (tools/ppo_tools.hpp).
+namespace {
+const ppo::RegisterPreset registered_cleanrl{{"cleanrl", ppo::CartPole::name, ppo::checkpoint_fits<ppo::ShapeOf<CleanRLCartPole<>>>, presets::cartpole_cleanrl,
+                                   ppo::hyperparameters<CleanRLCartPole<>>}};
+}  // namespace

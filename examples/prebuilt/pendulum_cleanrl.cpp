@@ -36,3 +36,9 @@ struct CleanRLPendulum : ppo::ContinuousDefaults {
 }  // namespace
 
 int presets::pendulum_cleanrl(const ppo::Options& options) { return ppo::run<CleanRLPendulum>(options); }
+
+// Registered, so that --load of a checkpoint this preset saved finds it by its sizes (tools/ppo_tools.hpp).
+namespace {
+const ppo::RegisterPreset registered_cleanrl{{"cleanrl", ppo::Pendulum::name, ppo::checkpoint_fits<ppo::ShapeOf<CleanRLPendulum>>, presets::pendulum_cleanrl,
+                                   ppo::hyperparameters<CleanRLPendulum>}};
+}  // namespace

@@ -53,3 +53,11 @@ struct RLtoolsPendulum : ppo::ContinuousDefaults {
 
 int presets::pendulum_rltools(const ppo::Options& options) { return ppo::run<RLtoolsPendulum<ppo::Activation::Relu>>(options); }
 int presets::pendulum_rltools_tanh(const ppo::Options& options) { return ppo::run<RLtoolsPendulum<ppo::Activation::Tanh>>(options); }
+
+// Registered, so that --load of a checkpoint this preset saved finds it by its sizes (tools/ppo_tools.hpp).
+namespace {
+const ppo::RegisterPreset registered_rltools{{"rltools", ppo::Pendulum::name, ppo::checkpoint_fits<ppo::ShapeOf<RLtoolsPendulum<ppo::Activation::Relu>>>, presets::pendulum_rltools,
+                                   ppo::hyperparameters<RLtoolsPendulum<ppo::Activation::Relu>>}};
+const ppo::RegisterPreset registered_rltools_tanh{{"rltools-tanh", ppo::Pendulum::name, ppo::checkpoint_fits<ppo::ShapeOf<RLtoolsPendulum<ppo::Activation::Tanh>>>, presets::pendulum_rltools_tanh,
+                                   ppo::hyperparameters<RLtoolsPendulum<ppo::Activation::Tanh>>}};
+}  // namespace

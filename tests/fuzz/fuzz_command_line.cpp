@@ -35,7 +35,7 @@ void check_accepted(const ppo::Options& o) {
         for (const std::string* b : files)
             if (a != b && !a->empty() && *a == *b) std::abort();  // two flags naming one file
     if (!o.load_path.empty() && (o.steps != -1 || !o.csv_path.empty() || !o.plot_path.empty() || !o.stats_path.empty() ||
-                                 !o.dashboard_path.empty() || !o.live_replay_path.empty() || !o.preset.empty() || !o.early_stop))
+                                 !o.dashboard_path.empty() || !o.live_replay_path.empty() || !o.early_stop))
         std::abort();  // flags that do nothing with --load
     // --graph-sample and --graph-minibatch only with --graph; with --load, the first minibatch, a sample by number.
     if (o.graph_sample < 0 || o.graph_sample > 1000000 || o.graph_minibatch < 1 || o.graph_minibatch > (1LL << 40)) std::abort();
