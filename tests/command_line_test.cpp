@@ -686,6 +686,19 @@ TEST_F(Cli, APresetsCheckpointLoadsInTheProgramThatSavedIt) {
 }
 #endif
 
+// A checkpoint written before still loads, and gives the result line recorded when it was written
+// (tests/checkpoints/: ./ppo_cartpole --steps 2048 --no-early-stop --seed 3 --eval-episodes 5 --save,
+// then --load's line without its timings). A change to the format or its checksum that would
+// refuse every agent saved so far fails here first.
+TEST_F(Cli, ACheckpointWrittenBeforeLoadsAndGivesItsRecordedResult) {
+    const std::string folder = std::string(PPO_SOURCE_DIR) + "/tests/checkpoints/";
+    const Outcome loaded = run("--quiet --seed 3 --eval-episodes 5 --load " + shell_quote(folder + "cartpole_seed3_2048.ckpt"));
+    ASSERT_EQ(loaded.status, 0) << loaded.err;
+    const std::vector<std::string> recorded = lines_of(read_text(folder + "cartpole_seed3_2048.result"));
+    ASSERT_EQ(recorded.size(), 1u);
+    EXPECT_EQ(untimed(only_line(loaded)), untimed(recorded[0]));
+}
+
 // --export after training and after --load: the same header (what made it aside), a C99 program's
 // whole source with what the flags say in its first lines.
 TEST_F(Cli, ExportWritesTheActorAsAHeaderAfterTrainingOrLoading) {

@@ -1229,6 +1229,23 @@ void expect_inputs_are_labelled() {
 TEST(Pictures, GraphNamesItsInputsCategorical) { expect_inputs_are_labelled<Categorical>(); }
 TEST(Pictures, GraphNamesItsInputsGaussian) { expect_inputs_are_labelled<Gaussian>(); }
 
+// A minibatch picks rollout rows (Minibatch::indices): sample k's action is row indices[k]'s, and
+// so is the name of the log-probability it picks. With rows shuffled, sample k's row is not k.
+TEST(Pictures, GraphNamesTheActionOfTheSamplesOwnRow) {
+    ppo_test::Agent<Categorical> agent(3);
+    Samples samples = four_samples(agent);
+    samples.indices = {1, 0, 3, 2};  // row r's action is r % 2: each sample's row has the other action
+    const ppo::Minibatch batch = samples.batch();
+    for (int k = 0; k < samples.n; ++k) {
+        SCOPED_TRACE("sample " + std::to_string(k));
+        const std::vector<Drawn> boxes =
+            drawn_boxes(ppo::draw_sample_graph(agent.model, batch, settings_of<Categorical>(), k, false, facts_of(agent)));
+        const int action = int(samples.actions[std::size_t(samples.indices[std::size_t(k)])]);
+        EXPECT_NE(box_named(boxes, "log-prob of action " + std::to_string(action)), nullptr);
+        EXPECT_EQ(box_named(boxes, "log-prob of action " + std::to_string(1 - action)), nullptr);
+    }
+}
+
 // A sample whose policy loss took the clipped term: no gradient reaches the ratio (nor the
 // unclipped term, max's losing branch), and their boxes are grey; with clipped_only it is drawn
 // the same, and the other samples (a ratio inside the range, or outside it with the unclipped

@@ -21,6 +21,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -261,6 +262,33 @@ TEST(Training, StatisticsOfEveryUpdate) {
         EXPECT_EQ(v[4], log[k].stats.pg_loss);
         EXPECT_EQ(v[9], log[k].stats.clipfrac);
         EXPECT_EQ(v[14], log[k].mean_return);
+    }
+}
+
+// Every column of --stats, found by its name in the header, holds its own field: each field of an
+// update given a value no other has (a column swapped with another, approx_kl with old_approx_kl
+// say, is seen; the test above checks four columns of a real run by position).
+TEST(Training, EveryStatisticsColumnHoldsTheFieldItNames) {
+    ppo::UpdateRecord u{};
+    u.update = 3; u.env_steps = 1536; u.learning_rate_actor = 0.25; u.learning_rate_critic = 0.375;
+    u.stats.pg_loss = -1.5; u.stats.v_loss = 2.5; u.stats.entropy = 3.5; u.stats.approx_kl = 4.5; u.stats.old_approx_kl = -5.5;
+    u.stats.clipfrac = 0.0625; u.explained_variance = -6.5; u.grad_norm = 7.5; u.policy_std = 8.5; u.mean_value = 9.5; u.mean_return = 10.5;
+    const std::map<std::string, double> expected{
+        {"update", 3}, {"env_steps", 1536}, {"learning_rate_actor", 0.25}, {"learning_rate_critic", 0.375}, {"pg_loss", -1.5},
+        {"v_loss", 2.5}, {"entropy", 3.5}, {"approx_kl", 4.5}, {"old_approx_kl", -5.5}, {"clipfrac", 0.0625},
+        {"explained_variance", -6.5}, {"grad_norm", 7.5}, {"policy_std", 8.5}, {"mean_value", 9.5}, {"mean_return", 10.5}};
+    const std::vector<std::string> rows = lines_of(ppo::stats_csv_text({u}));
+    ASSERT_EQ(rows.size(), 2u);
+    std::vector<std::string> names, cells;
+    std::istringstream header(rows[0]), row(rows[1]);
+    for (std::string cell; std::getline(header, cell, ',');) names.push_back(cell);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    ASSERT_EQ(names.size(), expected.size());
+    ASSERT_EQ(cells.size(), names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        SCOPED_TRACE(names[i]);
+        ASSERT_EQ(expected.count(names[i]), 1u) << "a column of no known field";
+        EXPECT_EQ(std::strtod(cells[i].c_str(), nullptr), expected.at(names[i]));
     }
 }
 
