@@ -736,7 +736,7 @@ TEST(Pictures, ATitleOfAnyBytesKeepsEveryPictureWellFormed) {
     EXPECT_EQ(ppo::svg_escaped("\xc0\xaf"), "\\xC0\\xAF") << "an overlong '/'";
     EXPECT_EQ(ppo::svg_escaped("\xed\xa0\x80"), "\\xED\\xA0\\x80") << "a surrogate";
     EXPECT_EQ(ppo::svg_escaped("\xe2\x82"), "\\xE2\\x82") << "a sequence cut short";
-    EXPECT_EQ(ppo::svg_escaped("it's \"q\""), "it&apos;s &quot;q&quot;");
+    EXPECT_EQ(ppo::svg_escaped("it's \"q\""), "it's \"q\"") << "quotes are text in an element";
     std::string every_byte;
     for (int b = 1; b < 256; ++b) every_byte += char(b);
     ppo_test::Agent<TinyCartPole> agent(5);

@@ -441,9 +441,10 @@ inline SvgAxis svg_axis(double lo, double hi) {
 
 // Text for an SVG (a title, a label): &, < and > written as entities, so that any text (an
 // environment's own name in it, say) keeps the file valid XML and is shown as it reads.
-// Any bytes as SVG text: & < > ' " as entities; a well-formed UTF-8 character as it is; every byte
-// that is not one (a file name may hold any bytes), and every control character, which XML does not
-// allow, as the four visible characters \xHH, so the picture stays well formed and the name readable.
+// Any bytes as an SVG element's text (never an attribute's): & < > as entities; a well-formed UTF-8
+// character as it is; every byte that is not one (a file name may hold any bytes), and every control
+// character, which XML does not allow, as the four visible characters \xHH, so the picture stays
+// well formed and the name readable.
 std::string svg_escaped(const std::string& text) {
     std::string out;
     auto byte_text = [&](unsigned char c) {
@@ -456,8 +457,6 @@ std::string svg_escaped(const std::string& text) {
         if (c == '&') out += "&amp;";
         else if (c == '<') out += "&lt;";
         else if (c == '>') out += "&gt;";
-        else if (c == '\'') out += "&apos;";
-        else if (c == '"') out += "&quot;";
         else if (c < 0x20 || c == 0x7F) byte_text(c);
         else if (c < 0x80) out += char(c);
         else {
