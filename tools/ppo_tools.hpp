@@ -2190,12 +2190,19 @@ std::vector<PresetEntry>& registered_presets() {
     return presets;
 }
 #endif
-// Of the presets a checkpoint fits, "" if they evaluate alike (none, one, or several that read the
-// same of their configuration: the observations' normalization and clip, the actions' clip),
-// else why --preset must choose.
-std::string preset_of_checkpoint(const std::vector<const PresetEntry*>& fitting, const std::string& path);
+// The run of the registered preset of environment `env_name` whose sizes the checkpoint of
+// options.load_path has, and its exit code: 2 if several have them and evaluate differently (they
+// differ in the observations' normalization or clip, or the actions' clip: --preset must choose),
+// -1 if none has them.
+int run_preset_of_checkpoint(const Options& options, const char* env_name);
 #ifdef PPO_TOOLS_IMPLEMENTATION
-std::string preset_of_checkpoint(const std::vector<const PresetEntry*>& fitting, const std::string& path) {
+int run_preset_of_checkpoint(const Options& options, const char* env_name) {
+    std::vector<const PresetEntry*> fitting;
+    for (const PresetEntry& preset : registered_presets())
+        if (std::strcmp(preset.env_name, env_name) == 0 && preset.fits(options.load_path)) fitting.push_back(&preset);
+    if (fitting.empty()) return -1;
+    std::sort(fitting.begin(), fitting.end(),  // by name: the same whatever order the linker ran the registrations in
+              [](const PresetEntry* a, const PresetEntry* b) { return std::strcmp(a->name, b->name) < 0; });
     std::string names;
     bool alike = true;
     for (const PresetEntry* p : fitting) {
@@ -2203,16 +2210,31 @@ std::string preset_of_checkpoint(const std::vector<const PresetEntry*>& fitting,
         alike = alike && a.normalize_observations == b.normalize_observations && a.obs_clip == b.obs_clip && a.scale_actions == b.scale_actions;
         names += std::string(names.empty() ? "" : " and ") + "--preset " + p->name;
     }
-    return alike ? "" : "--load " + path + ": its sizes are those of " + names + ", which evaluate differently: give the one that saved it";
+    if (!alike) {
+        std::fprintf(stderr, "%s: --load %s: its sizes are those of %s, which evaluate differently: give the one that saved it\n",
+                     options.program.c_str(), options.load_path.c_str(), names.c_str());
+        return 2;
+    }
+    Options as_preset = options;
+    as_preset.preset = fitting[0]->name;
+    if (!options.quiet) std::printf("%s has the sizes of --preset %s: loaded as that\n", options.load_path.c_str(), fitting[0]->name);
+    return fitting[0]->run(as_preset);
 }
 #endif
 
-// Does the checkpoint at `path` load, whole and checked, into an agent of shape S?
+// Does the checkpoint at `path` load, whole and checked, into an agent of shape S? (The reading is
+// a plain function, compiled once: in each program's own file it cost most of its compile.)
+bool checkpoint_loads(const std::string& path, const std::vector<std::uint32_t>& shape, int num_params, int obs_dim);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+bool checkpoint_loads(const std::string& path, const std::vector<std::uint32_t>& shape, int num_params, int obs_dim) {
+    CheckpointContents contents;
+    return load_checkpoint(path, shape, num_params, obs_dim, contents).status == LoadStatus::Ok;
+}
+#endif
 template <class S>
 bool checkpoint_fits(const std::string& path) {
     using Model = typename S::Model;
-    CheckpointContents contents;
-    return load_checkpoint(path, checkpoint_shape<Model>(), Model::num_params, Model::obs_dim, contents).status == LoadStatus::Ok;
+    return checkpoint_loads(path, checkpoint_shape<Model>(), Model::num_params, Model::obs_dim);
 }
 
 // The programs' run: the configuration's checks, --set, --help (which needs its budget), --config,
@@ -2235,22 +2257,8 @@ int run(const Options& options) {
         return 0;
     }
     if (!options.load_path.empty() && options.preset.empty() && !checkpoint_fits<ShapeOf<Config>>(options.load_path)) {
-        std::vector<const PresetEntry*> fitting;
-        for (const PresetEntry& preset : registered_presets())
-            if (std::strcmp(preset.env_name, Config::Env::name) == 0 && preset.fits(options.load_path)) fitting.push_back(&preset);
-        std::sort(fitting.begin(), fitting.end(),  // by name: the same whatever order the linker ran the registrations in
-                  [](const PresetEntry* a, const PresetEntry* b) { return std::strcmp(a->name, b->name) < 0; });
-        const std::string refused = preset_of_checkpoint(fitting, options.load_path);
-        if (!refused.empty()) {
-            std::fprintf(stderr, "%s: %s\n", options.program.c_str(), refused.c_str());
-            return 2;
-        }
-        if (!fitting.empty()) {
-            Options as_preset = options;
-            as_preset.preset = fitting[0]->name;
-            if (!options.quiet) std::printf("%s has the sizes of --preset %s: loaded as that\n", options.load_path.c_str(), fitting[0]->name);
-            return fitting[0]->run(as_preset);
-        }
+        const int exit_code = run_preset_of_checkpoint(options, Config::Env::name);
+        if (exit_code >= 0) return exit_code;
     }
     return run_shape<ShapeOf<Config>, Outputs>(hyper, options);
 }
