@@ -2773,7 +2773,7 @@ constexpr Hyperparameters hyperparameters() {
 
 // The same rules for values chosen at run time (the tools' --set, or an engineer's own
 // Hyperparameters): what is wrong with `h` for a batch of `batch_size` samples, in the words of the
-// static_asserts above (tests/CMakeLists.txt's SetRefused tests compare the two), or null if none is.
+// static_asserts above (CMakeLists.txt's SetRefused tests compare the two), or null if none is.
 inline const char* hyperparameter_problem(const Hyperparameters& h, int batch_size) {
     if (h.num_minibatches < 1) return "num_minibatches must be at least 1";
     if (h.total_steps < 1 || h.total_steps > (1LL << 40)) return "total_steps must lie in [1, 2^40]";
@@ -2989,6 +2989,7 @@ inline double round_to_integer(double x) { return (x + 0x1.8p52) - 0x1.8p52; }
 
 constexpr double ln2_hi = 0x1.62e42fee00000p-1;  // ln 2 = ln2_hi + ln2_lo; ln2_hi has 32 bits,
 constexpr double ln2_lo = 0x1.a39ef35793c76p-33; // so k * ln2_hi is exact for |k| < 2^21
+constexpr double inverse_ln2 = 1.4426950408889634;  // 1 / ln 2, rounded
 
 // The polynomials below are evaluated by Estrin's scheme rather than Horner's: Horner's
 // ((c3 x + c2) x + c1) x + c0 is one chain of dependent multiplies and adds, each waiting on the
@@ -3022,13 +3023,14 @@ template <std::size_t N>
 
 // e^r - 1 - r for |r| <= ln2/2: the Taylor series r^2/2! + ... + r^13/13! (the first term left
 // out is under 5e-18 relative). Kept apart from r so that callers add the small part last.
+// (The coefficients are named, not local, so that --export can write them into its C header.)
+inline constexpr std::array<double, 12> inverse_factorial = [] {  // 1/2!, 1/3!, ..., 1/13!
+    std::array<double, 12> c{};
+    double f = 2.0;
+    for (int n = 0; n < 12; ++n) { c[n] = 1.0 / f; f *= n + 3; }
+    return c;
+}();
 [[gnu::always_inline]] inline double expm1_tail(double r) {
-    constexpr std::array<double, 12> inverse_factorial = [] {  // 1/2!, 1/3!, ..., 1/13!
-        std::array<double, 12> c{};
-        double f = 2.0;
-        for (int n = 0; n < 12; ++n) { c[n] = 1.0 / f; f *= n + 3; }
-        return c;
-    }();
     return (r * r) * estrin(inverse_factorial, r);
 }
 
@@ -3037,7 +3039,7 @@ inline double exp(double x) {
     if (x != x) return x;                        // NaN
     if (x > 709.782712893384) return HUGE_VAL;   // beyond the largest double
     if (x < -745.1332191019412) return 0.0;      // below the smallest
-    const double k = round_to_integer(x * 1.4426950408889634);  // x / ln2
+    const double k = round_to_integer(x * inverse_ln2);
     const double r = (x - k * ln2_hi) - k * ln2_lo;              // in two steps: k ln2 loses no bits
     const double e_r = 1.0 + (r + expm1_tail(r));
     const std::int64_t half = std::int64_t(k) / 2;  // 2^k in two factors, so each is a normal double
@@ -3048,7 +3050,7 @@ inline double exp(double x) {
 // e^t - 1 = (2^k - 1) + 2^k r + 2^k (e^r - 1 - r), added in that order: the first two are nearly
 // exact, and the small third part is added last.
 [[gnu::always_inline]] inline double expm1_bounded(double t) {
-    const double k = round_to_integer(t * 1.4426950408889634);
+    const double k = round_to_integer(t * inverse_ln2);
     const double r = (t - k * ln2_hi) - k * ln2_lo;
     const double two_k = two_to(std::int64_t(k));
     return ((two_k - 1.0) + two_k * r) + two_k * expm1_tail(r);
@@ -3061,18 +3063,19 @@ inline double exp(double x) {
 // g++ must see the whole of it inside the loop: always_inline here and on every function under it
 // (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in some programs and
 // tanh ran several times slower), and every inner loop with a fixed trip count, unrolled (the pragmas).
+inline constexpr std::array<double, 20> tanh_series = [] {  // tanh a = sum c[n] a^(2n+1)
+    std::array<double, 20> c{};
+    c[0] = 1.0;
+    for (int n = 1; n < 20; ++n) {
+        double s = 0.0;
+        for (int k = 0; k < n; ++k) s += c[k] * c[n - 1 - k];
+        c[n] = -s / (2 * n + 1);
+    }
+    return c;
+}();
 [[gnu::always_inline]] inline double tanh(double x) {
-    constexpr int terms = 20;
-    constexpr std::array<double, terms> series = [] {
-        std::array<double, terms> c{};  // tanh a = sum c[n] a^(2n+1)
-        c[0] = 1.0;
-        for (int n = 1; n < terms; ++n) {
-            double s = 0.0;
-            for (int k = 0; k < n; ++k) s += c[k] * c[n - 1 - k];
-            c[n] = -s / (2 * n + 1);
-        }
-        return c;
-    }();
+    constexpr int terms = int(tanh_series.size());
+    const std::array<double, terms>& series = tanh_series;
     double a = std::fabs(x);
     a = a > 20.0 ? 20.0 : a;  // a NaN stays NaN
     const double z = a * a;

@@ -53,6 +53,20 @@ protected:
         o.err = merged ? o.out : read_text(err);
         return o;
     }
+    // Each command line of `cases` is refused before anything runs: exit 2, its message (and the
+    // usage, if `with_usage`), no result line.
+    void expect_refused(const std::vector<std::pair<std::string, std::string>>& cases, bool with_usage) {
+        for (const auto& [args, message] : cases) {
+            SCOPED_TRACE(args);
+            const Outcome o = run(args, true);
+            EXPECT_EQ(o.status, 2) << o.out;
+            EXPECT_NE(o.out.find(message), std::string::npos) << o.out;
+            if (with_usage) {
+                EXPECT_NE(o.out.find("usage:"), std::string::npos) << o.out;
+            }
+            EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
+        }
+    }
 };
 
 // "result k1=v1 k2=v2 ..." -> the keys in order, and their values.
@@ -120,14 +134,7 @@ TEST_F(Cli, BadFlagsExitWithStatus2AndSayWhichFlag) {
         {"--quiet --quiet", "--quiet is given twice"},
         {"--render --quiet", "--render draws the episode, --quiet prints only the result line"},
     };
-    for (const auto& [args, flag] : cases) {
-        SCOPED_TRACE(args);
-        const Outcome o = run(args, true);
-        EXPECT_EQ(o.status, 2) << o.out;
-        EXPECT_NE(o.out.find(flag), std::string::npos) << o.out;
-        EXPECT_NE(o.out.find("usage:"), std::string::npos) << o.out;
-        EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
-    }
+    expect_refused(cases, true);
     // The message goes to stderr, not stdout.
     const Outcome split = run("--bogus");
     EXPECT_EQ(split.status, 2);
@@ -166,13 +173,7 @@ TEST_F(Cli, SetRefusesWhatARebuildWouldNotGive) {
         {"--no-early-stop --set early_stop=true", "--no-early-stop and --set early_stop both say whether to stop early"},
         {"--load a.ckpt --set gamma=0.9", "--set does nothing with --load"},
     };
-    for (const auto& [args, message] : cases) {
-        SCOPED_TRACE(args);
-        const Outcome o = run(args, true);
-        EXPECT_EQ(o.status, 2) << o.out;
-        EXPECT_NE(o.out.find(message), std::string::npos) << o.out;
-        EXPECT_EQ(o.out.find("result env="), std::string::npos) << "it must not have run: " << o.out;
-    }
+    expect_refused(cases, false);
     // Taken: a change of every kind, in one run (what it changes: tests/set_flag_test.sh).
     const Outcome kinds = run("--quiet --eval-episodes 2 --set total_steps=1024 --set gamma=0.9 --set update_epochs=1 "
                               "--set anneal_lr=false --set clip_range=.25 --set learning_rate_actor=0x1p-9");

@@ -1279,22 +1279,15 @@ std::string list(const double* v, std::size_t n) {
     for (std::size_t i = 0; i < n; ++i) s += (i % 4 == 0 ? "\n    " : " ") + hex(v[i]) + (i + 1 < n ? "," : "");
     return s;
 }
-// tanh of appendix D, in C: the same operations in the same order (its constants written out).
+// tanh of appendix D, in C: the same operations in the same order, with its constants
+// (portable::inverse_factorial, tanh_series, ln2_hi, ln2_lo, inverse_ln2) written out.
 std::string tanh_code() {
-    std::array<double, 12> inverse_factorial{};
-    double f = 2.0;
-    for (int n = 0; n < 12; ++n) { inverse_factorial[n] = 1.0 / f; f *= n + 3; }
-    std::array<double, 20> series{};
-    series[0] = 1.0;
-    for (int n = 1; n < 20; ++n) {
-        double s = 0.0;
-        for (int k = 0; k < n; ++k) s += series[k] * series[n - 1 - k];
-        series[n] = -s / (2 * n + 1);
-    }
+    using portable::inverse_factorial;
+    using portable::tanh_series;
     return "/* tanh, as ppo.hpp's portable::tanh (appendix D): below 0.55 its Taylor series, above\n"
            "   m / (m + 2) with m = e^(2a) - 1, both computed, one chosen. */\n"
            "static const double ppo_policy_inverse_factorial[12] = {" + list(inverse_factorial.data(), 12) + "};\n"
-           "static const double ppo_policy_tanh_series[20] = {" + list(series.data(), 20) + "};\n"
+           "static const double ppo_policy_tanh_series[20] = {" + list(tanh_series.data(), 20) + "};\n"
            "static inline double ppo_policy_two_to(long long k) {  /* 2^k, written into the exponent bits */\n"
            "    unsigned long long bits = (unsigned long long)(k + 1023) << 52;\n"
            "    double d;\n"
@@ -1315,7 +1308,7 @@ std::string tanh_code() {
            "    return (r * r) * level[0];\n"
            "}\n"
            "static inline double ppo_policy_tanh(double x) {\n"
-           "    const double ln2_hi = 0x1.62e42fee00000p-1, ln2_lo = 0x1.a39ef35793c76p-33;\n"
+           "    const double ln2_hi = " + hex(portable::ln2_hi) + ", ln2_lo = " + hex(portable::ln2_lo) + ";\n"
            "    double a = (x < 0 ? -x : x) + 0.0, z, p, small, t, k, r, two_k, m, large, y;  /* + 0.0: |-0| is +0 */\n"
            "    int n;\n"
            "    a = a > 20.0 ? 20.0 : a;\n"
@@ -1324,7 +1317,7 @@ std::string tanh_code() {
            "    for (n = 18; n >= 1; --n) p = p * z + ppo_policy_tanh_series[n];\n"
            "    small = a + a * z * p;\n"
            "    t = 2.0 * a;\n"
-           "    k = (t * 1.4426950408889634 + 0x1.8p52) - 0x1.8p52;\n"
+           "    k = (t * " + hex(portable::inverse_ln2) + " + 0x1.8p52) - 0x1.8p52;  /* round_to_integer(t / ln 2) */\n"
            "    r = (t - k * ln2_hi) - k * ln2_lo;\n"
            "    two_k = ppo_policy_two_to((long long)k);\n"
            "    m = ((two_k - 1.0) + two_k * r) + two_k * ppo_policy_expm1_tail(r);\n"
@@ -1462,7 +1455,7 @@ struct HyperparameterField {
     std::string text(const Hyperparameters& h) const;        // the value, as --set takes it
     bool same(const Hyperparameters& a, const Hyperparameters& b) const;
     std::string set(Hyperparameters& h, const std::string& text) const;  // "" if taken, else why not
-    const char* kind() const;                                // "number", "whole number", "true or false"
+    const char* kind() const;                                // "a number", "a whole number", "true or false"
 };
 const std::vector<HyperparameterField>& hyperparameter_fields();
 extern const char* const size_names[5];  // num_envs, num_steps, activation, actor, critic
