@@ -88,13 +88,30 @@ build/%.o: %.cpp ppo.hpp $(PREBUILT_HEADER) tools/check_config.sh
 ppo_cartpole: build/ppo_cartpole.o $(CARTPOLE_OBJECTS)
 	$(CXX) $(PROGRAM_FLAGS) -o $@ $^
 
-run: ppo_cartpole
-	./ppo_cartpole
-
 ppo_pendulum: build/ppo_pendulum.o $(PENDULUM_OBJECTS)
 	$(CXX) $(PROGRAM_FLAGS) -o $@ $^
 
-run-pendulum: ppo_pendulum
+# make run builds what it runs: the program's own file, the trainer of its shape and the tools, not
+# its presets' trainers (each takes longer to compile than the defaults take to train). A preset
+# whose object is built and up to date is linked in too; `make ppo_cartpole` builds them all, and
+# a program linked without one says so when given that --preset.
+# link_for_run PROGRAM,OBJECTS,PRESET_OBJECTS: link PROGRAM if it is missing or older than one of
+# them (the tools' object last: the linker keeps an inline function's first copy, and the tools'
+# is compiled at -O0).
+link_for_run = objects="$(filter-out build/ppo_tools.o,$(2))"; \
+  for o in $(3); do $(MAKE) --no-print-directory -q $$o 2>/dev/null && objects="$$objects $$o"; done; \
+  objects="$$objects build/ppo_tools.o"; relink=no; [ -e $(1) ] || relink=yes; \
+  for o in $$objects; do [ $$o -nt $(1) ] && relink=yes; done; \
+  if [ $$relink = yes ]; then echo "$(CXX) $(PROGRAM_FLAGS) -o $(1) $$objects"; $(CXX) $(PROGRAM_FLAGS) -o $(1) $$objects; fi
+CARTPOLE_PRESETS = build/prebuilt/cartpole_cleanrl.o
+PENDULUM_PRESETS = build/prebuilt/pendulum_rltools.o build/prebuilt/pendulum_cleanrl.o
+
+run: build/ppo_cartpole.o $(filter-out $(CARTPOLE_PRESETS),$(CARTPOLE_OBJECTS))
+	@$(call link_for_run,ppo_cartpole,$^,$(CARTPOLE_PRESETS))
+	./ppo_cartpole
+
+run-pendulum: build/ppo_pendulum.o $(filter-out $(PENDULUM_PRESETS),$(PENDULUM_OBJECTS))
+	@$(call link_for_run,ppo_pendulum,$^,$(PENDULUM_PRESETS))
 	./ppo_pendulum
 
 # tutorial/experiment.sh's changed copy of a program, built as the program is: EXPERIMENT_PROGRAM

@@ -50,6 +50,6 @@ struct CartPoleConfig : ppo::Defaults {
 
 int main(int argc, char** argv) {
     const ppo::Options options = ppo::parse_options(argc, argv, {"cleanrl"});
-    if (options.preset == "cleanrl") return presets::cartpole_cleanrl(options);
+    if (!options.preset.empty()) return ppo::run_preset(options, CartPoleConfig::Env::name);  // cleanrl: examples/prebuilt/cartpole_cleanrl.cpp
     return ppo::run<CartPoleConfig>(options);
 }

@@ -68,8 +68,6 @@ struct PendulumConfig : ppo::ContinuousDefaults {
 
 int main(int argc, char** argv) {
     const ppo::Options options = ppo::parse_options(argc, argv, {"rltools", "rltools-tanh", "cleanrl"});
-    if (options.preset == "rltools") return presets::pendulum_rltools(options);
-    if (options.preset == "rltools-tanh") return presets::pendulum_rltools_tanh(options);
-    if (options.preset == "cleanrl") return presets::pendulum_cleanrl(options);
+    if (!options.preset.empty()) return ppo::run_preset(options, PendulumConfig::Env::name);  // examples/prebuilt/pendulum_*.cpp
     return ppo::run<PendulumConfig>(options);
 }

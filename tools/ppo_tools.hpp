@@ -2215,6 +2215,21 @@ int run_preset_of_checkpoint(const Options& options, const char* env_name) {
 }
 #endif
 
+// --preset NAME: the registered preset of environment `env_name` by that name. `make run` links a
+// program without its presets' trainers (it builds what the defaults need; README: The two
+// commands), and such a program says how to build them in.
+int run_preset(const Options& options, const char* env_name);
+#ifdef PPO_TOOLS_IMPLEMENTATION
+int run_preset(const Options& options, const char* env_name) {
+    for (const PresetEntry& preset : registered_presets())
+        if (std::strcmp(preset.env_name, env_name) == 0 && options.preset == preset.name) return preset.run(options);
+    const std::string target = std::filesystem::path(options.program).filename().string();
+    std::fprintf(stderr, "%s: --preset %s is not built into this %s (make run builds the program's own configuration alone): `make %s` builds it with its presets\n",
+                 options.program.c_str(), options.preset.c_str(), target.c_str(), target.c_str());
+    return 2;
+}
+#endif
+
 // Does the checkpoint at `path` load, whole and checked, into an agent of shape S? (The reading is
 // a plain function, compiled once: in each program's own file it cost most of its compile.)
 bool checkpoint_loads(const std::string& path, const std::vector<std::uint32_t>& shape, int num_params, int obs_dim);
