@@ -113,13 +113,6 @@ set_tests_properties(Outputs.TwoNamesOfOneNewFileThroughABindMountAreRefused PRO
 # A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
 add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
 
-# ppo.hpp as a CMake package: ppo::ppo by add_subdirectory, find_package after install, FetchContent.
-add_test(NAME CMakePackage.ThreeWaysToLinkPpo COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cmake_package_test.sh ${CMAKE_SOURCE_DIR})
-
-# --set NAME=VALUE: bit for bit the program rebuilt with the constant (experiment.sh's copy), and
-# what it refuses.
-add_test(NAME SetFlag.TheRunOfTheRebuiltProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/set_flag_test.sh ${CMAKE_SOURCE_DIR})
-
 # --config: every constant once, its value, default or changed (a copy rebuilt by experiment.sh).
 add_test(NAME ConfigFlag.EveryConstantItsValueAndWhetherItChanged COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_flag_test.sh ${CMAKE_SOURCE_DIR}
          $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
@@ -191,7 +184,7 @@ endif()
 
 # ---- the maintainers' tests (make test-all; make test leaves them out) -----------------------------
 # They prove the project rather than teach it, and take minutes: the same numbers on every build,
-# and the fuzzers' corpora replayed. Labelled `maintainer`, so `ctest -L maintainer` runs them.
+# the fuzzers' corpora replayed, --set against rebuilt copies, the CMake package in outside projects. Labelled `maintainer`, so `ctest -L maintainer` runs them.
 option(PPO_MAINTAINER_TESTS "also build and run the maintainers' tests (make test-all)" OFF)
 if(PPO_MAINTAINER_TESTS)
   # The fuzz targets (the checkpoint loader, the command line, seed_band's curves, the markdown
@@ -221,8 +214,18 @@ if(PPO_MAINTAINER_TESTS)
               $<TARGET_FILE:ppo_cartpole> $<TARGET_FILE:ppo_pendulum>)
     set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES TIMEOUT 600)
   endif()
+  # ppo.hpp as a CMake package: ppo::ppo by add_subdirectory, find_package after install, FetchContent
+  # (three outside projects configured and built).
+  add_test(NAME CMakePackage.ThreeWaysToLinkPpo COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cmake_package_test.sh ${CMAKE_SOURCE_DIR})
+  # --set NAME=VALUE is bit for bit the program rebuilt with the constant (experiment.sh's copies of
+  # three programs and a preset, each built with make). What --set refuses is in make test (Cli.*, SetRefused.*).
+  add_test(NAME SetFlag.TheRunOfTheRebuiltProgram COMMAND bash ${CMAKE_SOURCE_DIR}/tests/set_flag_test.sh ${CMAKE_SOURCE_DIR})
+  set_tests_properties(SetFlag.TheRunOfTheRebuiltProgram PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
+  # make run builds what it runs (a copy of the project: the defaults' trainer, not the preset's).
+  add_test(NAME MakeRun.BuildsWhatItRuns COMMAND bash ${CMAKE_SOURCE_DIR}/tests/make_run_test.sh ${CMAKE_SOURCE_DIR})
   set_tests_properties(Fuzz.CheckpointCorpusReplays Fuzz.CommandLineCorpusReplays Fuzz.CurveCsvCorpusReplays
-                       Fuzz.MarkdownCorpusReplays PROPERTIES LABELS maintainer)
+                       Fuzz.MarkdownCorpusReplays CMakePackage.ThreeWaysToLinkPpo SetFlag.TheRunOfTheRebuiltProgram
+                       MakeRun.BuildsWhatItRuns PROPERTIES LABELS maintainer)
   if(PPO_SAME_NUMBERS_TEST)
     set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES LABELS maintainer)
   endif()
@@ -231,7 +234,7 @@ endif()
 # Four tests build with make in the source tree (tutorial/experiment.sh, the Makefile's prebuilt
 # objects): never two at once, which would write the same objects side by side.
 set_tests_properties(Experiment.ValuesAreTakenLiterallyOrRefused ConfigFlag.EveryConstantItsValueAndWhetherItChanged
-                     SetFlag.TheRunOfTheRebuiltProgram PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
+                     PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
 if(PPO_SAME_NUMBERS_TEST)
   set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
 endif()
