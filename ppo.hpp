@@ -271,7 +271,6 @@ public:
           node_(std::size_t(capacity)) {}
 
     int size() const { return size_; }
-    int capacity() const { return capacity_; }
     double* values() { return value_.data(); }
     double* grads() { return grad_.data(); }
     const double* values() const { return value_.data(); }
