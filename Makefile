@@ -58,7 +58,9 @@ PROGRAM_FLAGS = $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -pipe
 # The tools do no arithmetic that takes time (they format text and bytes): -O0 compiles them fastest.
 TOOLS_CXXFLAGS ?= -std=c++17 -O0 $(WARNINGS)
 TOOLS_HEADER = tools/ppo_tools.hpp
-PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp $(TOOLS_HEADER)
+# prebuilt.hpp includes examples/acrobot.hpp (AcrobotShape's environment), so whatever includes
+# prebuilt.hpp is rebuilt when Acrobot changes.
+PREBUILT_HEADER = examples/prebuilt/prebuilt.hpp examples/acrobot.hpp $(TOOLS_HEADER)
 
 build/ppo_tools.o: tools/ppo_tools.cpp $(TOOLS_HEADER) ppo.hpp
 	@mkdir -p build

@@ -8,6 +8,7 @@
 // both measured on seeds 1 to 10 (the chapter gives the commands): reward scaling, and 100 episodes
 // per periodic evaluation instead of 20.
 #include "ppo.hpp"
+#include "examples/acrobot.hpp"  // the environment, ppo::Acrobot: a header of its own, as yours would be
 #include "tools/ppo_tools.hpp"
 #include "examples/prebuilt/prebuilt.hpp"
 

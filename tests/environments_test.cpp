@@ -1,5 +1,5 @@
-// environments_test.cpp: the environments of ppo.hpp section 11, where the reference trajectories
-// do not reach.
+// environments_test.cpp: the environments (ppo.hpp section 11, examples/acrobot.hpp), where the
+// reference trajectories do not reach.
 //
 // CartPole-v1's, Pendulum-v1's and Acrobot-v1's physics are checked step by step against
 // Gymnasium's own trajectories in vectors_test.cpp (tests/vectors/*.traj).
@@ -14,6 +14,7 @@
 #include <string>
 
 #include "ppo.hpp"
+#include "examples/acrobot.hpp"
 
 namespace {
 

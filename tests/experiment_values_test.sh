@@ -53,10 +53,11 @@ for out in ppo_cartpole.cpp "$dir/folder" "$dir/link" "$dir/missing/program"; do
   grep -q "is not a program built before\|does not exist" "$dir/out.txt" || fail "BUILD_ONLY=$out: no reason given"
 done
 [ -z "$(ls -A "$dir/folder")" ] || fail "something was written into the folder"
-# tutorial/patched-experiment.sh: its sed expression may change the copy of ppo.hpp and nothing
-# else (sed's e, r, w run a command, read or write a file), and PROGRAM must be one of the three
-# (../ reached outside the copy). Each refused with exit 2, nothing run or written.
-header=$(cksum < ppo.hpp)
+# tutorial/patched-experiment.sh: its sed expression may change the copies of ppo.hpp and
+# examples/acrobot.hpp and nothing else (sed's e, r, w run a command, read or write a file), and
+# PROGRAM must be one of the three (../ reached outside the copy). Each refused with exit 2,
+# nothing run or written.
+header=$(cksum < ppo.hpp) acrobot=$(cksum < examples/acrobot.hpp)
 for case in "1s/.*/touch $dir\/pwned3/e|ppo_cartpole.cpp" "1w $dir/written|ppo_cartpole.cpp" \
     "1r /etc/hostname|ppo_cartpole.cpp" "s/a/b/|../../tmp/x.cpp" "s/a/b/w $dir/written2|ppo_cartpole.cpp"; do
   status=0
@@ -68,5 +69,6 @@ status=0; tutorial/patched-experiment.sh 's/a/b/' > "$dir/out.txt" 2>&1 || statu
 [ "$status" = 2 ] && grep -q usage "$dir/out.txt" || fail "patched-experiment.sh without PROGRAM: exit status $status, no usage"
 [ ! -e "$dir/pwned3" ] && [ ! -e "$dir/written" ] && [ ! -e "$dir/written2" ] || fail "a sed expression ran a command or wrote a file"
 [ "$(cksum < ppo.hpp)" = "$header" ] || fail "ppo.hpp was changed"
+[ "$(cksum < examples/acrobot.hpp)" = "$acrobot" ] || fail "examples/acrobot.hpp was changed"
 [ "$(cksum < ppo_cartpole.cpp)" = "$before" ] || fail "ppo_cartpole.cpp was changed"
 echo "experiment.sh values: all checks passed"

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "config_agent.hpp"
+#include "examples/acrobot.hpp"
 #include "test_helpers.hpp"
 #include "tools/ppo_tools.hpp"
 

@@ -58,7 +58,7 @@ for build in "${builds[@]}"; do
   n=$((n + 1)); dir="$work/build$n"
   mkdir "$dir"
   cp "$src/ppo.hpp" "$src/ppo_cartpole.cpp" "$src/ppo_pendulum.cpp" "$src/Makefile" "$dir/"
-  mkdir -p "$dir/examples" && cp -r "$src/examples/prebuilt" "$dir/examples/" && cp -r "$src/tools" "$dir/"
+  mkdir -p "$dir/examples" && cp -r "$src/examples/prebuilt" "$src/examples/acrobot.hpp" "$dir/examples/" && cp -r "$src/tools" "$dir/"
   if [ -n "$flags" ]; then
     make -s -C "$dir" -j 2 CXX="$cxx" CXXFLAGS="$flags" ppo_cartpole ppo_pendulum
     name="make CXX=$cxx CXXFLAGS='$flags'"
@@ -76,7 +76,7 @@ if command -v aarch64-linux-gnu-g++ >/dev/null 2>&1 && command -v qemu-aarch64 >
   n=$((n + 1)); dir="$work/build$n"
   mkdir -p "$dir/out"
   cp "$src/ppo.hpp" "$src/ppo_cartpole.cpp" "$src/ppo_pendulum.cpp" "$src/Makefile" "$dir/"
-  mkdir -p "$dir/examples" && cp -r "$src/examples/prebuilt" "$dir/examples/" && cp -r "$src/tools" "$dir/"
+  mkdir -p "$dir/examples" && cp -r "$src/examples/prebuilt" "$src/examples/acrobot.hpp" "$dir/examples/" && cp -r "$src/tools" "$dir/"
   make -s -C "$dir" -j 2 CXX=aarch64-linux-gnu-g++ CXXFLAGS="-std=c++17 -O3 -static" ppo_cartpole ppo_pendulum
   for program in ppo_cartpole ppo_pendulum; do
     mv "$dir/$program" "$dir/$program.arm64"

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "ppo.hpp"
+#include "examples/acrobot.hpp"
 
 namespace fs = std::filesystem;
 

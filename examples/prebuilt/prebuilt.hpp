@@ -18,6 +18,7 @@
 #define PPO_PREBUILT_HPP
 
 #include "ppo.hpp"
+#include "examples/acrobot.hpp"  // ppo::Acrobot, AcrobotShape's environment
 #include "tools/ppo_tools.hpp"
 
 namespace prebuilt {
