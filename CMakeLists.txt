@@ -113,6 +113,12 @@ set_tests_properties(Outputs.TwoNamesOfOneNewFileThroughABindMountAreRefused PRO
 # A constant that does not exist (a misspelling, CleanRL's name) stops make, naming the nearest one.
 add_test(NAME ConfigNames.AConstantThatDoesNotExistIsRefused COMMAND sh ${CMAKE_SOURCE_DIR}/tests/config_names_test.sh ${CMAKE_SOURCE_DIR})
 
+# make bench's ceiling (tests/bench_peak.cpp): its line, and each timing's GFLOP/s printed as a
+# percentage of it by tests/bench.sh and tests/bench_tanh_relu.sh. Built here at CMake's flags, under
+# another name than the Makefile's build/bench_peak (the programs' flags), which make bench runs.
+add_executable(bench_peak_cmake tests/bench_peak.cpp)
+add_test(NAME BenchPeak.ThePeakAndEachRowsPercentageOfIt COMMAND sh ${CMAKE_SOURCE_DIR}/tests/bench_peak_test.sh $<TARGET_FILE:bench_peak_cmake> ${CMAKE_SOURCE_DIR})
+
 # ppo.hpp as a CMake package: ppo::ppo by add_subdirectory, find_package after install, FetchContent.
 add_test(NAME CMakePackage.ThreeWaysToLinkPpo COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cmake_package_test.sh ${CMAKE_SOURCE_DIR})
 

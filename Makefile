@@ -4,7 +4,7 @@
 # make run-acrobot   the same on Acrobot-v1
 # make test       configure CMake in build/, build the tests, run them with CTest: the learner's suite (README.md: The tests)
 # make gradcheck  every autograd op, a layer, the networks, the policies and the loss against central differences
-# make bench      time the activations, then CartPole (per step, per sample, to solve, seeds 1-5), then tanh against relu
+# make bench      measure the FP64 peak, time the activations, CartPole (per step, per sample, to solve, seeds 1-5), tanh against relu
 # make bench-pendulum  the same timings for ppo_pendulum, with its defaults and with --preset rltools
 # make bench-acrobot   the same timings for ppo_acrobot
 # make check-numbers   run again the commands README.md and tutorial/*.md quote in `console check` blocks, compare
@@ -140,17 +140,30 @@ build/bench_cartpole_64: tests/bench_cartpole_64.cpp examples/prebuilt/cartpole_
 	@mkdir -p build
 	$(CXX) $(CXXFLAGS) $(PPO_REQUIRED_FLAGS) -I. -o $@ tests/bench_cartpole_64.cpp
 
-bench: ppo_cartpole ppo_pendulum build/bench_activate build/bench_cartpole_64
+# The ceiling of the timings below: one core's FP64 rate of separate multiplies and adds at the
+# build's vector width (tests/bench_peak.cpp says why), built with the programs' flags. It runs
+# first and its line is kept in build/bench_peak.txt; each timing's command then reads the GFLOP/s
+# from it (PEAK_GFLOPS, the line's next-to-last field) and prints its own as a fraction of it.
+build/bench_peak: tests/bench_peak.cpp
+	@mkdir -p build
+	$(CXX) $(PROGRAM_FLAGS) -o $@ tests/bench_peak.cpp
+PEAK = ./build/bench_peak > build/bench_peak.txt && cat build/bench_peak.txt
+WITH_PEAK = PEAK_GFLOPS=$$(awk '{ print $$(NF - 1) }' build/bench_peak.txt)
+
+bench: ppo_cartpole ppo_pendulum build/bench_peak build/bench_activate build/bench_cartpole_64
+	$(PEAK)
 	./build/bench_activate
-	./tests/bench.sh ./ppo_cartpole $(SEEDS)
-	./tests/bench_tanh_relu.sh ./build/bench_cartpole_64 ./ppo_pendulum $(SEEDS)
+	$(WITH_PEAK) ./tests/bench.sh ./ppo_cartpole $(SEEDS)
+	$(WITH_PEAK) ./tests/bench_tanh_relu.sh ./build/bench_cartpole_64 ./ppo_pendulum $(SEEDS)
 
-bench-pendulum: ppo_pendulum
-	./tests/bench.sh ./ppo_pendulum $(SEEDS)
-	./tests/bench.sh ./ppo_pendulum $(SEEDS) -- --preset rltools --eval-episodes 1000
+bench-pendulum: ppo_pendulum build/bench_peak
+	$(PEAK)
+	$(WITH_PEAK) ./tests/bench.sh ./ppo_pendulum $(SEEDS)
+	$(WITH_PEAK) ./tests/bench.sh ./ppo_pendulum $(SEEDS) -- --preset rltools --eval-episodes 1000
 
-bench-acrobot: ppo_acrobot
-	./tests/bench.sh ./ppo_acrobot $(SEEDS)
+bench-acrobot: ppo_acrobot build/bench_peak
+	$(PEAK)
+	$(WITH_PEAK) ./tests/bench.sh ./ppo_acrobot $(SEEDS)
 
 # The quoted figures, run again: tests/check_numbers.cpp says what a `console check` block is and how
 # its lines are compared. Every command runs from here; CHECK_JOBS blocks at a time, each block's

@@ -4,7 +4,8 @@
 # `--preset rltools-tanh` against `--preset rltools`). For each seed the two run one after the
 # other, alternating which goes first; printed: the medians of the time per rollout step and per
 # update sample, the GFLOP/s they are (the same flop count for both activations), and tanh's
-# GFLOP/s as a fraction of relu's.
+# GFLOP/s as a fraction of relu's. With PEAK_GFLOPS=G in the environment (as in tests/bench.sh),
+# each GFLOP/s is also a percentage of G.
 # usage: tests/bench_tanh_relu.sh CARTPOLE_BENCH PENDULUM_PROGRAM SEED...
 set -eu
 cartpole=$1 pendulum=$2; shift 2
@@ -27,10 +28,12 @@ report() {  # NAME TANH_COMMAND RELU_COMMAND (each without --seed)
   ru=$(printf '%s' "$relu_lines" | field update_us_per_sample | median)
   sf=$(printf '%s' "$tanh_lines" | field flop_per_step | head -n 1)
   uf=$(printf '%s' "$tanh_lines" | field flop_per_sample | head -n 1)
-  awk -v name="$name" -v ts="$ts" -v tu="$tu" -v rs="$rs" -v ru="$ru" -v sf="$sf" -v uf="$uf" -v n="$i" 'BEGIN {
+  awk -v name="$name" -v ts="$ts" -v tu="$tu" -v rs="$rs" -v ru="$ru" -v sf="$sf" -v uf="$uf" -v n="$i" -v peak="${PEAK_GFLOPS:-}" '
+  function of_peak(gflops, words) { return peak > 0 ? sprintf(gflops < peak / 10 ? ", %.1f%%%s" : ", %.0f%%%s", 100 * gflops / peak, words) : "" }
+  BEGIN {
     printf "%s, tanh against relu (medians of %d seeds):\n", name, n
-    printf "  rollout: tanh %.3f us per step (%.1f GFLOP/s), relu %.3f (%.1f): tanh at %.2fx relu'"'"'s GFLOP/s\n", ts, sf / ts / 1000, rs, sf / rs / 1000, rs / ts
-    printf "  update:  tanh %.3f us per sample (%.1f GFLOP/s), relu %.3f (%.1f): tanh at %.2fx relu'"'"'s GFLOP/s\n", tu, uf / tu / 1000, ru, uf / ru / 1000, ru / tu
+    printf "  rollout: tanh %.3f us per step (%.1f GFLOP/s%s), relu %.3f (%.1f%s): tanh at %.2fx relu'"'"'s GFLOP/s\n", ts, sf / ts / 1000, of_peak(sf / ts / 1000, " of the peak"), rs, sf / rs / 1000, of_peak(sf / rs / 1000, ""), rs / ts
+    printf "  update:  tanh %.3f us per sample (%.1f GFLOP/s%s), relu %.3f (%.1f%s): tanh at %.2fx relu'"'"'s GFLOP/s\n", tu, uf / tu / 1000, of_peak(uf / tu / 1000, " of the peak"), ru, uf / ru / 1000, of_peak(uf / ru / 1000, ""), ru / tu
   }'
 }
 seeds="$*"
