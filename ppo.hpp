@@ -1175,8 +1175,9 @@ struct SampleLoss {
     int actor_out, critic_out;   // the networks' first outputs
     PolicyTerms policy;          // log pi(action) and the entropy
     Var old_log_prob, log_ratio, ratio, advantage, unclipped, clipped, pg_loss;
-    Var value, returns, v_loss, loss;
-    Var old_value;  // with the clipped value loss (else its tape is null)
+    Var value, returns, unclipped_squared_error, squared_error, v_loss, loss;
+    // With the clipped value loss (else their tapes are null); squared_error is then the larger.
+    Var old_value, clipped_value, clipped_squared_error;
 };
 
 // Sample k of the minibatch: its loss on the tape, after the networks' outputs (from the
@@ -1207,17 +1208,20 @@ SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSe
     const Var value = tape.var(critic_out);
     const Var returns = tape.constant(batch.returns[row]);
     Var squared_error = square(value - returns);
-    Var old_value{nullptr, -1};
+    const Var unclipped_squared_error = squared_error;
+    Var old_value{nullptr, -1}, clipped_value{nullptr, -1}, clipped_squared_error{nullptr, -1};
     if (settings.clip_value_loss) {
         old_value = tape.constant(batch.old_values[row]);
-        const Var clipped_value = clamp(value - old_value, -clip, clip) + old_value;
-        squared_error = max(squared_error, square(clipped_value - returns));
+        clipped_value = clamp(value - old_value, -clip, clip) + old_value;
+        clipped_squared_error = square(clipped_value - returns);
+        squared_error = max(squared_error, clipped_squared_error);
     }
     const Var v_loss = 0.5 * squared_error;
 
     const Var loss = pg_loss - settings.entropy_coef * policy.entropy + settings.value_coef * v_loss;
     return {first_node, layers_on_tape ? first_node : -1, actor_out, critic_out, policy, old_log_prob, log_ratio, ratio, advantage,
-            unclipped, clipped, pg_loss, value, returns, v_loss, loss, old_value};
+            unclipped, clipped, pg_loss, value, returns, unclipped_squared_error, squared_error, v_loss, loss, old_value,
+            clipped_value, clipped_squared_error};
 }
 
 // The two ways the loss below builds a sample, the same bits (llm.c keeps a naive kernel beside

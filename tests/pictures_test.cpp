@@ -596,7 +596,7 @@ const Viewport* panel_titled(const std::vector<Viewport>& views, const std::stri
 
 TEST(Pictures, ADashboardOfNegativeReturnsKeepsEveryLabelInItsPanelAndEveryMinusSign) {
     const ppo::TrainResult run = negative_run();
-    const std::string svg = ppo::svg_dashboard(run, -200, true, "PPO on Pendulum-v1, seed 1");
+    const std::string svg = ppo::svg_dashboard(run, -200, true, 0.0, "PPO on Pendulum-v1, seed 1");
     expect_readable(svg, "the dashboard");
     const std::vector<Viewport> views = read_svg(svg);
     ASSERT_EQ(views.size(), 1u + 12u) << "the picture, the return and 11 statistics (with policy std: Gaussian)";
@@ -682,7 +682,7 @@ TEST(Pictures, ATitleIsWrittenWholeAndEscapedInEveryPicture) {
     const ppo::TrainResult run = negative_run();
     const std::vector<std::pair<std::string, std::string>> pictures{
         {"the curve", ppo::svg_plot(run, -200, title)},
-        {"the dashboard", ppo::svg_dashboard(run, -200, true, title)},
+        {"the dashboard", ppo::svg_dashboard(run, -200, true, 0.0, title)},
         {"the replay", ppo::svg_replay(ppo::replay_frames(recorded), title)}};
     for (const auto& [name, svg] : pictures) {
         EXPECT_NE(svg.find(written), std::string::npos) << name << ": the title is not there whole and escaped";
@@ -746,7 +746,7 @@ TEST(Pictures, ATitleOfAnyBytesKeepsEveryPictureWellFormed) {
     for (const std::string& title : {std::string("bad\xff\x01.ckpt"), every_byte, std::string("\xf4\x90\x80\x80 \xef\xbf\xbe")}) {
         const std::vector<std::pair<std::string, std::string>> pictures{
             {"the curve", ppo::svg_plot(run, -200, title)},
-            {"the dashboard", ppo::svg_dashboard(run, -200, true, title)},
+            {"the dashboard", ppo::svg_dashboard(run, -200, true, 0.0, title)},
             {"the replay", ppo::svg_replay(ppo::replay_frames(recorded), title)}};
         for (const auto& [name, svg] : pictures) EXPECT_TRUE(valid_xml_characters(svg)) << name << " of a title of " << title.size() << " bytes";
     }
@@ -761,6 +761,113 @@ TEST(Pictures, TheTutorialsFiguresKeepEveryLabelInItsPanelAndOffTheData) {
         std::ostringstream text;
         text << in.rdbuf();
         expect_readable(text.str(), name);
+    }
+}
+
+// ---- the dashboard as a learner reads it (issue 30): the x axis named, one format per axis ----
+
+// The dashboards of tutorial/figures/, and whether their run clips the gradient (CartPole's
+// max_grad_norm 0.5; Pendulum's 0).
+const std::vector<std::pair<std::string, bool>> dashboard_figures{
+    {"cartpole_dashboard.svg", true}, {"pendulum_dashboard.svg", false}, {"diag_lr.svg", false},      {"diag_clip.svg", true},
+    {"diag_entropy.svg", false},      {"diag_critic.svg", true},         {"diag_no_norm.svg", false}, {"diag_truncation.svg", true}};
+
+std::string figure(const std::string& name) { return read_text(std::string(PPO_SOURCE_DIR) + "/tutorial/figures/" + name); }
+
+// A made-up run whose axes need small numbers: learning rates annealed from 1.04e-3 to 9.05e-4 (ticks
+// 9.0e-4 to 1.05e-3, whose digits differed), a clip fraction from 0 to 1.5e-4, and log axes from
+// 1e-5 to 0.1 and from 0.01 to 1e6 (powers of ten written out beside exponents).
+ppo::TrainResult small_numbers_run() {
+    ppo::TrainResult r = negative_run();
+    for (std::size_t u = 0; u < r.update_log.size(); ++u) {
+        ppo::UpdateRecord& rec = r.update_log[u];
+        rec.learning_rate_actor = rec.learning_rate_critic = 1.04e-3 - 1.5e-5 * double(u);
+        rec.stats.clipfrac = 1.5e-5 * double(u + 1);
+        rec.stats.v_loss = std::pow(10.0, -5.0 + 0.35 * double(u));
+        rec.stats.approx_kl = std::pow(10.0, -2.0 + 0.8 * double(u));
+    }
+    return r;
+}
+
+// Every panel names its x axis, under its steps' labels: environment steps, what each update's
+// point is placed at (UpdateRecord::env_steps).
+void expect_x_axis_named(const std::string& svg, const std::string& name) {
+    const std::vector<Viewport> views = read_svg(svg);
+    ASSERT_GT(views.size(), 10u) << name;
+    for (std::size_t i = 1; i < views.size(); ++i) {
+        const Label* axis = nullptr;
+        for (const Label& label : views[i].labels) if (label.text == "environment steps") axis = &label;
+        ASSERT_NE(axis, nullptr) << name << ": panel \"" << views[i].title() << "\" does not name its x axis";
+        EXPECT_EQ(axis->anchor, "middle") << name;
+        for (const Label& step : numbers_anchored(views[i], "middle")) EXPECT_GT(axis->y, step.y) << name << ": above the steps' labels";
+    }
+}
+
+TEST(Pictures, EveryDashboardPanelNamesItsXAxis) {
+    expect_x_axis_named(ppo::svg_dashboard(negative_run(), -200, true, 0.0, "PPO on Pendulum-v1, seed 1"), "the made-up run");
+    for (const auto& [name, clips] : dashboard_figures) expect_x_axis_named(figure(name), name);
+}
+
+// One axis, one format: every tick but 0 with an exponent or every one without; with one, the same
+// digits after the mantissa's point (9.00e-4, 9.50e-4, 1.00e-3, not 9.0e-4 beside 1.00e-3); without,
+// the same decimals on a linear axis, and on a log axis powers of ten, each one digit (0.01, 0.1, 1).
+void expect_one_format_per_axis(const std::string& svg, const std::string& name) {
+    const std::vector<Viewport> views = read_svg(svg);
+    for (const Viewport& view : views) {
+        bool log = false;
+        for (const Label& label : view.labels) log = log || label.text == "log scale";
+        for (const char* anchor : {"end", "middle"}) {
+            std::vector<std::string> texts;
+            for (const Label& label : numbers_anchored(view, anchor)) if (label.text != "0") texts.push_back(label.text);
+            std::string all;
+            for (const std::string& t : texts) all += " " + t;
+            auto decimals = [](const std::string& t) {
+                const std::string mantissa = t.substr(0, t.find('e'));
+                const std::size_t point = mantissa.find('.');
+                return point == std::string::npos ? 0 : int(mantissa.size() - point - 1);
+            };
+            for (const std::string& t : texts) {
+                const bool exponent = t.find('e') != std::string::npos;
+                EXPECT_EQ(exponent, texts[0].find('e') != std::string::npos) << name << ", panel \"" << view.title() << "\": ticks" << all;
+                if (exponent || !log || std::string(anchor) == "middle") {
+                    EXPECT_EQ(decimals(t), decimals(texts[0])) << name << ", panel \"" << view.title() << "\": ticks" << all;
+                } else {
+                    std::string digits;
+                    for (char c : t) if (c >= '1' && c <= '9') digits += c;
+                    EXPECT_EQ(digits, "1") << name << ", panel \"" << view.title() << "\": a log axis' tick " << t;
+                }
+            }
+        }
+    }
+}
+
+TEST(Pictures, EveryAxisWritesItsTicksOneWay) {
+    expect_one_format_per_axis(ppo::svg_dashboard(small_numbers_run(), -200, true, 0.0, "PPO on Pendulum-v1, seed 1"), "the dashboard of small numbers");
+    expect_one_format_per_axis(ppo::svg_dashboard(negative_run(), -200, true, 0.0, "PPO on Pendulum-v1, seed 1"), "the dashboard");
+    expect_one_format_per_axis(ppo::svg_plot(negative_run(), -200, "PPO on Pendulum-v1, seed 1"), "the curve");
+    for (const auto& [name, clips] : dashboard_figures) expect_one_format_per_axis(figure(name), name);
+    // And the format keeps the values: the small run's learning-rate ticks read 9.00e-4 to 1.05e-3.
+    const std::vector<Viewport> views = read_svg(ppo::svg_dashboard(small_numbers_run(), -200, true, 0.0, "t"));
+    const Viewport* rates = panel_titled(views, "learning rate");
+    ASSERT_NE(rates, nullptr);
+    std::string ticks;
+    for (const Label& label : numbers_anchored(*rates, "end")) ticks += (ticks.empty() ? "" : ", ") + label.text;
+    EXPECT_EQ(ticks, "1.05e-3, 1.00e-3, 9.50e-4, 9.00e-4");
+}
+
+// "before clipping" only where the run clips the gradient (max_grad_norm > 0): Pendulum's does not.
+TEST(Pictures, TheGradientNormPanelSaysBeforeClippingOnlyWhereItIsClipped) {
+    for (double max_grad_norm : {0.0, 0.5}) {
+        const std::vector<Viewport> views = read_svg(ppo::svg_dashboard(negative_run(), -200, true, max_grad_norm, "t"));
+        const Viewport* norm = panel_titled(views, "grad_norm");
+        ASSERT_NE(norm, nullptr);
+        EXPECT_EQ(norm->title(), max_grad_norm > 0 ? "grad_norm (before clipping)" : "grad_norm (no clipping)") << max_grad_norm;
+    }
+    for (const auto& [name, clips] : dashboard_figures) {
+        const std::vector<Viewport> views = read_svg(figure(name));
+        const Viewport* norm = panel_titled(views, "grad_norm");
+        ASSERT_NE(norm, nullptr) << name;
+        EXPECT_EQ(norm->title(), clips ? "grad_norm (before clipping)" : "grad_norm (no clipping)") << name;
     }
 }
 
@@ -821,6 +928,7 @@ struct Drawn {
     bool has_numbers = false;
     std::vector<double> value, grad;
     std::string fill, dash;  // the box's rect
+    double x = 0, y = 0, width = 0, height = 0;  // and where it is
 };
 
 std::vector<Drawn> drawn_boxes(const std::string& svg) {
@@ -841,6 +949,10 @@ std::vector<Drawn> drawn_boxes(const std::string& svg) {
         const std::string rect_tag = rect == std::string::npos ? "" : inner.substr(rect, inner.find('>', rect) - rect + 1);
         b.fill = attribute_of(rect_tag, "fill");
         b.dash = attribute_of(rect_tag, "stroke-dasharray");
+        b.x = std::atof(attribute_of(rect_tag, "x").c_str());
+        b.y = std::atof(attribute_of(rect_tag, "y").c_str());
+        b.width = std::atof(attribute_of(rect_tag, "width").c_str());
+        b.height = std::atof(attribute_of(rect_tag, "height").c_str());
         const std::string bold = "<tspan font-weight='bold'>";
         const std::size_t name = inner.find(bold);
         if (name != std::string::npos) {
@@ -1155,12 +1267,9 @@ void expect_ops_are_the_records() {
 TEST(Pictures, GraphOpsAreTheRecordsOpsCategorical) { expect_ops_are_the_records<Categorical>(); }
 TEST(Pictures, GraphOpsAreTheRecordsOpsGaussian) { expect_ops_are_the_records<Gaussian>(); }
 
-// The inputs are named, and each name is on its node, with the minibatch's number: the observation,
-// the action (a Gaussian's ActionDim leaves; a categorical one the index that picks the
-// log-probability), the old log-probability, the advantage normalized over the minibatch, the
-// return, and with the clipped value loss the old value.
-template <class Config>
-void expect_inputs_are_labelled() {
+// Each made-up sample (four_samples: 0 is clipped) drawn, beside its twin: check(samples, k, twin, svg).
+template <class Config, class Check>
+void for_each_drawn_sample(const Check& check) {
     using Model = typename ppo_test::Agent<Config>::Model;
     ppo_test::Agent<Config> agent(3);
     const Samples samples = four_samples(agent);
@@ -1169,7 +1278,21 @@ void expect_inputs_are_labelled() {
     for (int k = 0; k < samples.n; ++k) {
         SCOPED_TRACE("sample " + std::to_string(k));
         const Twin<Model> twin(agent.model, batch, settings, k);
-        const std::vector<Drawn> boxes = drawn_boxes(ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent)));
+        check(samples, k, twin, ppo::draw_sample_graph(agent.model, batch, settings, k, false, facts_of(agent)));
+    }
+}
+
+// The inputs are named, and each name is on its node, with the minibatch's number: the observation,
+// the action (a Gaussian's ActionDim leaves; a categorical one the index that picks the
+// log-probability), the old log-probability, the advantage normalized over the minibatch, the
+// return, and with the clipped value loss the old value.
+template <class Config>
+void expect_inputs_are_labelled() {
+    using Model = typename ppo_test::Agent<Config>::Model;
+    for_each_drawn_sample<Config>([](const Samples& samples, int k, const Twin<Model>& twin, const std::string& svg) {
+        const ppo::Minibatch batch = samples.batch();
+        const ppo::LossSettings settings = settings_of<Config>();
+        const std::vector<Drawn> boxes = drawn_boxes(svg);
         auto expect_input = [&](const std::string& name, int first, std::vector<double> values) {
             const Drawn* b = box_named(boxes, name);
             ASSERT_NE(b, nullptr) << "no box named '" << name << "'";
@@ -1223,7 +1346,7 @@ void expect_inputs_are_labelled() {
         }
         EXPECT_TRUE(actor_out) << "the actor's output layer is named";
         EXPECT_TRUE(critic_out) << "the critic's output layer is named";
-    }
+    });
 }
 
 TEST(Pictures, GraphNamesItsInputsCategorical) { expect_inputs_are_labelled<Categorical>(); }
@@ -1353,6 +1476,185 @@ void expect_drawing_leaves_the_model_as_it_was() {
 
 TEST(Pictures, GraphDrawingLeavesTheGradientsAndTheTapeAsTheyWereCategorical) { expect_drawing_leaves_the_model_as_it_was<Categorical>(); }
 TEST(Pictures, GraphDrawingLeavesTheGradientsAndTheTapeAsTheyWereGaussian) { expect_drawing_leaves_the_model_as_it_was<Gaussian>(); }
+
+
+// ---- the graph as a learner reads it (issue 30): arrows, a legend, the value loss's branches named ----
+
+// An edge: a <path> of the picture (not of a marker's drawing, in <defs>), from its start to its end.
+struct Edge {
+    double x1 = 0, y1 = 0, x2 = 0, y2 = 0;
+    std::string stroke, dash, marker_start, marker_end;
+};
+
+std::vector<Edge> drawn_edges(const std::string& svg) {
+    std::vector<Edge> edges;
+    const std::size_t defs_end = svg.find("</defs>");
+    for (std::size_t at = svg.find("<path "); at != std::string::npos; at = svg.find("<path ", at + 1)) {
+        if (defs_end != std::string::npos && at < defs_end) continue;
+        const std::string tag = svg.substr(at, svg.find('>', at) - at + 1);
+        if (svg.rfind("<g id='legend'", at) != std::string::npos && svg.rfind("<g id='legend'", at) > svg.rfind("</g>", at)) continue;
+        Edge e;
+        double c[4];
+        EXPECT_EQ(std::sscanf(attribute_of(tag, "d").c_str(), "M%lf,%lf C%lf,%lf %lf,%lf %lf,%lf", &e.x1, &e.y1, &c[0], &c[1], &c[2], &c[3], &e.x2,
+                              &e.y2), 8) << tag;
+        e.stroke = attribute_of(tag, "stroke");
+        e.dash = attribute_of(tag, "stroke-dasharray");
+        e.marker_start = attribute_of(tag, "marker-start");
+        e.marker_end = attribute_of(tag, "marker-end");
+        edges.push_back(e);
+    }
+    return edges;
+}
+
+// The box whose rect's top (or bottom) edge holds the point, if any.
+const Drawn* box_at(const std::vector<Drawn>& boxes, double x, double y, bool top) {
+    for (const Drawn& b : boxes)
+        if (x >= b.x - 0.06 && x <= b.x + b.width + 0.06 && std::abs(y - (top ? b.y : b.y + b.height)) < 0.06) return &b;
+    return nullptr;
+}
+
+// Every edge is an arrow: an arrowhead (a marker, turned along the path) at its end, which is the
+// top of the box that reads the value; it starts at the bottom of the box that made it, higher up.
+// So every arrow points from input to consumer, toward the loss: none leaves the loss, none
+// reaches the observation.
+template <class Config>
+void expect_edges_are_arrows_toward_the_loss() {
+    using Model = typename ppo_test::Agent<Config>::Model;
+    for_each_drawn_sample<Config>([](const Samples&, int, const Twin<Model>&, const std::string& svg) {
+        const std::vector<Drawn> boxes = drawn_boxes(svg);
+        const std::vector<Edge> edges = drawn_edges(svg);
+        ASSERT_GT(edges.size(), boxes.size() - 2) << "every box but the inputs is read from another";
+        for (const Edge& e : edges) {
+            SCOPED_TRACE("the edge from " + std::to_string(e.x1) + "," + std::to_string(e.y1) + " to " + std::to_string(e.x2) + "," + std::to_string(e.y2));
+            EXPECT_EQ(e.marker_start, "") << "an arrowhead at the value's source";
+            ASSERT_EQ(e.marker_end.rfind("url(#", 0), 0u) << "no arrowhead: marker-end '" << e.marker_end << "'";
+            const std::string id = e.marker_end.substr(5, e.marker_end.size() - 6);
+            const std::size_t marker = svg.find("<marker id='" + id + "'");
+            ASSERT_NE(marker, std::string::npos) << "marker " << id << " is not defined";
+            const std::string marker_tag = svg.substr(marker, svg.find('>', marker) - marker + 1);
+            EXPECT_EQ(attribute_of(marker_tag, "orient"), "auto") << "the arrowhead turns along its path";
+            EXPECT_NE(svg.find("<path", marker), std::string::npos);
+            EXPECT_LT(svg.find("<path", marker), svg.find("</marker>", marker)) << "marker " << id << " draws nothing";
+            const Drawn* from = box_at(boxes, e.x1, e.y1, false);
+            const Drawn* to = box_at(boxes, e.x2, e.y2, true);
+            ASSERT_NE(from, nullptr) << "the edge does not start at a box's bottom";
+            ASSERT_NE(to, nullptr) << "the edge does not end at a box's top";
+            EXPECT_LT(from->y, to->y) << from->name << " -> " << to->name;
+            EXPECT_NE(from->name, "loss");
+            EXPECT_NE(to->name, "observation");
+        }
+    });
+}
+
+TEST(Pictures, GraphEdgesAreArrowsFromInputToConsumerCategorical) { expect_edges_are_arrows_toward_the_loss<Categorical>(); }
+TEST(Pictures, GraphEdgesAreArrowsFromInputToConsumerGaussian) { expect_edges_are_arrows_toward_the_loss<Gaussian>(); }
+
+// The legend (<g id='legend'>): a swatch (a rect, or an edge's path) and the words after it.
+struct LegendEntry {
+    std::string shape, fill, stroke, dash, text;
+    bool operator==(const LegendEntry& o) const { return shape == o.shape && fill == o.fill && stroke == o.stroke && dash == o.dash && text == o.text; }
+};
+
+std::vector<LegendEntry> legend_of(const std::string& svg) {
+    std::vector<LegendEntry> entries;
+    const std::size_t at = svg.find("<g id='legend'");
+    if (at == std::string::npos) return entries;
+    const std::string legend = svg.substr(at, svg.find("</g>", at) - at);
+    for (std::size_t p = legend.find('<', 1); p != std::string::npos; p = legend.find('<', p + 1)) {
+        const std::string tag = legend.substr(p, legend.find('>', p) - p + 1);
+        if (tag.rfind("<rect", 0) == 0 || tag.rfind("<path", 0) == 0) {
+            entries.push_back({tag.substr(1, 4), attribute_of(tag, "fill"), attribute_of(tag, "stroke"), attribute_of(tag, "stroke-dasharray"), ""});
+        } else if (tag.rfind("<text", 0) == 0 && !entries.empty() && entries.back().text.empty()) {
+            const std::size_t from = p + tag.size();
+            entries.back().text = legend.substr(from, legend.find("</text>", from) - from);
+        }
+    }
+    return entries;
+}
+
+// Every fill a box has is in the legend, with words, and so are its dashed border and every kind
+// of edge. The legend is the same whatever the sample, so it explains every fill a box
+// can have, the Gaussian's parameter's too in a categorical picture.
+TEST(Pictures, GraphLegendExplainsEveryColourABoxOrAnEdgeHas) {
+    std::vector<LegendEntry> legend;
+    std::vector<std::string> fills_seen;
+    auto check = [&](const Samples&, int, const auto&, const std::string& svg) {
+        const std::vector<LegendEntry> entries = legend_of(svg);
+        ASSERT_FALSE(entries.empty()) << "no legend";
+        if (legend.empty()) legend = entries;
+        EXPECT_TRUE(entries == legend) << "the legend differs from one picture to another";
+        for (const LegendEntry& e : entries) EXPECT_NE(e.text, "") << e.shape << " " << e.fill << ": no words";
+        for (const Drawn& b : drawn_boxes(svg)) {
+            bool fill = false, dash = b.dash.empty();  // (the action's: an input's fill, no gradient's dashes)
+            for (const LegendEntry& e : entries) {
+                fill = fill || (e.shape == "rect" && e.fill == b.fill);
+                dash = dash || (e.shape == "rect" && e.dash == b.dash);
+            }
+            EXPECT_TRUE(fill) << b.kind << " '" << b.name << "': fill " << b.fill << " is not in the legend";
+            EXPECT_TRUE(dash) << b.kind << " '" << b.name << "': a border dashed '" << b.dash << "' is not in the legend";
+            if (std::find(fills_seen.begin(), fills_seen.end(), b.fill) == fills_seen.end()) fills_seen.push_back(b.fill);
+        }
+        for (const Edge& edge : drawn_edges(svg)) {
+            bool explained = false;
+            for (const LegendEntry& e : entries) explained = explained || (e.shape == "path" && e.stroke == edge.stroke && e.dash == edge.dash);
+            EXPECT_TRUE(explained) << "an edge of stroke " << edge.stroke << ", dash '" << edge.dash << "' is not in the legend";
+        }
+    };
+    for_each_drawn_sample<Categorical>(check);
+    for_each_drawn_sample<Gaussian>(check);
+    // The five: an op, a layer, an input or constant, a parameter, and grey.
+    EXPECT_EQ(fills_seen.size(), 5u) << "the samples drawn here show every fill";
+}
+
+// The value loss's boxes are named as the policy loss's are: each branch of the clipped value
+// loss (CleanRL's max of two squared errors) by what it computes, and the one squared error of the
+// unclipped. Their values are computed here from the named inputs' (the same operations: the same bits).
+template <class Config>
+void expect_value_loss_named() {
+    using Model = typename ppo_test::Agent<Config>::Model;
+    for_each_drawn_sample<Config>([](const Samples&, int, const Twin<Model>& twin, const std::string& svg) {
+        const ppo::LossSettings settings = settings_of<Config>();
+        const std::vector<Drawn> boxes = drawn_boxes(svg);
+        auto expect_box = [&](const std::string& name, const std::string& op, double value) {
+            const Drawn* b = box_named(boxes, name);
+            ASSERT_NE(b, nullptr) << "no box named '" << name << "'";
+            EXPECT_EQ(b->kind, "node") << name;
+            EXPECT_EQ(b->op, op) << name;
+            ASSERT_EQ(b->value.size(), 1u) << name;
+            EXPECT_TRUE(same_bits(b->value[0], value)) << name << ": " << b->value[0] << ", computed " << value;
+        };
+        const double v = twin.s.value.value(), ret = twin.s.returns.value(), error = v - ret;
+        expect_box("value - return", "a - b", error);
+        const double* v_loss = nullptr;
+        for (const Drawn& b : boxes) if (b.name == "value loss") v_loss = b.value.data();
+        ASSERT_NE(v_loss, nullptr);
+        if constexpr (Config::clip_value_loss) {
+            const double old = twin.s.old_value.value(), clip = settings.clip_range;
+            const double clipped_value = std::min(std::max(v - old, -clip), clip) + old, clipped_error = clipped_value - ret;
+            expect_box("unclipped: (value - return)^2", "square", error * error);
+            expect_box("value - old value", "a - b", v - old);
+            expect_box("clipped value", "a + b", clipped_value);
+            expect_box("clipped value - return", "a - b", clipped_error);
+            expect_box("clipped: (clipped value - return)^2", "square", clipped_error * clipped_error);
+            expect_box("larger squared error", "max", std::max(error * error, clipped_error * clipped_error));
+            EXPECT_TRUE(same_bits(*v_loss, 0.5 * std::max(error * error, clipped_error * clipped_error)));
+        } else {
+            expect_box("squared error", "square", error * error);
+            for (const char* name : {"unclipped: (value - return)^2", "clipped value", "larger squared error"})
+                EXPECT_EQ(box_named(boxes, name), nullptr) << name << ": the value loss is not clipped";
+            EXPECT_TRUE(same_bits(*v_loss, 0.5 * (error * error)));
+        }
+        // No op of the value loss is left unnamed but its clamp (named by its op, as the policy
+        // loss's is) and the constants.
+        for (const Drawn& b : boxes) {
+            const bool of_the_value_loss = b.kind == "node" && b.first > twin.s.returns.index && b.first < twin.s.v_loss.index;
+            EXPECT_TRUE(!of_the_value_loss || b.op == "clamp" || !b.name.empty()) << "an unnamed " << b.op << " at node " << b.first;
+        }
+    });
+}
+
+TEST(Pictures, GraphNamesTheValueLossBranchesClipped) { expect_value_loss_named<Categorical>(); }
+TEST(Pictures, GraphNamesTheValueLossUnclipped) { expect_value_loss_named<Gaussian>(); }
 
 }  // namespace graph
 }  // namespace

@@ -287,7 +287,7 @@ std::string csv_text(const std::vector<CurvePoint>& curve);
 std::string stats_csv_text(const std::vector<UpdateRecord>& log);
 std::string svg_escaped(const std::string& text);
 std::string svg_plot(const TrainResult& result, double threshold, const std::string& title);
-std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title);
+std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, double max_grad_norm, const std::string& title);
 
 #ifdef PPO_TOOLS_IMPLEMENTATION
 std::string csv_text(const std::vector<CurvePoint>& curve) {
@@ -359,30 +359,41 @@ inline double svg_text_width(const std::string& text, double font_size) {
     return ems * font_size;
 }
 
-// A tick's label, with the decimals its step needs (ticks 0.00094 and 0.00096 must not both read
-// 0.001). Where the step is very small or very large, every tick of the axis takes a short
-// exponent instead (5e-5, 1e-4, as C++ writes them), so that no axis mixes the two ways.
-inline std::string svg_tick_text(double value, double step) {
-    if (std::abs(value) < 1e-9 * step) return "0";
-    char buf[48];
+// The labels of one axis' ticks, `step` apart, all written one way: with the decimals the step
+// needs (ticks 0.00094 and 0.00096 must not both read 0.001). Where the step is very small or very
+// large, every tick but 0 takes a short exponent instead (1.0e-4, not 1.0e-04), and every mantissa
+// the digits the axis needs (9.50e-4 beside 1.05e-3, not 9.5e-4): one axis, one format.
+inline std::vector<std::string> svg_tick_labels(const std::vector<double>& ticks, double step) {
+    auto is_zero = [&](double v) { return std::abs(v) < 1e-9 * step; };
     const int step_power = int(std::floor(std::log10(step) + 1e-9));
-    if (step > 0.99e-4 && step < 0.99e6) {
-        std::snprintf(buf, sizeof buf, "%.*f", std::max(0, -step_power), value);
-        return buf;
+    const bool exponent = !(step > 0.99e-4 && step < 0.99e6);
+    int digits = 0;  // the mantissas': what the largest tick needs to tell its neighbours apart
+    for (double v : ticks)
+        if (!is_zero(v)) digits = std::max(digits, std::clamp(int(std::floor(std::log10(std::abs(v)) + 1e-9)) - step_power, 0, 16));
+    std::vector<std::string> labels;
+    char buf[48];
+    for (double v : ticks) {
+        if (is_zero(v)) {
+            labels.push_back("0");
+        } else if (!exponent) {
+            std::snprintf(buf, sizeof buf, "%.*f", std::max(0, -step_power), v);
+            labels.push_back(buf);
+        } else {
+            std::snprintf(buf, sizeof buf, "%.*e", digits, v);
+            const std::string text = buf;
+            const std::size_t e = text.find('e');
+            labels.push_back(text.substr(0, e + 1) + std::to_string(std::atoi(text.c_str() + e + 1)));
+        }
     }
-    const int digits = std::clamp(int(std::floor(std::log10(std::abs(value)) + 1e-9)) - step_power, 0, 16);
-    std::snprintf(buf, sizeof buf, "%.*e", digits, value);
-    const std::string text = buf;
-    const std::size_t e = text.find('e');
-    return text.substr(0, e + 1) + std::to_string(std::atoi(text.c_str() + e + 1));
+    return labels;
 }
 
 // A panel's vertical axis, from lo to hi: 3 to 5 ticks at round numbers, the first and the last at
 // the axis' ends, so that every value is inside. Values that are all positive and span more than a
-// factor of 100 get a log axis, its ticks at powers of ten (0.001 to 1000 written out, the others
-// as 1e4): on a linear one, all that is under a hundredth of the largest value lies on the floor,
-// and a learner cannot read it (chapter 10's approx_kl, in the thousands at update 1, beside a
-// peak a hundred times higher). A panel with 0 or a negative value stays linear, since a log axis
+// factor of 100 get a log axis, its ticks at powers of ten (written out where all of them are
+// from 0.001 to 1000, else every one as 1e-4, 1e0, 1e4): on a linear one, all that is under a
+// hundredth of the largest value lies on the floor, and a learner cannot read it (chapter 10's
+// approx_kl, in the thousands at update 1, beside a peak a hundred times higher). A panel with 0 or a negative value stays linear, since a log axis
 // has no place for them; its 0 is then a tick.
 struct SvgAxis {
     double lo = 0, hi = 1;
@@ -412,9 +423,12 @@ inline SvgAxis svg_axis(double lo, double hi) {
         const int first = down(low, every), last = up(high, every);
         axis.lo = std::pow(10.0, first);
         axis.hi = std::pow(10.0, last);
+        const bool written_out = first >= -3 && last <= 3;
+        char buf[16];
         for (int e = first; e <= last; e += every) {
             axis.ticks.push_back(std::pow(10.0, e));
-            axis.labels.push_back(e >= -3 && e <= 3 ? svg_tick_text(axis.ticks.back(), axis.ticks.back()) : "1e" + std::to_string(e));
+            std::snprintf(buf, sizeof buf, "%.*f", std::max(0, -e), axis.ticks.back());
+            axis.labels.push_back(written_out ? std::string(buf) : "1e" + std::to_string(e));
         }
         return axis;
     }
@@ -432,10 +446,8 @@ inline SvgAxis svg_axis(double lo, double hi) {
     }
     axis.lo = double(k0) * step;
     axis.hi = double(k1) * step;
-    for (long long k = k0; k <= k1; ++k) {
-        axis.ticks.push_back(double(k) * step);
-        axis.labels.push_back(svg_tick_text(axis.ticks.back(), step));
-    }
+    for (long long k = k0; k <= k1; ++k) axis.ticks.push_back(double(k) * step);
+    axis.labels = svg_tick_labels(axis.ticks, step);
     return axis;
 }
 
@@ -497,10 +509,13 @@ std::string svg_plot(const TrainResult& result, double threshold, const std::str
     for (const EvaluationPoint& p : result.evaluations) include(p.env_steps, p.mean_return);
     if (y_max - y_min < 1e-9) { y_min -= 1; y_max += 1; }
     const double xs = nice_step(x_max, 6), ys = nice_step(y_max - y_min, 6);
+    std::vector<double> x_ticks, y_ticks;
+    for (double x = 0; x <= x_max + 1e-9; x += xs) x_ticks.push_back(x);
+    for (double y = std::ceil(y_min / ys) * ys; y <= y_max + 1e-9; y += ys) y_ticks.push_back(y);
+    const std::vector<std::string> x_labels = svg_tick_labels(x_ticks, xs), y_labels = svg_tick_labels(y_ticks, ys);
     // The last step label is centred on its tick, which may be at the right edge: leave it room.
-    const double last_tick = std::floor(x_max / xs + 1e-9) * xs;
     const double width = 720, height = 440, left = 70, top = 60, bottom = 50;
-    const double right = std::max(20.0, svg_text_width(svg_tick_text(last_tick, xs), 12) / 2 + 4);
+    const double right = std::max(20.0, svg_text_width(x_labels.back(), 12) / 2 + 4);
     auto sx = [&](double x) { return left + x / x_max * (width - left - right); };
     auto sy = [&](double y) { return top + (y_max - y) / (y_max - y_min) * (height - top - bottom); };
     std::string s;
@@ -509,14 +524,16 @@ std::string svg_plot(const TrainResult& result, double threshold, const std::str
                   "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">",
                   width, height, width / 2);
     s += buf + svg_escaped(title) + "</text>\n";  // (not through buf: a title may be longer than it)
-    for (double x = 0; x <= x_max + 1e-9; x += xs) {
+    for (std::size_t i = 0; i < x_ticks.size(); ++i) {
+        const double x = x_ticks[i];
         std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%g\" x2=\"%.1f\" y2=\"%g\" stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%g\" text-anchor=\"middle\">%s</text>\n",
-                      sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, svg_tick_text(x, xs).c_str());
+                      sx(x), top, sx(x), height - bottom, sx(x), height - bottom + 16, x_labels[i].c_str());
         s += buf;
     }
-    for (double y = std::ceil(y_min / ys) * ys; y <= y_max + 1e-9; y += ys) {
+    for (std::size_t i = 0; i < y_ticks.size(); ++i) {
+        const double y = y_ticks[i];
         std::snprintf(buf, sizeof buf, "<line x1=\"%g\" y1=\"%.1f\" x2=\"%g\" y2=\"%.1f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n",
-                      left, sy(y), width - right, sy(y), left - 6, sy(y) + 4, svg_tick_text(y, ys).c_str());
+                      left, sy(y), width - right, sy(y), left - 6, sy(y) + 4, y_labels[i].c_str());
         s += buf;
     }
     std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">environment steps</text>\n"
@@ -589,11 +606,13 @@ inline void svg_panel_with_threshold(std::string& s, double x0, double y0, doubl
     const double x_step = nice_step(x_max, 4);
     std::vector<double> x_ticks;
     for (double k = 0; k * x_step <= x_max * (1 + 1e-12); ++k) x_ticks.push_back(k * x_step);
-    // Room for the widest value label on the left, and for half the last step label on the right.
+    const std::vector<std::string> x_labels = svg_tick_labels(x_ticks, x_step);
+    // Room for the widest value label on the left, for half the last step label on the right, and
+    // under the steps' labels for the x axis' name.
     double widest = 0;
     for (const std::string& label : axis.labels) widest = std::max(widest, svg_text_width(label, font));
-    const double left = 8 + widest + 6, top = 26, bottom = h - 16;
-    const double right = w - std::max(8.0, svg_text_width(svg_tick_text(x_ticks.back(), x_step), font) / 2 + 4);
+    const double left = 8 + widest + 6, top = 26, bottom = h - 30;
+    const double right = w - std::max(8.0, svg_text_width(x_labels.back(), font) / 2 + 4);
     auto sx = [&](double x) { return left + x / x_max * (right - left); };
     auto sy = [&](double y) { return bottom - axis.fraction(y) * (bottom - top); };
     char buf[512];
@@ -613,13 +632,15 @@ inline void svg_panel_with_threshold(std::string& s, double x0, double y0, doubl
         labels += buf;
     }
     labels += "</g>\n<g font-size=\"10\" fill=\"#777\" text-anchor=\"middle\">";
-    for (double x : x_ticks) {
-        std::snprintf(buf, sizeof buf, "M%.1f %gV%g", sx(x), top, bottom);
+    for (std::size_t i = 0; i < x_ticks.size(); ++i) {
+        std::snprintf(buf, sizeof buf, "M%.1f %gV%g", sx(x_ticks[i]), top, bottom);
         grid += buf;
-        std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%g\">%s</text>", sx(x), bottom + 12, svg_tick_text(x, x_step).c_str());
+        std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%g\">%s</text>", sx(x_ticks[i]), bottom + 12, x_labels[i].c_str());
         labels += buf;
     }
-    s += grid + "\"/>\n" + labels + "</g>\n";
+    // Every update's point is placed at the environment steps taken by its end (UpdateRecord::env_steps).
+    std::snprintf(buf, sizeof buf, "<text x=\"%g\" y=\"%g\">environment steps</text>", (left + right) / 2, h - 4);
+    s += grid + "\"/>\n" + labels + buf + "</g>\n";
     std::snprintf(buf, sizeof buf, "<rect x=\"%g\" y=\"%g\" width=\"%g\" height=\"%g\" fill=\"none\" stroke=\"#ccc\"/>\n", left, top,
                   right - left, bottom - top);
     s += buf;
@@ -686,8 +707,8 @@ inline void svg_panel(std::string& s, double x0, double y0, double w, double h, 
     svg_panel_with_threshold(s, x0, y0, w, h, title, series, x_max, std::numeric_limits<double>::quiet_NaN());
 }
 
-std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, const std::string& title) {
-    const double panel_w = 320, panel_h = 170;
+std::string svg_dashboard(const TrainResult& result, double threshold, bool gaussian, double max_grad_norm, const std::string& title) {
+    const double panel_w = 320, panel_h = 184;
     const int columns = 3;
     double x_max = 1;
     for (const CurvePoint& p : result.curve) x_max = std::max(x_max, double(p.env_steps));
@@ -721,7 +742,8 @@ std::string svg_dashboard(const TrainResult& result, double threshold, bool gaus
         {"old_approx_kl", {{of([](const UpdateRecord& u) { return u.stats.old_approx_kl; }), "#08519c"}}},
         {"clipfrac", {{of([](const UpdateRecord& u) { return u.stats.clipfrac; }), "#08519c"}}},
         {"explained_variance", {{of([](const UpdateRecord& u) { return u.explained_variance; }), "#08519c"}}},
-        {"grad_norm (before clipping)", {{of([](const UpdateRecord& u) { return u.grad_norm; }), "#08519c"}}},
+        // The norm before clipping; max_grad_norm 0 does not clip (clip_gradients).
+        {max_grad_norm > 0 ? "grad_norm (before clipping)" : "grad_norm (no clipping)", {{of([](const UpdateRecord& u) { return u.grad_norm; }), "#08519c"}}},
         {"learning rate: " + in("#08519c", "actor") + ", " + in("#999", "critic"),
          {{of([](const UpdateRecord& u) { return u.learning_rate_critic; }), "#bbb"},
           {of([](const UpdateRecord& u) { return u.learning_rate_actor; }), "#08519c"}}},
@@ -845,7 +867,8 @@ std::string svg_replay(const ReplayFrames& episode, const std::string& title) {
 // the loss at the bottom; a layer is one box, as it is one record. The networks' layers go on the
 // tape here (the plain version, LossSettings::batched_layers false): the same bits as training's
 // minibatch passes, which keep only the outputs. A box whose gradient is exactly 0 is grey: nothing
-// flows back through it (a clipped ratio, the max's losing branch).
+// flows back through it (a clipped ratio, the max's losing branch). Arrows run as the values do,
+// from input to consumer; a legend names every fill.
 
 // What the picture needs besides the tape: where the parameters are, and what the sample was.
 struct GraphFacts {
@@ -974,7 +997,19 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
         {s.ratio.index, "ratio"}, {s.advantage.index, "advantage (normalized)"}, {s.unclipped.index, "unclipped: -A r"},
         {s.clipped.index, "clipped: -A clamp(r)"}, {s.pg_loss.index, "policy loss"}, {s.returns.index, "return"},
         {s.v_loss.index, "value loss"}, {s.loss.index, "loss"}};
-    if (s.old_value.tape) names.push_back({s.old_value.index, "old value"});
+    // The value loss's branches, as the policy loss's: each square and the difference it squares
+    // (a square's input, its record's a), and with the clipped value loss the clamp's input.
+    const int value_error = tape.record(s.unclipped_squared_error.index).a;
+    if (s.old_value.tape) {
+        const int clamped = tape.record(s.clipped_value.index).a, clipped_error = tape.record(s.clipped_squared_error.index).a;
+        names.insert(names.end(), {{s.old_value.index, "old value"}, {tape.record(clamped).a, "value - old value"},
+                                   {s.clipped_value.index, "clipped value"}, {clipped_error, "clipped value - return"},
+                                   {s.clipped_squared_error.index, "clipped: (clipped value - return)^2"},
+                                   {s.unclipped_squared_error.index, "unclipped: (value - return)^2"},
+                                   {s.squared_error.index, "larger squared error"}, {value_error, "value - return"}});
+    } else {
+        names.insert(names.end(), {{s.squared_error.index, "squared error"}, {value_error, "value - return"}});
+    }
     auto name_of = [&](int i) -> std::string {
         for (const auto& n : names) if (n.first == i) return n.second;
         return "";
@@ -1098,7 +1133,7 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
 
     // Within a row, each box near the mean place of the boxes it joins (a few sweeps, as a
     // layered graph drawing does), then the row packed and centred.
-    const double gap = 16, row_gap = 34, margin = 20, top = 110;
+    const double gap = 16, row_gap = 34, margin = 20;
     double widest = 0;
     auto place_row = [&](std::vector<int>& r) {
         double w = -gap;
@@ -1129,7 +1164,40 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
             place_row(r);
         }
     }
-    double y = top;
+    const double width = std::max(widest + 2 * margin, 760.0), centre = width / 2;
+
+    // The legend, under the caption: every fill a box can have, and the two kinds of arrow. Its
+    // entries run on in rows as wide as the picture.
+    struct LegendEntry { const char *fill, *stroke, *dash, *text; bool arrow; };
+    const LegendEntry legend[] = {
+        {"#ffffff", "#334", "", "an op (bold border: a node the formulas name)", false},
+        {"#e3eefa", "#334", "", "a network layer", false},
+        {"#fff6d5", "#334", "", "an input or a constant", false},
+        {"#efe3f7", "#334", "", "a parameter read directly", false},
+        {"#f0f0f0", "#999", "3 2", "grey, dashed: no gradient reaches it", false},
+        {"", "#667", "", "a value, into the op that reads it", true},
+        {"", "#888", "4 3", "the action picks a log-probability", true}};
+    std::string legend_svg = "<g id='legend'>";
+    double legend_x = 12, legend_y = 108;
+    char buf[512];
+    for (const LegendEntry& e : legend) {
+        const double entry_width = 22 + 5 + svg_text_width(e.text, 11.0);
+        if (legend_x > 12 && legend_x + entry_width > width - 12) { legend_x = 12; legend_y += 17; }
+        const std::string dash = *e.dash ? std::string(" stroke-dasharray='") + e.dash + "'" : "";
+        if (e.arrow)
+            std::snprintf(buf, sizeof buf, "<path d='M%.1f,%.1fH%.1f' stroke='%s' stroke-width='1.2'%s marker-end='url(#%s)'/>", legend_x,
+                          legend_y - 4, legend_x + 22, e.stroke, dash.c_str(), *e.dash ? "arrow-picks" : "arrow");
+        else
+            std::snprintf(buf, sizeof buf, "<rect x='%.1f' y='%.1f' width='22' height='12' rx='3' fill='%s' stroke='%s'%s/>", legend_x,
+                          legend_y - 10, e.fill, e.stroke, dash.c_str());
+        legend_svg += buf;
+        std::snprintf(buf, sizeof buf, "<text x='%.1f' y='%.1f'>", legend_x + 27, legend_y);
+        legend_svg += buf + svg_escaped(e.text) + "</text>";
+        legend_x += entry_width + 18;
+    }
+    legend_svg += "</g>\n";
+
+    double y = legend_y + 20;
     for (auto& r : row) {
         double tallest = 0;
         for (int b : r) {
@@ -1139,16 +1207,22 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
         for (int b : r) boxes[b].y = y;
         y += tallest + row_gap;
     }
-    const double width = std::max(widest + 2 * margin, 760.0), height = y - row_gap + margin;
-    const double centre = width / 2;
+    const double height = y - row_gap + margin;
 
-    // The picture: the edges first (under the boxes), then the boxes, then the title and legend.
+    // The picture: the arrowheads' shapes, the edges (under the boxes), the boxes, then the title,
+    // the caption and the legend. An edge runs from the bottom of the box that made a value to the
+    // top of the box that reads it, where its arrowhead is (marker-end, turned along the path).
     std::string svg;
-    char buf[512];
     std::snprintf(buf, sizeof buf,
                   "<svg xmlns='http://www.w3.org/2000/svg' width='%.0f' height='%.0f' font-family='sans-serif' font-size='11'>\n"
-                  "<rect width='100%%' height='100%%' fill='white'/>\n", width, height);
+                  "<rect width='100%%' height='100%%' fill='white'/>\n<defs>", width, height);
     svg += buf;
+    for (const auto& [id, colour] : {std::pair<const char*, const char*>{"arrow", "#667"}, {"arrow-picks", "#888"}}) {
+        std::snprintf(buf, sizeof buf, "<marker id='%s' viewBox='0 0 10 10' refX='10' refY='5' markerWidth='6' markerHeight='6' orient='auto'>"
+                      "<path d='M0,0L10,5L0,10z' fill='%s'/></marker>", id, colour);
+        svg += buf;
+    }
+    svg += "</defs>\n";
     for (int b = 0; b < count; ++b) {
         const Box& to = boxes[b];
         for (std::size_t k = 0; k < to.inputs.size(); ++k) {
@@ -1156,9 +1230,10 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
             const double x1 = centre + from.x, y1 = from.y + from.height;
             const double x2 = centre + to.x + (double(k) - 0.5 * double(to.inputs.size() - 1)) * std::min(24.0, to.width / double(to.inputs.size() + 1));
             const double y2 = to.y, mid = 0.5 * (y1 + y2);
-            std::snprintf(buf, sizeof buf, "<path d='M%.1f,%.1f C%.1f,%.1f %.1f,%.1f %.1f,%.1f' fill='none' stroke='%s' stroke-width='1.2'%s/>\n",
-                          x1, y1, x1, mid, x2, mid, x2, y2, from.kind == "action" ? "#888" : "#667",
-                          from.kind == "action" ? " stroke-dasharray='4 3'" : "");
+            const bool picks = from.kind == "action";
+            std::snprintf(buf, sizeof buf, "<path d='M%.1f,%.1f C%.1f,%.1f %.1f,%.1f %.1f,%.1f' fill='none' stroke='%s' stroke-width='1.2'%s marker-end='url(#%s)'/>\n",
+                          x1, y1, x1, mid, x2, mid, x2, y2, picks ? "#888" : "#667", picks ? " stroke-dasharray='4 3'" : "",
+                          picks ? "arrow-picks" : "arrow");
             svg += buf;
         }
     }
@@ -1206,9 +1281,9 @@ std::string svg_sample_graph(const Tape& tape, const SampleLoss& s, const GraphF
     std::snprintf(buf, sizeof buf,
                   "<text x='12' y='74' font-size='12'>%d nodes on the tape (a layer is one box for all its outputs). Each box: what it is, what made it, its value, "
                   "and its gradient d loss / d it,</text>\n<text x='12' y='90' font-size='12'>for this sample's loss alone (training seeds "
-                  "each sample with 1/%d, so there every gradient is this one / %d). Grey: no gradient reaches it.</text>\n",
+                  "each sample with 1/%d, so there every gradient is this one / %d).</text>\n",
                   nodes, facts.minibatch_size, facts.minibatch_size);
-    svg += buf;
+    svg += buf + legend_svg;
     return svg + "</svg>\n";
 }
 #endif
@@ -1866,17 +1941,17 @@ std::string run_title(const char* env_name, std::uint64_t seed) {
 
 // --csv, --stats, --dashboard and --plot: whichever were asked for. Returns whether all were written.
 bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
-                                     const std::string& title);
+                            double max_grad_norm, const std::string& title);
 std::string write_replay(const std::string& path, const ReplayFrames& episode, const std::string& title);
 bool write_live_replay(const Options& options, const ReplayFrames& episode, const std::string& title);
 #ifdef PPO_TOOLS_IMPLEMENTATION
 bool write_training_outputs(const Options& options, const TrainResult& result, double solved_return, bool gaussian,
-                                     const std::string& title) {
+                            double max_grad_norm, const std::string& title) {
     bool ok = true;
     if (!options.csv_path.empty()) ok = report_error(write_file(options.csv_path, csv_text(result.curve))) && ok;
     if (!options.stats_path.empty()) ok = report_error(write_file(options.stats_path, stats_csv_text(result.update_log))) && ok;
     if (!options.dashboard_path.empty())
-        ok = report_error(write_file(options.dashboard_path, svg_dashboard(result, solved_return, gaussian, title))) && ok;
+        ok = report_error(write_file(options.dashboard_path, svg_dashboard(result, solved_return, gaussian, max_grad_norm, title))) && ok;
     if (!options.plot_path.empty()) ok = report_error(write_file(options.plot_path, svg_plot(result, solved_return, title))) && ok;
     return ok;
 }
@@ -2131,7 +2206,8 @@ struct Outputs {
         }
         trained.env_steps = result.env_steps;
         trained.updates = result.updates;
-        ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, run_title(Env::name, options.seed)) && ok;
+        ok = write_training_outputs(options, result, Env::solved_return, !A::Policy::discrete, agent.hyper.max_grad_norm,
+                                    run_title(Env::name, options.seed)) && ok;
         if (!options.graph_path.empty()) ok = write_graph(options, graph.svg, graph.minibatches_seen) && ok;
         return ok;
     }
