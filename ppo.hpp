@@ -2842,10 +2842,15 @@ void Trainer<S>::log_progress(const TrainResult& result) {
 
 namespace portable {
 
-inline double from_bits(std::uint64_t bits) { double d; std::memcpy(&d, &bits, sizeof d); return d; }
-inline std::uint64_t to_bits(double d) { std::uint64_t bits; std::memcpy(&bits, &d, sizeof bits); return bits; }
+[[gnu::always_inline]] inline double from_bits(std::uint64_t bits) { double d; std::memcpy(&d, &bits, sizeof d); return d; }
+[[gnu::always_inline]] inline std::uint64_t to_bits(double d) { std::uint64_t bits; std::memcpy(&bits, &d, sizeof bits); return bits; }
 // 2^k for k in [-1022, 1023], written straight into the exponent bits.
 inline double two_to(std::int64_t k) { return from_bits(std::uint64_t(k + 1023) << 52); }
+// 2^k for a whole number k in [-1022, 1023] held in a double, with no conversion to an integer type
+// (x86 vectors before AVX-512 have none, and a loop with one does not vectorize: tanh's, below):
+// 2^52 + 1023 + k is exact and holds 1023 + k in its low bits, which a shift by 52 moves into the
+// exponent (the 2^52 part falls off the top).
+[[gnu::always_inline]] inline double two_to_whole(double k) { return from_bits(to_bits(k + (0x1p52 + 1023.0)) << 52); }
 // Adding and subtracting 1.5 * 2^52 rounds any |x| < 2^51 to the nearest integer.
 inline double round_to_integer(double x) { return (x + 0x1.8p52) - 0x1.8p52; }
 
@@ -2914,7 +2919,7 @@ inline double exp(double x) {
 [[gnu::always_inline]] inline double expm1_bounded(double t) {
     const double k = round_to_integer(t * inverse_ln2);
     const double r = (t - k * ln2_hi) - k * ln2_lo;
-    const double two_k = two_to(std::int64_t(k));
+    const double two_k = two_to_whole(k);
     return ((two_k - 1.0) + two_k * r) + two_k * expm1_tail(r);
 }
 
