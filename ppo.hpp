@@ -2862,15 +2862,15 @@ constexpr double inverse_ln2 = 1.4426950408889634;  // 1 / ln 2, rounded
 // ((c3 x + c2) x + c1) x + c0 is one chain of dependent multiplies and adds, each waiting on the
 // one before; Estrin pairs the terms, (c0 + c1 x) + (c2 + c3 x) x^2, so the pairs are computed side
 // by side and the chain is only log2(terms) long (`make bench` times the activations).
-// A polynomial of degree 1 to 15 in x, coefficients c[0] + c[1] x + ...: pairs, then pairs of pairs.
+// A polynomial of degree 1 to 31 in x, coefficients c[0] + c[1] x + ...: pairs, then pairs of pairs.
 template <std::size_t N>
 [[gnu::always_inline]] inline double estrin(const std::array<double, N>& c, double x) {
-    static_assert(N >= 2 && N <= 16, "estrin: 2 to 16 coefficients");
+    static_assert(N >= 2 && N <= 32, "estrin: 2 to 32 coefficients");
     std::array<double, (N + 1) / 2> level{};
 #pragma GCC unroll 16
     for (std::size_t k = 0; k < N / 2; ++k) level[k] = c[2 * k] + c[2 * k + 1] * x;
     if (N % 2) level[N / 2] = c[N - 1];
-    double power = x * x;  // the step between neighbours at this level: x^2, x^4, x^8
+    double power = x * x;  // the step between neighbours at this level: x^2, x^4, x^8, x^16
     // The number of terms at each level, known at compile time: the loops below have fixed trip
     // counts, so the compiler unrolls them completely and a loop of calls (tanh over a layer)
     // vectorizes. The sums are the same, in the same order.
@@ -2924,32 +2924,31 @@ inline double exp(double x) {
 }
 
 // tanh(x), odd, so computed for a = |x| and given x's sign. Below a = 0.55 its Taylor series
-// a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from tanh' = 1 - tanh^2). Above, from
-// m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit. Both branches are
-// plain arithmetic, so a layer's loop of tanh vectorizes (computing both and choosing). For that
-// g++ must see the whole of it inside the loop: always_inline here and on every function under it
-// (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in some programs and
-// tanh ran several times slower), and every inner loop with a fixed trip count, unrolled (the pragmas).
-inline constexpr std::array<double, 20> tanh_series = [] {  // tanh a = sum c[n] a^(2n+1)
-    std::array<double, 20> c{};
-    c[0] = 1.0;
+// a + a^3 (c[0] + c[1] a^2 + ...) = a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from
+// tanh' = 1 - tanh^2), by Estrin's scheme in z = a^2, whose chain is 5 steps long where Horner's
+// was 19. Above, from m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit.
+// Both branches are plain arithmetic, so a layer's loop of tanh vectorizes (computing both and
+// choosing). For that g++ must see the whole of it inside the loop: always_inline here and on every
+// function under it (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in
+// some programs and tanh ran several times slower), and every inner loop with a fixed trip count,
+// unrolled (the pragmas).
+inline constexpr std::array<double, 19> tanh_series = [] {  // tanh a = a + a^3 sum c[n] a^(2n)
+    std::array<double, 20> t{};  // t[n]: the coefficient of a^(2n+1), t[0] = 1
+    t[0] = 1.0;
     for (int n = 1; n < 20; ++n) {
         double s = 0.0;
-        for (int k = 0; k < n; ++k) s += c[k] * c[n - 1 - k];
-        c[n] = -s / (2 * n + 1);
+        for (int k = 0; k < n; ++k) s += t[k] * t[n - 1 - k];
+        t[n] = -s / (2 * n + 1);
     }
+    std::array<double, 19> c{};
+    for (int n = 0; n < 19; ++n) c[n] = t[n + 1];
     return c;
 }();
 [[gnu::always_inline]] inline double tanh(double x) {
-    constexpr int terms = int(tanh_series.size());
-    const std::array<double, terms>& series = tanh_series;
     double a = std::fabs(x);
     a = a > 20.0 ? 20.0 : a;  // a NaN stays NaN
     const double z = a * a;
-    double p = series[terms - 1];
-#pragma GCC unroll 32
-    for (int n = terms - 2; n >= 1; --n) p = p * z + series[n];
-    const double small = a + a * z * p;
+    const double small = a + a * z * estrin(tanh_series, z);
     const double m = expm1_bounded(2.0 * a);
     const double large = m / (m + 2.0);
     return std::copysign(a < 0.55 ? small : large, x);

@@ -131,8 +131,9 @@ TEST(PortableMath, TanhWithinOneUlp) {
     auto ours = [](double x) { return ppo::portable::tanh(x); };
     auto standard = [](double x) { return std::tanh(x); };
     auto exact = [](double x) { return double(std::tanh(static_cast<long double>(x))); };
+    // (The fourth set: the end of the series, where its error is largest, and the switch to m / (m + 2).)
     for (const auto& points : {uniform_points(12, -25.0, 25.0, 400000), uniform_points(13, -1.0, 1.0, 200000),
-                               log_spaced_points(14, -300, 1.5, 200000, true)})
+                               log_spaced_points(14, -300, 1.5, 200000, true), uniform_points(17, 0.45, 0.65, 200000)})
         EXPECT_ULPS(compare_function(ours, standard, exact, points), 1, 2, "tanh");
     for (double x : {20.0, 25.0, 100.0, 1e300, HUGE_VAL}) {
         EXPECT_EQ(ppo::portable::tanh(x), 1.0) << x;
