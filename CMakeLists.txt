@@ -242,8 +242,15 @@ endif()
 set_tests_properties(Experiment.ValuesAreTakenLiterallyOrRefused ConfigFlag.EveryConstantItsValueAndWhetherItChanged
                      PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
 if(PPO_SAME_NUMBERS_TEST)
-  set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
+  set_tests_properties(Presets.TheSameWhateverTheProgramsSay PROPERTIES RESOURCE_LOCK make_in_the_source_tree COST 1000)
 endif()
+# The longest tests first (CTest starts tests in descending COST when it has no timings of its own,
+# as on a fresh clone): those that build with make, one after another, and the Use block's build,
+# while the other job runs the short tests beside them. (Presets, the longest, used to start last
+# and run alone.)
+set_tests_properties(ConfigFlag.EveryConstantItsValueAndWhetherItChanged PROPERTIES COST 900)
+set_tests_properties(Experiment.ValuesAreTakenLiterallyOrRefused PROPERTIES COST 800)
+set_tests_properties(UseBlock.ACompleteProgram PROPERTIES COST 700)
 
 include(GoogleTest)
 # The test binary decides at start-up which vector files are test cases (tests/vectors/, and the
