@@ -2930,7 +2930,7 @@ inline double exp(double x) {
 // tanh(x), odd, so computed for a = |x| and given x's sign. Below a = 0.55 its Taylor series
 // a + a^3 (c[0] + c[1] a^2 + ...) = a - a^3/3 + 2a^5/15 - ... (20 terms; the coefficients come from
 // tanh' = 1 - tanh^2), by Estrin's scheme in z = a^2, whose chain is 5 steps long where Horner's
-// was 19. Above, from m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit.
+// would be 19. Above, from m = e^{2a} - 1: tanh a = m / (m + 2). Past a = 20, tanh is 1 to the last bit.
 // Both branches are plain arithmetic, so a layer's loop of tanh vectorizes (computing both and
 // choosing). For that g++ must see the whole of it inside the loop: always_inline here and on every
 // function under it (expm1_bounded, expm1_tail, estrin: left to itself, g++ kept estrin a call in
