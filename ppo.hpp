@@ -185,8 +185,8 @@ struct Rng {
 //
 // 2.1 is the tape itself, 2.2 the ops (each one its forward and, inside it, its backward rule), and
 // 2.3 the one op that does nearly all the arithmetic, a whole layer of neurons, made fast. (The
-// update goes one step further, section 3: the layers of a whole minibatch at once, outside the
-// tape, which keeps each sample's loss.)
+// update goes further, sections 3 and 9: the layers of a whole minibatch at once, outside the
+// tape, and each sample's loss with the tape's rules written out, the same bits.)
 
 // ---- 2.1 Nodes, the tape and backward ------------------------------------------------------------
 
@@ -531,9 +531,11 @@ inline void add_outer_product(double* grad_w, const double* x, const double* dz,
 
 // The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o], each entry added
 // over the samples in order, as the per-sample updates add it (appendix E). x is [samples][In],
-// dz [samples][Out].
+// dz [samples][Out]; and the bias gradient the same way, db[o] += sum_s dz[s][o].
 template <int In, int Out>
-void sum_weight_gradient(const double* x_rows, const double* dz_rows, int samples, double* grad_w);
+void sum_weight_gradient(const double* x, const double* dz, int samples, double* grad_w);
+template <int Out>
+void sum_bias_gradient(const double* dz, int samples, double* grad_b);
 
 // The input gradient, plain: dx[i] += sum_o W[i][o] dz[o], one running sum per input.
 inline void add_input_gradient_plain(const double* w, const double* dz, int in, int out, double* grad_x) {
@@ -547,9 +549,11 @@ inline void add_input_gradient_plain(const double* w, const double* dz, int in, 
 // The input gradient, fast: each dx[i] split into eight partial sums added in a fixed tree
 // (appendix E); and for a minibatch, from W transposed once (wt[o][i]), the same sums in the same
 // order. dz_rows is [samples][Out], grad_x_rows [samples][In].
-template <int In, int Out>
+// (With `Add` false, dx is written rather than added to: what adding to zeros would give, since
+// these sums are never -0.)
+template <int In, int Out, bool Add = true>
 void add_input_gradient(const double* w, const double* dz, double* grad_x);
-template <int In, int Out>
+template <int In, int Out, bool Add = true>
 void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows);
 
 // The gradient at a layer's sums from the gradient at its outputs: dz = dy * act'(y).
@@ -826,6 +830,49 @@ struct Categorical {
         const Var entropy = -dot(t, first_p, first_log_p, NumActions);
         return {t.var(first_log_p + int(action[0])), entropy, -1};  // the action picks a node: it is none
     }
+
+    // The same two terms on plain numbers, and their backward written out: the update's fast path
+    // (section 9). Every value and every gradient is computed as the tape's nodes and rules above
+    // compute it, in the tape's order, so the bits are the same (tests/autograd_test.cpp).
+    struct Terms {
+        double log_prob, entropy, lse;
+        std::array<double, NumActions> log_p, p;
+        int action;
+    };
+    static Terms terms(const double* logits, const double*, const double* action) {
+        Terms t{};
+        const double m = *std::max_element(logits, logits + NumActions);
+        double sum = 0.0;
+        for (int i = 0; i < NumActions; ++i) sum += portable::exp(logits[i] - m);
+        t.lse = m + portable::log(sum);
+        for (int i = 0; i < NumActions; ++i) t.log_p[i] = logits[i] - t.lse;
+        for (int i = 0; i < NumActions; ++i) t.p[i] = portable::exp(t.log_p[i]);
+        double p_log_p = 0.0;
+        for (int i = 0; i < NumActions; ++i) p_log_p += t.p[i] * t.log_p[i];
+        t.action = int(action[0]);
+        t.log_prob = t.log_p[t.action];
+        t.entropy = -p_log_p;
+        return t;
+    }
+    // From d loss / d log_prob and d loss / d entropy to d loss / d logit (`grad_logits`, set
+    // here); the nodes in the tape's reverse order, each skipped, as there, when its gradient is 0.
+    static void terms_backward(const Terms& t, double grad_log_prob, double grad_entropy, double* grad_logits, double*) {
+        std::array<double, NumActions> grad_log_p{}, grad_p{};
+        double grad_lse = 0.0;
+        grad_log_p[t.action] += grad_log_prob;  // log_ratio = log_p[action] - old, made after the entropy
+        const double grad_p_log_p = -grad_entropy;
+        if (grad_p_log_p != 0.0) {  // the dot node
+            for (int i = 0; i < NumActions; ++i) grad_p[i] += grad_p_log_p * t.log_p[i];
+            for (int i = 0; i < NumActions; ++i) grad_log_p[i] += grad_p_log_p * t.p[i];
+        }
+        for (int i = NumActions - 1; i >= 0; --i)  // p = exp(log_p)
+            if (grad_p[i] != 0.0) grad_log_p[i] += grad_p[i] * t.p[i];
+        for (int i = 0; i < NumActions; ++i) grad_logits[i] = 0.0;
+        for (int i = NumActions - 1; i >= 0; --i)  // log_p = logit - lse
+            if (grad_log_p[i] != 0.0) { grad_logits[i] += grad_log_p[i]; grad_lse -= grad_log_p[i]; }
+        if (grad_lse != 0.0)  // the softmax, exp(logit - lse): p, computed so above
+            for (int i = 0; i < NumActions; ++i) grad_logits[i] += grad_lse * t.p[i];
+    }
 };
 
 template <int ActionDim>
@@ -875,6 +922,43 @@ struct Gaussian {
             entropy = entropy + (ls + (0.5 + half_log_two_pi));
         }
         return {log_p, entropy, first_action};
+    }
+
+    // The same two terms on plain numbers, and their backward written out, as Categorical's: the
+    // tape's values, rules and order exactly (each product as the tape groups it: -0.5 * (z * z)).
+    struct Terms {
+        double log_prob, entropy;
+        std::array<double, ActionDim> diff, sigma, z;  // action - mean, exp(log_std), diff / sigma
+    };
+    static Terms terms(const double* mean, const double* log_std, const double* action) {
+        Terms t{};
+        for (int j = 0; j < ActionDim; ++j) {
+            t.diff[j] = action[j] - mean[j];
+            t.sigma[j] = portable::exp(log_std[j]);
+            t.z[j] = t.diff[j] / t.sigma[j];
+            t.log_prob = t.log_prob + ((-0.5 * (t.z[j] * t.z[j]) - log_std[j]) - half_log_two_pi);
+            t.entropy = t.entropy + (log_std[j] + (0.5 + half_log_two_pi));
+        }
+        return t;
+    }
+    // From d loss / d log_prob and d loss / d entropy to d loss / d mean (`grad_mean`, set here)
+    // and d loss / d log_std, added to `grad_log_std` (the parameters' gradients, which
+    // accumulate over the minibatch) one rule at a time, in the tape's order.
+    static void terms_backward(const Terms& t, double grad_log_prob, double grad_entropy, double* grad_mean, double* grad_log_std) {
+        for (int j = ActionDim - 1; j >= 0; --j) {
+            grad_mean[j] = 0.0;
+            if (grad_entropy != 0.0) grad_log_std[j] += grad_entropy;  // entropy's log_std + constant
+            if (grad_log_prob == 0.0) continue;
+            grad_log_std[j] -= grad_log_prob;  // log_prob's - log_std
+            const double grad_square = grad_log_prob * -0.5;
+            if (grad_square == 0.0) continue;
+            const double grad_z = 2.0 * grad_square * t.z[j];
+            if (grad_z == 0.0) continue;
+            const double grad_diff = grad_z / t.sigma[j];  // z = diff / sigma
+            const double grad_sigma = 0.0 - grad_z * t.diff[j] / (t.sigma[j] * t.sigma[j]);
+            if (grad_sigma != 0.0) grad_log_std[j] += grad_sigma * t.sigma[j];  // sigma = exp(log_std)
+            if (grad_diff != 0.0) grad_mean[j] -= grad_diff;               // diff = action - mean
+        }
     }
 };
 
@@ -961,28 +1045,20 @@ struct ActorCritic {
         ActorNet::forward_rows(params() + actor_offset, actor_rows, samples);
         CriticNet::forward_rows(params() + critic_offset, critic_rows, samples);
     }
-    // Sample k's network outputs as tape nodes: {the actor's first output, the value}. After
-    // forward_minibatch, leaves holding its values; in the plain version, both forwards on the
-    // tape, from the observation (which needs no gradient: it is not a parameter).
-    template <bool layers_on_tape>
-    std::pair<int, int> outputs_on_tape(int k, const double* obs) {
-        constexpr int actor_last = ActorNet::num_layers, critic_last = CriticNet::num_layers;
-        if constexpr (!layers_on_tape) {
-            const int actor_out = tape.size();
-            for (int o = 0; o < ActorNet::outputs; ++o) tape.constant(actor_rows.y[actor_last].data()[k * ActorNet::outputs + o]);
-            return {actor_out, tape.constant(critic_rows.y[critic_last].data()[k]).index};
-        } else {
-            const int first_obs = tape.size();
-            for (int i = 0; i < obs_dim; ++i) tape.constant(obs[i]);
-            return {ActorNet::forward(tape, actor_offset, first_obs, false), CriticNet::forward(tape, critic_offset, first_obs, false)};
-        }
+    // Sample k's network outputs on the tape, the plain version's: the observation as leaves
+    // (they need no gradient: they are not parameters), then both forwards. Returns {the actor's
+    // first output, the value}.
+    std::pair<int, int> outputs_on_tape(const double* obs) {
+        const int first_obs = tape.size();
+        for (int i = 0; i < obs_dim; ++i) tape.constant(obs[i]);
+        return {ActorNet::forward(tape, actor_offset, first_obs, false), CriticNet::forward(tape, critic_offset, first_obs, false)};
     }
-    // After sample k's backward: keep the gradients at its outputs for backward_minibatch.
-    void keep_output_gradients(int k, int actor_out, int critic_out) {
-        constexpr int actor_last = ActorNet::num_layers, critic_last = CriticNet::num_layers;
-        for (int o = 0; o < ActorNet::outputs; ++o) actor_rows.grad[actor_last].data()[k * ActorNet::outputs + o] = tape.grad(actor_out + o);
-        critic_rows.grad[critic_last].data()[k] = tape.grad(critic_out);
-    }
+    // After forward_minibatch: sample k's outputs, and where the update's fast path puts the
+    // gradients at them for backward_minibatch.
+    const double* actor_output(int k) { return actor_rows.y[ActorNet::num_layers].data() + k * ActorNet::outputs; }
+    double* actor_output_grad(int k) { return actor_rows.grad[ActorNet::num_layers].data() + k * ActorNet::outputs; }
+    double value_output(int k) { return critic_rows.y[CriticNet::num_layers].data()[k]; }
+    double& value_output_grad(int k) { return critic_rows.grad[CriticNet::num_layers].data()[k]; }
     // Both networks' backward for the minibatch: adds to the parameters' gradients.
     void backward_minibatch(int samples) {
         ActorNet::backward_rows(params() + actor_offset, grads() + actor_offset, actor_rows, samples);
@@ -1116,9 +1192,10 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
 //
 // Because the loss is a mean of per-sample terms, we build and backpropagate one sample at a time
 // (seeding its gradient with 1/B) and rewind the tape in between: the gradient of the mean is the
-// sum of these. The networks run over the whole minibatch first, one layer at a time (section 3),
-// so each sample's graph starts at their outputs; after the last sample, the gradients at the
-// outputs go back through the layers, again for the whole minibatch.
+// sum of these. Training does the same faster: the networks run over the whole minibatch first,
+// one layer at a time (section 3); each sample's loss and its backward down to the outputs are
+// then the tape's arithmetic written out; and after the last sample, the gradients at the outputs
+// go back through the layers, again for the whole minibatch.
 
 struct LossSettings {
     double clip_range = 0.2;          // epsilon in clamp(ratio, 1 - epsilon, 1 + epsilon)
@@ -1171,7 +1248,7 @@ inline AdvantageScale advantage_scale(const Minibatch& batch, const LossSettings
 // statistics read and the picture of the graph (--graph, tools/ppo_tools.hpp 2.2) labels.
 struct SampleLoss {
     int first_node;         // the sample's first node on the tape
-    int first_observation;  // its observation's obs_dim leaves (-1: from the minibatch's pass)
+    int first_observation;  // its observation's obs_dim leaves
     int actor_out, critic_out;   // the networks' first outputs
     PolicyTerms policy;          // log pi(action) and the entropy
     Var old_log_prob, log_ratio, ratio, advantage, unclipped, clipped, pg_loss;
@@ -1180,16 +1257,20 @@ struct SampleLoss {
     Var old_value, clipped_value, clipped_squared_error;
 };
 
-// Sample k of the minibatch: its loss on the tape, after the networks' outputs (from the
-// minibatch's pass, or with `layers_on_tape` the networks' forwards on the tape: a template
-// argument, so that training's copy holds no layer).
-template <bool layers_on_tape, class Model>
-SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
+// The loss is computed in two ways that give the same bits, as llm.c keeps a naive kernel beside
+// the fast one. sample_loss_naive is the reference, and the one to read first: sample k's whole
+// graph on the tape, from its observation through both networks to the loss, which
+// `tape.backward` then differentiates (and --graph draws). sample_loss_fast, which training runs,
+// starts from the networks' outputs of the minibatch's pass (section 3) and does, on plain
+// numbers, what the tape would do for the rest: the same values, then each node's backward rule
+// written out, in the tape's order, down to the gradients at the outputs.
+template <class Model>
+SampleLoss sample_loss_naive(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
     Tape& tape = model.tape;
     const int row = batch.indices[k];
     const double clip = settings.clip_range;
     const int first_node = tape.size();
-    const std::pair<int, int> outputs = model.template outputs_on_tape<layers_on_tape>(k, batch.observations + row * Model::obs_dim);
+    const std::pair<int, int> outputs = model.outputs_on_tape(batch.observations + row * Model::obs_dim);
     const int actor_out = outputs.first, critic_out = outputs.second;
 
     // The policy term.
@@ -1219,35 +1300,93 @@ SampleLoss sample_loss(Model& model, const Minibatch& batch, int k, const LossSe
     const Var v_loss = 0.5 * squared_error;
 
     const Var loss = pg_loss - settings.entropy_coef * policy.entropy + settings.value_coef * v_loss;
-    return {first_node, layers_on_tape ? first_node : -1, actor_out, critic_out, policy, old_log_prob, log_ratio, ratio, advantage,
+    return {first_node, first_node, actor_out, critic_out, policy, old_log_prob, log_ratio, ratio, advantage,
             unclipped, clipped, pg_loss, value, returns, unclipped_squared_error, squared_error, v_loss, loss, old_value,
             clipped_value, clipped_squared_error};
 }
 
-// The two ways the loss below builds a sample, the same bits (llm.c keeps a naive kernel beside
-// the fast one the same way): sample_loss_naive puts the networks' layers on the tape too, one
-// sample at a time, the reference (and what --graph draws); sample_loss_fast starts from the
-// outputs of the minibatch's pass (section 3), training's, with every call inlined into it
-// (flatten: g++ otherwise kept some ops as calls, and the update was slower; not in a sanitizer
-// build, which is not timed, where the compiler took minutes longer over it).
-template <class Model>
-SampleLoss sample_loss_naive(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale) {
-    return sample_loss<true>(model, batch, k, settings, scale);
+// What the statistics read of one sample's loss.
+struct SampleValues {
+    double log_ratio, ratio, pg_loss, v_loss, entropy, loss;
+};
+
+// The tape's max(a, b) and min(a, b) backward (2.2): the gradient to the chosen input, halved on a tie.
+inline void chosen_backward(double a, double b, double y, double g, double& grad_a, double& grad_b) {
+    if (a == b) { grad_a += 0.5 * g; grad_b += 0.5 * g; return; }
+    (y == a ? grad_a : grad_b) += g;
 }
-#if defined(__SANITIZE_ADDRESS__)
-#define PPO_INLINE_EVERY_CALL
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define PPO_INLINE_EVERY_CALL
-#endif
-#endif
-#ifndef PPO_INLINE_EVERY_CALL
-#define PPO_INLINE_EVERY_CALL [[gnu::flatten]]
-#endif
+
+// Sample k's loss after the minibatch's pass, and its backward seeded with `weight`, by hand:
+// sample_loss_naive's nodes from the outputs on, then their rules from the last node to the first,
+// each skipped when its gradient is 0 as Tape::backward skips it. It leaves d loss / d outputs
+// for backward_minibatch (and adds the policy's own parameters' gradients, a Gaussian's log std).
 template <class Model>
-PPO_INLINE_EVERY_CALL SampleLoss sample_loss_fast(Model& model, const Minibatch& batch, int k, const LossSettings& settings,
-                                              const AdvantageScale& scale) {
-    return sample_loss<false>(model, batch, k, settings, scale);
+SampleValues sample_loss_fast(Model& model, const Minibatch& batch, int k, const LossSettings& settings, const AdvantageScale& scale,
+                              double weight) {
+    using Policy = typename Model::Policy;
+    const int row = batch.indices[k];
+    const double clip = settings.clip_range;
+    const double* outputs = model.actor_output(k);
+    const double* action = batch.actions + row * Model::action_size;
+
+    // Forward: the values of sample_loss_naive's nodes, in its order.
+    const typename Policy::Terms policy = Policy::terms(outputs, model.params() + Model::own_offset, action);
+    const double log_ratio = policy.log_prob - batch.old_log_probs[row];
+    const double ratio = portable::exp(log_ratio);
+    const double minus_advantage = -((batch.advantages[row] - scale.mean) / scale.std);
+    const double unclipped = minus_advantage * ratio;
+    const double clamped_ratio = std::min(std::max(ratio, 1.0 - clip), 1.0 + clip);
+    const double clipped = minus_advantage * clamped_ratio;
+    const double pg_loss = std::max(unclipped, clipped);
+
+    const double value = model.value_output(k), returns = batch.returns[row], old_value = batch.old_values[row];
+    const double error = value - returns;
+    const double unclipped_squared_error = error * error;
+    double squared_error = unclipped_squared_error, value_change = 0.0, clipped_error = 0.0;
+    if (settings.clip_value_loss) {
+        value_change = value - old_value;
+        clipped_error = (std::min(std::max(value_change, -clip), clip) + old_value) - returns;
+        squared_error = std::max(unclipped_squared_error, clipped_error * clipped_error);
+    }
+    const double v_loss = 0.5 * squared_error;
+    const double loss = (pg_loss - settings.entropy_coef * policy.entropy) + settings.value_coef * v_loss;
+
+    // Backward: loss = (pg_loss - entropy_coef * entropy) + value_coef * v_loss, seeded with `weight`.
+    double grad_pg_loss = 0.0, grad_entropy = 0.0, grad_v_loss = 0.0;
+    if (weight != 0.0) {
+        grad_v_loss = weight * settings.value_coef;
+        grad_pg_loss = weight;
+        grad_entropy = -weight * settings.entropy_coef;
+    }
+    // The value term, down to d loss / d value.
+    double& grad_value = model.value_output_grad(k);
+    grad_value = 0.0;
+    const double grad_squared_error = grad_v_loss * 0.5;
+    double grad_unclipped_squared_error = settings.clip_value_loss ? 0.0 : grad_squared_error;
+    if (settings.clip_value_loss && grad_squared_error != 0.0) {
+        double grad_clipped_squared_error = 0.0;
+        chosen_backward(unclipped_squared_error, clipped_error * clipped_error, squared_error, grad_squared_error,
+                        grad_unclipped_squared_error, grad_clipped_squared_error);
+        if (grad_clipped_squared_error != 0.0) {
+            const double grad_clipped_error = 2.0 * grad_clipped_squared_error * clipped_error;
+            if (grad_clipped_error != 0.0 && value_change >= -clip && value_change <= clip) grad_value += grad_clipped_error;
+        }
+    }
+    if (grad_unclipped_squared_error != 0.0) {
+        const double grad_error = 2.0 * grad_unclipped_squared_error * error;
+        if (grad_error != 0.0) grad_value += grad_error;
+    }
+    // The policy term, down to d loss / d log_prob, then the policy's own backward.
+    double grad_unclipped = 0.0, grad_clipped = 0.0, grad_ratio = 0.0, grad_log_ratio = 0.0;
+    if (grad_pg_loss != 0.0) chosen_backward(unclipped, clipped, pg_loss, grad_pg_loss, grad_unclipped, grad_clipped);
+    if (grad_clipped != 0.0) {
+        const double grad_clamped_ratio = grad_clipped * minus_advantage;
+        if (grad_clamped_ratio != 0.0 && ratio >= 1.0 - clip && ratio <= 1.0 + clip) grad_ratio += grad_clamped_ratio;
+    }
+    if (grad_unclipped != 0.0) grad_ratio += grad_unclipped * minus_advantage;
+    if (grad_ratio != 0.0) grad_log_ratio = grad_ratio * ratio;
+    Policy::terms_backward(policy, grad_log_ratio, grad_entropy, model.actor_output_grad(k), model.grads() + Model::own_offset);
+    return {log_ratio, ratio, pg_loss, v_loss, policy.entropy, loss};
 }
 
 // Compute the loss of a minibatch and leave d loss / d parameter in the model's gradients.
@@ -1257,26 +1396,29 @@ LossStats loss_and_gradients(Model& model, const Minibatch& batch, const LossSet
     std::fill(model.grads(), model.grads() + Model::num_params, 0.0);  // optimizer.zero_grad()
     const AdvantageScale scale = advantage_scale(batch, settings);
     const double weight = 1.0 / batch.size;
-    // Both networks for the whole minibatch at once (section 5); each sample's graph starts at their outputs.
+    // Both networks for the whole minibatch at once (section 5); each sample's loss starts at their outputs.
     if (settings.batched_layers) model.forward_minibatch(batch.observations, batch.indices, batch.size);
     LossStats stats;
     for (int k = 0; k < batch.size; ++k) {
-        tape.rewind();
-        const SampleLoss s = settings.batched_layers ? sample_loss_fast(model, batch, k, settings, scale)
-                                                     : sample_loss_naive(model, batch, k, settings, scale);
-        tape.backward(s.loss, weight);
-        if (settings.batched_layers) model.keep_output_gradients(k, s.actor_out, s.critic_out);
-
-        const double r = s.ratio.value(), log_r = s.log_ratio.value();
-        stats.pg_loss += weight * s.pg_loss.value();
-        stats.v_loss += weight * s.v_loss.value();
-        stats.entropy += weight * s.policy.entropy.value();
-        stats.loss += weight * s.loss.value();
-        stats.approx_kl += weight * ((r - 1.0) - log_r);  // the k3 estimator of KL
-        stats.old_approx_kl -= weight * log_r;             // the plain one, -log r
-        stats.clipfrac += weight * (std::abs(r - 1.0) > settings.clip_range ? 1.0 : 0.0);
+        SampleValues s;
+        if (settings.batched_layers) {
+            s = sample_loss_fast(model, batch, k, settings, scale, weight);
+        } else {
+            tape.rewind();
+            const SampleLoss on_tape = sample_loss_naive(model, batch, k, settings, scale);
+            tape.backward(on_tape.loss, weight);
+            s = {on_tape.log_ratio.value(), on_tape.ratio.value(), on_tape.pg_loss.value(), on_tape.v_loss.value(),
+                 on_tape.policy.entropy.value(), on_tape.loss.value()};
+        }
+        stats.pg_loss += weight * s.pg_loss;
+        stats.v_loss += weight * s.v_loss;
+        stats.entropy += weight * s.entropy;
+        stats.loss += weight * s.loss;
+        stats.approx_kl += weight * ((s.ratio - 1.0) - s.log_ratio);  // the k3 estimator of KL
+        stats.old_approx_kl -= weight * s.log_ratio;                   // the plain one, -log r
+        stats.clipfrac += weight * (std::abs(s.ratio - 1.0) > settings.clip_range ? 1.0 : 0.0);
     }
-    if (settings.batched_layers) model.backward_minibatch(batch.size);  // from the gradients kept at the outputs
+    if (settings.batched_layers) model.backward_minibatch(batch.size);  // from the gradients at the outputs
     tape.rewind();
     return stats;
 }
@@ -3076,6 +3218,25 @@ void layer_forward_block(const double* w, const double* b, const double* x, doub
         for (int k = 0; k < Block; ++k) even[k] += w[i * Out + k] * x[i];
     for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
 }
+// A narrow layer for S samples at once (x and z: S consecutive rows): each sample's sums exactly
+// as for one, and S times as many independent chains of adds while the weights are read once.
+template <int In, int Out, int S>
+void layer_forward_narrow(const double* w, const double* b, const double* x, double* z) {
+    constexpr int P = 8 / Out, whole = In - In % P;
+    double sum[S][P][Out] = {};
+    for (int i = 0; i < whole; i += P)
+        for (int s = 0; s < S; ++s)
+            for (int p = 0; p < P; ++p)
+                for (int o = 0; o < Out; ++o) sum[s][p][o] += w[(i + p) * Out + o] * x[s * In + i + p];
+    for (int s = 0; s < S; ++s) {
+        for (int i = whole; i < In; ++i)
+            for (int o = 0; o < Out; ++o) sum[s][0][o] += w[i * Out + o] * x[s * In + i];
+        for (int half = P / 2; half >= 1; half /= 2)  // pairwise: (s0 + s1) + (s2 + s3), ...
+            for (int p = 0; p < half; ++p)
+                for (int o = 0; o < Out; ++o) sum[s][p][o] = sum[s][2 * p][o] + sum[s][2 * p + 1][o];
+        for (int o = 0; o < Out; ++o) z[s * Out + o] = b[o] + sum[s][0][o];
+    }
+}
 template <int In, int Out>
 void layer_forward(const double* w, const double* b, const double* x, double* z) {
     if constexpr (Out >= 8) {
@@ -3083,17 +3244,7 @@ void layer_forward(const double* w, const double* b, const double* x, double* z)
         for (int o = 0; o < whole; o += block) layer_forward_block<block, In, Out>(w + o, b + o, x, z + o);
         if constexpr (Out % block != 0) layer_forward_block<Out % block, In, Out>(w + whole, b + whole, x, z + whole);
     } else {
-        constexpr int P = 8 / Out, whole = In - In % P;
-        double sum[P][Out] = {};
-        for (int i = 0; i < whole; i += P)
-            for (int p = 0; p < P; ++p)
-                for (int o = 0; o < Out; ++o) sum[p][o] += w[(i + p) * Out + o] * x[i + p];
-        for (int i = whole; i < In; ++i)
-            for (int o = 0; o < Out; ++o) sum[0][o] += w[i * Out + o] * x[i];
-        for (int half = P / 2; half >= 1; half /= 2)  // pairwise: (s0 + s1) + (s2 + s3), ...
-            for (int p = 0; p < half; ++p)
-                for (int o = 0; o < Out; ++o) sum[p][o] = sum[2 * p][o] + sum[2 * p + 1][o];
-        for (int o = 0; o < Out; ++o) z[o] = b[o] + sum[0][o];
+        layer_forward_narrow<In, Out, 1>(w, b, x, z);
     }
 }
 
@@ -3128,18 +3279,27 @@ void weight_gradient_rows(const double* x, const double* dz, int samples, double
     for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
     if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO, In, Out>(x, dz + whole, samples, grad_w + whole);
 }
-// x is [samples][In], dz [samples][Out].
+// x is [samples][In], dz [samples][Out], for one chunk of samples (backward_rows takes them so).
+constexpr int samples_per_chunk = 16;
 template <int In, int Out>
-void sum_weight_gradient(const double* x_rows, const double* dz_rows, int samples, double* grad_w) {
-    constexpr int chunk = 32;
+void sum_weight_gradient(const double* x, const double* dz, int samples, double* grad_w) {
     constexpr int NI = Out >= 8 ? std::min(In, 2) : std::min(In, std::max(1, 8 * vector_lanes / Out));
     constexpr int whole_i = In - In % NI;
-    for (int s = 0; s < samples; s += chunk) {
-        const int n = std::min(chunk, samples - s);
-        const double* x = x_rows + s * In;
-        const double* dz = dz_rows + s * Out;
-        for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, n, grad_w + i * Out);
-        if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, n, grad_w + whole_i * Out);
+    for (int i = 0; i < whole_i; i += NI) weight_gradient_rows<In, Out, NI>(x + i, dz, samples, grad_w + i * Out);
+    if constexpr (In % NI != 0) weight_gradient_rows<In, Out, In % NI>(x + whole_i, dz, samples, grad_w + whole_i * Out);
+}
+// The bias gradient of a chunk, db[o] += sum_s dz[s][o], the same way: a block of running sums in
+// registers while the samples stream past, each added over the samples in order.
+template <int Out>
+void sum_bias_gradient(const double* dz, int samples, double* grad_b) {
+    constexpr int block = std::min(Out, 8 * vector_lanes);
+    for (int o = 0; o < Out; o += block) {
+        const int width = std::min(block, Out - o);
+        double sum[block];
+        for (int k = 0; k < width; ++k) sum[k] = grad_b[o + k];
+        for (int s = 0; s < samples; ++s)
+            for (int k = 0; k < width; ++k) sum[k] += dz[s * Out + o + k];
+        for (int k = 0; k < width; ++k) grad_b[o + k] = sum[k];
     }
 }
 
@@ -3153,13 +3313,13 @@ void sum_weight_gradient(const double* x_rows, const double* dz_rows, int sample
 // layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known
 // at compile time (a narrow layer's few products per input are then unrolled, and the inputs go
 // side by side in the lanes).
-template <int In, int Out>
+template <int In, int Out, bool Add>
 void add_input_gradient(const double* w, const double* dz, double* grad_x) {
     if constexpr (In % 8 != 0 || Out % 8 != 0) {
         for (int i = 0; i < In; ++i) {
             double s = 0.0;
             for (int o = 0; o < Out; ++o) s += w[i * Out + o] * dz[o];
-            grad_x[i] += s;
+            grad_x[i] = Add ? grad_x[i] + s : s;
         }
     } else {
         for (int i = 0; i < In; i += 8) {
@@ -3169,7 +3329,8 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
                     for (int k = 0; k < 8; ++k) acc[r][k] += w[(i + r) * Out + o + k] * dz[o + k];
             for (int r = 0; r < 8; ++r) {
                 const double* a = acc[r];
-                grad_x[i + r] += ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+                const double s = ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]));
+                grad_x[i + r] = Add ? grad_x[i + r] + s : s;
             }
         }
     }
@@ -3181,25 +3342,27 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
 // across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
 // with o = k mod 8, then the same tree): the same bits. dz is [samples][Out], grad_x
 // [samples][In]; for sizes that are multiples of 8, as add_input_gradient's split is.
-template <int In, int Out, int Block>
+template <int In, int Out, int Block, bool Add>
 void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
     double acc[8][Block] = {};  // partial sum k of each of Block inputs: 8 x Block / 8 vectors, in registers
     for (int o = 0; o < Out; o += 8)
 #pragma GCC unroll 8
         for (int k = 0; k < 8; ++k)
             for (int j = 0; j < Block; ++j) acc[k][j] += wt[(o + k) * In + j] * dz[o + k];
-    for (int j = 0; j < Block; ++j)
-        grad_x[j] += ((acc[0][j] + acc[4][j]) + (acc[2][j] + acc[6][j])) + ((acc[1][j] + acc[5][j]) + (acc[3][j] + acc[7][j]));
+    for (int j = 0; j < Block; ++j) {
+        const double s = ((acc[0][j] + acc[4][j]) + (acc[2][j] + acc[6][j])) + ((acc[1][j] + acc[5][j]) + (acc[3][j] + acc[7][j]));
+        grad_x[j] = Add ? grad_x[j] + s : s;
+    }
 }
-template <int In, int Out>
+template <int In, int Out, bool Add>
 void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows) {
     static_assert(In % 8 == 0 && Out % 8 == 0, "the split into eight partial sums needs multiples of 8");
     constexpr int block = 32, whole = In - In % block;  // inputs at a time, then 8 at a time
     for (int s = 0; s < samples; ++s) {
         const double* dz = dz_rows + s * Out;
         double* grad_x = grad_x_rows + s * In;
-        for (int i = 0; i < whole; i += block) input_gradient_block<In, Out, block>(wt + i, dz, grad_x + i);
-        for (int i = whole; i < In; i += 8) input_gradient_block<In, Out, 8>(wt + i, dz, grad_x + i);
+        for (int i = 0; i < whole; i += block) input_gradient_block<In, Out, block, Add>(wt + i, dz, grad_x + i);
+        for (int i = whole; i < In; i += 8) input_gradient_block<In, Out, 8, Add>(wt + i, dz, grad_x + i);
     }
 }
 
@@ -3223,8 +3386,19 @@ inline void Mlp<In, Out, Act, Hidden...>::forward_rows(const double* params, Row
     const double* w = params + offsets[L];
     const double* x = rows.y[L].data();
     double* y = rows.y[L + 1].data();
-    for (int s = 0; s < samples; ++s) layer_forward<in, out>(w, w + in * out, x + s * in, y + s * out);
-    activate(layer_activation(L), y, samples * out);
+    // Each sample's activation right after its sums, while they are in the fastest cache; a narrow
+    // layer four samples at a time.
+    constexpr int group = out < 8 ? 4 : 1;
+    int s = 0;
+    for (; s + group <= samples; s += group) {
+        if constexpr (group > 1) layer_forward_narrow<in, out, group>(w, w + in * out, x + s * in, y + s * out);
+        else layer_forward<in, out>(w, w + in * out, x + s * in, y + s * out);
+        activate(layer_activation(L), y + s * out, group * out);
+    }
+    for (; s < samples; ++s) {
+        layer_forward<in, out>(w, w + in * out, x + s * in, y + s * out);
+        activate(layer_activation(L), y + s * out, out);
+    }
     if constexpr (L + 1 < num_layers) forward_rows<L + 1>(params, rows, samples);
 }
 template <int In, int Out, Activation Act, int... Hidden>
@@ -3234,25 +3408,27 @@ inline void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, do
     const double* w = params + offsets[L];
     double* grad_w = grads + offsets[L];
     double* grad_b = grad_w + in * out;
-    double* dz = rows.grad[L + 1].data();
-    for (int s = 0; s < samples; ++s) {
-        double* dz_s = dz + s * out;
-        sum_gradient<out>(layer_activation(L), rows.y[L + 1].data() + s * out, dz_s, dz_s);
-        for (int o = 0; o < out; ++o) grad_b[o] += dz_s[o];
-    }
-    if constexpr (L > 0) {  // the first layer's inputs are the observations: no gradient
-        double* grad_x = rows.grad[L].data();
-        std::fill(grad_x, grad_x + samples * in, 0.0);
-        if constexpr (in % 8 == 0 && out % 8 == 0) {
-            double* wt = rows.transposed.data();
-            for (int i = 0; i < in; ++i)
-                for (int o = 0; o < out; ++o) wt[o * in + i] = w[i * out + o];
-            add_input_gradient_rows<in, out>(wt, dz, samples, grad_x);
-        } else {
-            for (int s = 0; s < samples; ++s) add_input_gradient<in, out>(w, dz + s * out, grad_x + s * in);
+    constexpr bool transpose = in % 8 == 0 && out % 8 == 0;
+    double* wt = rows.transposed.data();
+    if constexpr (L > 0 && transpose)
+        for (int i = 0; i < in; ++i)
+            for (int o = 0; o < out; ++o) wt[o * in + i] = w[i * out + o];
+    // A chunk of samples at a time through every step of the layer, so that its rows stay in the
+    // fastest cache; each gradient is still added over the samples in order.
+    for (int first = 0; first < samples; first += samples_per_chunk) {
+        const int n = std::min(samples_per_chunk, samples - first);
+        double* dz = rows.grad[L + 1].data() + first * out;
+        for (int s = 0; s < n; ++s)
+            sum_gradient<out>(layer_activation(L), rows.y[L + 1].data() + (first + s) * out, dz + s * out, dz + s * out);
+        sum_bias_gradient<out>(dz, n, grad_b);
+        if constexpr (L > 0) {  // the first layer's inputs are the observations: no gradient
+            double* grad_x = rows.grad[L].data() + first * in;
+            if constexpr (transpose) add_input_gradient_rows<in, out, false>(wt, dz, n, grad_x);
+            else
+                for (int s = 0; s < n; ++s) add_input_gradient<in, out, false>(w, dz + s * out, grad_x + s * in);
         }
+        sum_weight_gradient<in, out>(rows.y[L].data() + first * in, dz, n, grad_w);
     }
-    sum_weight_gradient<in, out>(rows.y[L].data(), dz, samples, grad_w);
     if constexpr (L > 0) backward_rows<L - 1>(params, grads, rows, samples);
 }
 

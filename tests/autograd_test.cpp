@@ -499,7 +499,7 @@ TEST(FastLayer, KernelsMatchThePlainVersions) {
 // Through the whole PPO loss: the minibatch path (kept rows, one product per layer at the end)
 // gives every gradient bit for bit as the plain path (each sample's rank-1 updates).
 template <class Model>
-void check_batched_equals_plain(std::uint64_t seed, int batch) {
+void check_batched_equals_plain(std::uint64_t seed, int batch, ppo::LossSettings batched = {}) {
     auto fast = std::make_unique<Model>();
     Rng rng(seed);
     fast->initialize(rng, 1.0, 1.0, -0.3);
@@ -512,18 +512,30 @@ void check_batched_equals_plain(std::uint64_t seed, int batch) {
         for (int i = 0; i < Model::obs_dim; ++i) obs[std::size_t(k * Model::obs_dim + i)] = rng.normal();
         for (int j = 0; j < Model::action_size; ++j)
             actions[std::size_t(k * Model::action_size + j)] = Model::Policy::discrete ? double(rng.below(Model::Policy::actor_outputs)) : rng.normal();
-        old_log_probs[std::size_t(k)] = -1.0 + 0.2 * rng.normal();
+        // The old policy near the current one, so that some ratios fall outside the clip range and some inside.
+        std::array<double, Model::Policy::actor_outputs> outputs{};
+        fast->actor_outputs(&obs[std::size_t(k * Model::obs_dim)], outputs.data());
+        old_log_probs[std::size_t(k)] = Model::Policy::log_prob(outputs.data(), fast->own_params(), &actions[std::size_t(k * Model::action_size)]) +
+                                        0.2 * rng.normal();
         advantages[std::size_t(k)] = rng.normal();
         returns[std::size_t(k)] = rng.normal();
         old_values[std::size_t(k)] = rng.normal();
     }
     const ppo::Minibatch mb{batch, indices.data(), obs.data(), actions.data(), old_log_probs.data(), advantages.data(), returns.data(), old_values.data()};
-    ppo::LossSettings batched, unbatched;
+    ppo::LossSettings unbatched = batched;
     unbatched.batched_layers = false;
     fast->reserve_minibatch(batch);
     const ppo::LossStats a = ppo::loss_and_gradients(*fast, mb, batched);
     const ppo::LossStats b = ppo::loss_and_gradients(*plain, mb, unbatched);
     EXPECT_EQ(a.loss, b.loss);
+    EXPECT_EQ(a.pg_loss, b.pg_loss);
+    EXPECT_EQ(a.v_loss, b.v_loss);
+    EXPECT_EQ(a.entropy, b.entropy);
+    EXPECT_EQ(a.approx_kl, b.approx_kl);
+    EXPECT_EQ(a.old_approx_kl, b.old_approx_kl);
+    EXPECT_EQ(a.clipfrac, b.clipfrac);
+    EXPECT_GT(a.clipfrac, 0.0);  // some ratios are clipped, and
+    EXPECT_LT(a.clipfrac, 1.0);  // some are not: both branches of the loss are taken
     int nonzero = 0;
     for (int i = 0; i < Model::num_params; ++i) {
         EXPECT_EQ(fast->grads()[i], plain->grads()[i]) << "parameter " << i;
@@ -532,8 +544,29 @@ void check_batched_equals_plain(std::uint64_t seed, int batch) {
     EXPECT_GT(nonzero, Model::num_params / 2);  // not vacuous
 }
 
+// The update's fast path (sample_loss_fast: the loss and its backward by hand, from the outputs of
+// the minibatch's pass) against the tape's (sample_loss_naive, every layer on the tape), for each
+// policy and every switch of the loss that changes its graph.
 TEST(FastLayer, MinibatchGradientsEqualThePlainOnesBitForBit) {
-    check_batched_equals_plain<ppo::ActorCritic<ppo::Categorical<2>, ppo::Mlp<4, 2, Activation::Relu, 128>, ppo::Mlp<4, 1, Activation::Relu, 128>>>(61, 128);
-    check_batched_equals_plain<ppo::ActorCritic<ppo::Gaussian<1>, ppo::Mlp<3, 1, Activation::Tanh, 64, 64>, ppo::Mlp<3, 1, Activation::Tanh, 64, 64>>>(62, 64);
-    check_batched_equals_plain<ppo::ActorCritic<ppo::Categorical<3>, ppo::Mlp<5, 3, Activation::Tanh, 9, 13>, ppo::Mlp<5, 1, Activation::Relu, 7>>>(63, 37);
+    using CartPole = ppo::ActorCritic<ppo::Categorical<2>, ppo::Mlp<4, 2, Activation::Relu, 128>, ppo::Mlp<4, 1, Activation::Relu, 128>>;
+    using Pendulum = ppo::ActorCritic<ppo::Gaussian<1>, ppo::Mlp<3, 1, Activation::Tanh, 64, 64>, ppo::Mlp<3, 1, Activation::Tanh, 64, 64>>;
+    using Odd = ppo::ActorCritic<ppo::Categorical<3>, ppo::Mlp<5, 3, Activation::Tanh, 9, 13>, ppo::Mlp<5, 1, Activation::Relu, 7>>;
+    using TwoTorques = ppo::ActorCritic<ppo::Gaussian<2>, ppo::Mlp<6, 2, Activation::Relu, 16>, ppo::Mlp<6, 1, Activation::Relu, 16>>;
+    check_batched_equals_plain<CartPole>(61, 128);
+    check_batched_equals_plain<Pendulum>(62, 64);
+    check_batched_equals_plain<Odd>(63, 37);
+    check_batched_equals_plain<TwoTorques>(64, 40);
+    ppo::LossSettings other;  // the other side of every switch, and coefficients that are not 1 or 0.5
+    other.clip_value_loss = false;
+    other.normalize_advantages = false;
+    other.advantage_std_unbiased = false;
+    other.clip_range = 0.1;
+    other.value_coef = 0.7;
+    other.entropy_coef = 0.03;
+    check_batched_equals_plain<CartPole>(65, 128, other);
+    check_batched_equals_plain<TwoTorques>(66, 40, other);
+    ppo::LossSettings no_entropy;  // entropy_coef 0: the tape skips the entropy's nodes
+    no_entropy.entropy_coef = 0.0;
+    check_batched_equals_plain<Odd>(67, 37, no_entropy);
+    check_batched_equals_plain<Pendulum>(68, 64, no_entropy);
 }
