@@ -3248,6 +3248,15 @@ void layer_forward(const double* w, const double* b, const double* x, double* z)
     }
 }
 
+// g++'s loop vectorizer compiles the weight gradient's tile below with a shuffle after every load
+// (each vector's lanes reversed), which its basic-block vectorizer alone does not; other compilers
+// have neither the problem nor the switch. (make bench shows the difference in the update's row.)
+#if defined(__GNUC__) && !defined(__clang__)
+#define PPO_BASIC_BLOCK_VECTORIZER_ONLY [[gnu::optimize("no-tree-loop-vectorize")]]
+#else
+#define PPO_BASIC_BLOCK_VECTORIZER_ONLY
+#endif
+
 // The weight gradient of a minibatch, fast: dW[i][o] += sum_s x[s][i] dz[s][o]. Two things make
 // it fast. Tiles: a block of entries whose running sums stay in registers (eight vectors of them)
 // while the samples stream past. A wide layer's tile is part of a row of W, the outputs in the
@@ -3258,7 +3267,7 @@ void layer_forward(const double* w, const double* b, const double* x, double* z)
 // Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
 // added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
 template <int NI, int NO, int In, int Out>
-void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
+PPO_BASIC_BLOCK_VECTORIZER_ONLY void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
     double sum[NI][NO];
     for (int i = 0; i < NI; ++i)
         for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * Out + o];
