@@ -3248,9 +3248,10 @@ void layer_forward(const double* w, const double* b, const double* x, double* z)
     }
 }
 
-// g++'s loop vectorizer compiles the weight gradient's tile below with a shuffle after every load
-// (each vector's lanes reversed), which its basic-block vectorizer alone does not; other compilers
-// have neither the problem nor the switch. (make bench shows the difference in the update's row.)
+// g++'s loop vectorizer compiles a wide layer's weight-gradient tile (below) with a shuffle after
+// every load (each vector's lanes reversed), which its basic-block vectorizer alone does not (a
+// narrow layer's tile it compiles better with both); other compilers have neither the problem nor
+// the switch. (make bench shows the difference in the update's row.)
 #if defined(__GNUC__) && !defined(__clang__)
 #define PPO_BASIC_BLOCK_VECTORIZER_ONLY [[gnu::optimize("no-tree-loop-vectorize")]]
 #else
@@ -3267,7 +3268,7 @@ void layer_forward(const double* w, const double* b, const double* x, double* z)
 // Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
 // added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
 template <int NI, int NO, int In, int Out>
-PPO_BASIC_BLOCK_VECTORIZER_ONLY void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
+[[gnu::always_inline]] inline void weight_gradient_tile(const double* x, const double* dz, int samples, double* grad_w) {
     double sum[NI][NO];
     for (int i = 0; i < NI; ++i)
         for (int o = 0; o < NO; ++o) sum[i][o] = grad_w[i * Out + o];
@@ -3282,10 +3283,18 @@ PPO_BASIC_BLOCK_VECTORIZER_ONLY void weight_gradient_tile(const double* x, const
     for (int i = 0; i < NI; ++i)
         for (int o = 0; o < NO; ++o) grad_w[i * Out + o] = sum[i][o];
 }
+// A wide tile (outputs in the vector lanes), compiled by the basic-block vectorizer alone.
+template <int NI, int NO, int In, int Out>
+PPO_BASIC_BLOCK_VECTORIZER_ONLY void weight_gradient_tile_wide(const double* x, const double* dz, int samples, double* grad_w) {
+    weight_gradient_tile<NI, NO, In, Out>(x, dz, samples, grad_w);
+}
 template <int In, int Out, int NI>
 void weight_gradient_rows(const double* x, const double* dz, int samples, double* grad_w) {
     constexpr int NO = std::min(Out, 8 * vector_lanes / NI), whole = Out - Out % NO;
-    for (int o = 0; o < whole; o += NO) weight_gradient_tile<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
+    for (int o = 0; o < whole; o += NO) {
+        if constexpr (Out >= 8) weight_gradient_tile_wide<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
+        else weight_gradient_tile<NI, NO, In, Out>(x, dz + o, samples, grad_w + o);
+    }
     if constexpr (Out % NO != 0) weight_gradient_tile<NI, Out % NO, In, Out>(x, dz + whole, samples, grad_w + whole);
 }
 // x is [samples][In], dz [samples][Out], for one chunk of samples (backward_rows takes them so).
