@@ -329,11 +329,15 @@ fuzz:
 # unchanged. em++ is emscripten's g++: the same C++ and the same header, compiled to WebAssembly,
 # with its C library (printf, files in memory) written in JavaScript. Flags:
 #  - PPO_REQUIRED_FLAGS as for every build (WebAssembly has no fused multiply-add anyway);
-#  - -msimd128: WebAssembly's 128-bit vectors (two doubles), where the kernels' loops vectorize;
-#  - -fno-slp-vectorize: with -msimd128, this em++'s (clang 14's) SLP vectorizer, which packs
-#    neighbouring statements into vectors, made Pendulum train differently from every other build
-#    (seen: the observation statistics' variance after the first steps); without it, the same
-#    numbers (make test-web checks). The loops still vectorize.
+#  - -msimd128: WebAssembly's 128-bit vectors (two doubles);
+#  - -O2, with the SLP vectorizer (which packs neighbouring statements into vectors) left on: it is
+#    what vectorizes the layer kernels (ppo.hpp appendix E), whose fixed-size inner loops clang
+#    unrolls completely before its loop vectorizer would see them; with -fno-slp-vectorize they ran
+#    one double at a time (Pendulum's defaults trained about 1.5x slower under node). At -O2 the
+#    numbers are the same as native (make test-web checks). Not -O3: there, with the SLP
+#    vectorizer, Pendulum's defaults train differently from every other build (seen with this em++,
+#    clang 14; -mllvm -opt-bisect-limit puts the change in the WebAssembly instruction selection
+#    of Pendulum's Trainer::collect_rollout; not root-caused further).
 #  - -fexceptions: the command line's parser reports a bad flag by a C++ exception, which
 #    emscripten does not catch by default;
 #  - -sSINGLE_FILE: the WebAssembly inside the .js file as base64 (one file per program, which a page
@@ -342,7 +346,7 @@ fuzz:
 #  - -lnodefs.js and web/program_pre.js: files written under node reach the disk.
 # Debian's emscripten needs NODE_PATH=/usr/share/nodejs to find acorn (package node-acorn).
 EMXX ?= em++
-EMXXFLAGS ?= -std=c++17 -O2 -msimd128 -fno-slp-vectorize -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
+EMXXFLAGS ?= -std=c++17 -O2 -msimd128 -fno-trapping-math -fno-math-errno -Wall -Wextra -Wpedantic
 EM_LINK_FLAGS = -fexceptions -sALLOW_MEMORY_GROWTH=1 -sSINGLE_FILE=1 -sEXIT_RUNTIME=1 -sEXPORTED_RUNTIME_METHODS=FS \
   -lnodefs.js --pre-js web/program_pre.js --extern-pre-js web/program_wrap_start.js --extern-post-js web/program_wrap_end.js
 WEB_DEPS = Makefile ppo.hpp $(TOOLS_HEADER) web/program_pre.js web/program_wrap_start.js web/program_wrap_end.js
