@@ -82,8 +82,8 @@
 //
 // Everything is double precision, so the tests can compare against PyTorch's float64 numbers to
 // about 1e-9. Network sizes are template parameters, so the parameters, gradients, buffers and
-// rollout memory are arrays of a size known at compile time; the tape (a std::vector-like buffer
-// sized once, before training) is the exception, and nothing is allocated while training.
+// rollout memory are arrays of a size known at compile time; the tape and the minibatch's rows
+// (buffers sized once, before training) are the exception, and nothing is allocated while training.
 //
 // The same seed gives the same run, to the last bit, on every compiler, flag set and CPU. That
 // takes three rules, kept throughout: every sum is added in an order written in the source (never
@@ -215,8 +215,7 @@ struct Node {
     bool input_gradient = true;       // layer: false when its inputs need none (the observation)
     Op op = Op::Leaf;                 // set by push; a leaf covered by a layer's record keeps Leaf
 };
-// The op's byte sits in what was padding: a record is still half a cache line (less where a
-// pointer takes 4 bytes, as in WebAssembly).
+// The op's byte fills padding: a record is half a cache line (less where a pointer is 4 bytes: WebAssembly).
 static_assert(sizeof(Node) <= 32, "a node record fits in half a cache line");
 
 // A handle to a node: the tape it lives on and its index. It is what a torch.Tensor of one
@@ -329,8 +328,7 @@ inline double Var::grad() const { return tape->grad(index); }
 // mark; the parameters' gradients before it accumulate), seed the root's, then apply every node's
 // rule from the last node made down to the mark. Nodes made after the root get no gradient, so
 // their rules add nothing. A layer's record, at its last output, covers all its outputs; the
-// others are leaves. (Stepping over them by the record's span would make each step wait for the
-// record to be read before the next could start, and CartPole's update ran slower.)
+// others are leaves, each visited: jumping by the span would make each step wait to read the record.
 inline void Tape::backward(Var root, double seed) {
     std::fill(grads() + mark_, grads() + size_, 0.0);
     grad(root.index) += seed;
@@ -345,8 +343,7 @@ inline void Tape::backward(Var root, double seed) {
 // ---- 2.2 The ops: each one makes its node and carries its backward rule ------------------------
 // Each op is one unit, as in micrograd: it computes y = f(inputs), and beside it a captureless
 // lambda, its `backward`, says how d loss / dy flows back to each input (micrograd's _backward).
-// A captureless lambda converts to a plain function pointer, which the node's record keeps; the
-// tape calls it in backward, with g = d loss / dy and y this node's value.
+// The lambda captures nothing, so it converts to the plain function pointer a record keeps (2.1).
 
 // y = a + b;  dy/da = 1, dy/db = 1
 inline Var operator+(Var a, Var b) {
@@ -518,8 +515,7 @@ inline void layer_forward_plain(const double* w, const double* b, const double* 
         z[o] = s;
     }
 }
-// The fast layer forward: the same sums, each in an order fixed by the layer's sizes, several
-// outputs at a time in the vector lanes (appendix E). The tests compare it with the plain one.
+// The fast layer forward: the same sums, several outputs at a time in the vector lanes (appendix E).
 template <int In, int Out>
 void layer_forward(const double* w, const double* b, const double* x, double* z);
 
@@ -605,9 +601,9 @@ int layer(Tape& t, int weights, int x, Activation activation, bool input_gradien
 // to_torch and from_torch convert, for the reference vectors.)
 //
 // The network does not own its parameters: they live at the front of the tape (section 2), and
-// the network knows only its layout. It has two forwards: one on the tape, for the loss, and one
-// on plain arrays, for acting and evaluating, where no gradient is needed and no tape is touched.
-// Both use the same layer_forward, so their values are identical.
+// the network knows only its layout. It has three forwards, with the same sums, so their values
+// are identical: on plain arrays, for acting and evaluating (no gradient, no tape); on the tape,
+// for the loss as sample_loss_naive builds it; and over a minibatch, for training's update (below).
 
 inline const char* activation_name(Activation a) {
     return a == Activation::Relu ? "relu" : a == Activation::Tanh ? "tanh" : "identity";
@@ -717,13 +713,11 @@ struct Mlp {
     }
 
     // The minibatch passes, for the update (section 9). The tape's forward above builds one
-    // sample's graph; the update could build every sample's so, and with settings.batched_layers
-    // false it does (the plain version, which the tests compare with). But then every weight is
-    // read once per sample. These passes take the whole minibatch through one layer before the
-    // next, so each layer's weights are read from the fastest cache for all its samples, and the
-    // tape keeps of each sample only its loss, whose leaves are the networks' outputs. Every number
-    // comes from the same kernels in the same order as on the tape: the same bits.
-    // (Defined in appendix E, beside the kernels they call.)
+    // sample's graph, and the plain update (settings.batched_layers false) builds every sample's
+    // so; but then every weight is read once per sample. These passes take the whole minibatch
+    // through one layer before the next, so each layer's weights are read from the fastest cache
+    // for all its samples. Every number comes from the same kernels in the same order as on the
+    // tape: the same bits. (Defined in appendix E, beside the kernels they call.)
     struct Rows;  // y[l]: the values entering layer l, a row per sample; grad: d loss / d y
     // rows.y[0] holds the inputs; fills every later y.
     template <int L = 0>
@@ -759,7 +753,7 @@ private:
 //
 // A policy says how many numbers an action takes (`action_size`), how many parameters of its
 // own it has (`num_own_params`: none, or log_std), and gives, on plain arrays: sample, log_prob,
-// the deterministic action; and on the tape: log_prob and entropy for the loss.
+// the deterministic action; and for the loss, log_prob and entropy, on the tape and written out.
 
 // What a policy's log_prob_entropy makes on the tape: log pi(action) and the entropy, and where the
 // action's nodes start (-1 if the action is not a node: a categorical one picks a log-probability).
@@ -970,7 +964,7 @@ struct Gaussian {
 // the order [actor | policy's own (log_std) | critic], the order of the reference vectors, with
 // up to 7 unused zeros before the critic so that it starts on a cache line.
 // The seed's forward(x) returns (probs, value); ours has the same on plain arrays
-// (`actor_outputs`, `value`) and, for the loss, on the tape (each network's forward, section 9).
+// (`actor_outputs`, `value`) and, for the loss (section 9), over a minibatch or on the tape.
 
 template <class PolicyT, class ActorNet, class CriticNet>
 struct ActorCritic {
@@ -1153,8 +1147,7 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
     double next_advantage = 0.0;
     for (int t = steps - 1; t >= 0; --t) {
         if (truncated[t] && !bootstrap_truncated) {
-            // RLtools' choice: the step the time limit cut gets no advantage, and its own value
-            // as the target; the steps before it build on that zero.
+            // RLtools' choice (above); the steps before it build on that zero advantage.
             next_advantage = 0.0;
             advantages[t] = 0.0;
             returns[t] = values[t];
@@ -1190,12 +1183,8 @@ inline void compute_advantages(int steps, const double* rewards, const double* v
 // shared, so other samples' gradients can still carry its ratio beyond 1 +- clip, and its entropy
 // and value terms still reach the networks (clipfrac counts how often the ratio is outside).
 //
-// Because the loss is a mean of per-sample terms, we build and backpropagate one sample at a time
-// (seeding its gradient with 1/B) and rewind the tape in between: the gradient of the mean is the
-// sum of these. Training does the same faster: the networks run over the whole minibatch first,
-// one layer at a time (section 3); each sample's loss and its backward down to the outputs are
-// then the tape's arithmetic written out; and after the last sample, the gradients at the outputs
-// go back through the layers, again for the whole minibatch.
+// The loss is a mean of per-sample terms, so each sample's is built and backpropagated on its own,
+// seeded with 1/B (section 2). Training computes the same bits faster (sample_loss_fast, below).
 
 struct LossSettings {
     double clip_range = 0.2;          // epsilon in clamp(ratio, 1 - epsilon, 1 + epsilon)
@@ -1491,20 +1480,18 @@ private:
 // 11. Environments: CartPole-v1 and Pendulum-v1, as Gymnasium computes them (Acrobot-v1: examples/acrobot.hpp)
 // =================================================================================================
 // The seed calls gym.make("CartPole-v1"). We carry the environments ourselves: here CartPole (two
-// actions) and Pendulum (a continuous torque); Acrobot (three torques and a goal to reach) is a
-// header of its own, examples/acrobot.hpp, written to the same contract as a reader's would be
-// (tutorial chapter 9). Each has Gymnasium's constants, integrators and time limits, and its shape
+// actions) and Pendulum (a continuous torque); Acrobot in a header of its own, as a reader's would
+// be (tutorial chapter 9). Each has Gymnasium's constants, integrators and time limits, and its shape
 // of API: `reset(seed)` gives the first observation, `step(action)` gives the observation, the
 // reward and the two flags. The tests replay Gymnasium's own trajectories step by step against
 // this code (tests/vectors/*.traj).
 // The internal state is float64 as in Gymnasium; the observation Gymnasium returns is float32, so
 // ours is rounded through float the same way.
 
-// x rounded to the nearest float32, as Gymnasium's observations are. Through a volatile float:
-// g++ 12's SLP vectorizer (at -O2 and above) packs neighbouring double(float(x)) conversions into
-// one vector and drops the rounding (seen here: the Pendulum's second and third observation kept
-// every double bit at -O2, not at -O1), which made builds train differently. A volatile store
-// and load must happen as written.
+// x rounded to the nearest float32, through a volatile float: g++ 12's SLP vectorizer (at -O2 and
+// above) packs neighbouring double(float(x)) conversions into one vector and drops the rounding
+// (seen here: the Pendulum's second and third observation kept every double bit at -O2, not at
+// -O1), which made builds train differently. A volatile store and load must happen as written.
 inline double to_float32(double x) {
     volatile float rounded = static_cast<float>(x);
     return rounded;
@@ -2005,8 +1992,7 @@ public:
     using Model = typename A::Model;
     using Env = typename A::Env;
     using Policy = typename A::Policy;
-    // N environments side by side, T steps in each per rollout: a batch of N x T samples
-    // (CleanRL's num_envs and num_steps, the shape's; llm.c names its B and T the same way).
+    // CleanRL's num_envs and num_steps, the shape's (llm.c names its B and T the same way).
     static constexpr int N = S::num_envs, T = S::num_steps;
     static constexpr int obs_dim = A::obs_dim, action_size = Model::action_size;
 
@@ -2043,8 +2029,7 @@ public:
 
     // CleanRL's loop: a rollout, its advantages, an update; then logging and, every few updates,
     // an evaluation that may end training. Each step is one function: the rollout, the advantages
-    // and the update below, in this order; the evaluation in section 14; the records and the
-    // safety (keep_last_good_agent, check_final_agent) in appendix C.
+    // and the update below, in this order; the evaluation in section 14, the rest in appendix C.
     TrainResult train(const TrainOptions& options) {
         TrainResult result;
         const long long num_updates = std::max<long long>(1, (options.total_steps + A::batch_size - 1) / A::batch_size);
@@ -2195,8 +2180,7 @@ private:
 // =================================================================================================
 // The seed's evaluate_agent: no learning, the most likely action (argmax; the mean for a
 // Gaussian), one fresh episode after another. It needs no tape at all, only the plain forward.
-// With `render`, the first episode is drawn in the terminal, one frame per step; with `first`,
-// it is kept there, step by step, for --replay to draw (tools/ppo_tools.hpp).
+// With `render`, the first episode is drawn in the terminal; with `first`, it is kept for --replay.
 
 struct EvalResult {
     double mean = 0, std = 0;
@@ -2210,8 +2194,8 @@ struct PlayedEpisode {
     std::vector<double> returns;
 };
 
-// The final evaluation's first seed (episode k uses this + k): seeds that training and the
-// periodic evaluations never use.
+// The final evaluation's first seed (episode k uses this + k): a large prime times seed + 1, far
+// above every seed that training and the periodic evaluations use.
 inline std::uint64_t final_evaluation_seed(std::uint64_t seed) { return 1000000007ULL * (seed + 1); }
 // The first seed of the periodic evaluation after `update` (episode k uses this + k): fresh starts
 // for each evaluation, never those of training: seed and update mixed by two primes (7919, 104729:
@@ -2277,7 +2261,7 @@ EvalResult evaluate(Agent<S>& agent, int episodes, std::uint64_t seed, bool rend
 }
 
 // The periodic evaluation, every eval_every_updates updates of training: the same evaluation on
-// fresh episodes, which may end training (passes_threshold, section 13).
+// fresh episodes, which may end training (passes_threshold, above).
 template <class S>
 bool Trainer<S>::periodic_evaluation_passes(TrainResult& result, const TrainOptions& options) {
     const long long update = result.updates;
@@ -2342,7 +2326,7 @@ inline bool report_error(const std::string& error) {
 }
 
 // Train (or load), save, evaluate, and print the result line. Returns the exit code. Compiled once
-// per shape (the programs' shapes once for all, examples/prebuilt/); `run` below is what a program calls.
+// per shape (Shape, section 13); `run` below is what a program calls.
 template <class S, template <class> class Outputs = NoOutputs>
 int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& options) {
     using A = Agent<S>;
@@ -2377,8 +2361,6 @@ int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& 
     if (!options.save_path.empty()) ok = report_error(save_agent(*agent, options.save_path, Outputs<S>::write_file)) && ok;
     ok = outputs.after_training(result) && ok;
 
-    // Fresh episodes: seeds that training and the periodic evaluations never used (a large prime
-    // times seed + 1 lies far above both).
     const EvalResult eval = evaluate(*agent, options.eval_episodes, final_evaluation_seed(options.seed), options.render,
                                      outputs.first_episode());
     ok = outputs.after_evaluation(eval) && ok;
@@ -2398,8 +2380,7 @@ int run_shape(const Hyperparameters& hyper, const typename Outputs<S>::Options& 
     return ok ? 0 : 1;
 }
 
-// A configuration's run: its checks, then its shape's run with its constants. (tools/ppo_tools.hpp
-// has a run of the command line's Options, the same with the tools' Outputs.)
+// A configuration's run: its checks, then its shape's run with its constants.
 template <class Config>
 int run(const RunOptions& options) {
     return run_shape<ShapeOf<Config>>(hyperparameters<Config>(), options);
@@ -2418,14 +2399,12 @@ int run(const RunOptions& options) {
 //     uint32 count, then count uint32s   the shape: policy kind, sizes, widths, activations
 //     doubles                            parameters, then the observation statistics
 //     uint64                             FNV-1a checksum of every byte before it
-// A save writes a temporary of its own, PATH.tmp-<pid>-<random>, and renames it over PATH: rename
-// is atomic, so a crash leaves either the old checkpoint or the new one, never half of one.
+// A save is whole or not at all: a temporary renamed over PATH (write_file_plainly, below).
 
 constexpr char checkpoint_magic[8] = {'P', 'P', 'O', 'C', 'K', 'P', 'T', '\0'};
 constexpr std::uint32_t checkpoint_version = 2;  // 2: weights stored W[in][out]
 
-// The layout, in bytes: magic (8), version (4), shape count (4), the shape (4 each), then in
-// doubles the parameters, the observations' mean and variance and their count, then the checksum (8).
+// The layout's size in bytes, the statistics being the observations' mean, variance and count.
 // save_agent writes exactly this many bytes; load_agent reads no more and expects no fewer.
 inline std::size_t checkpoint_bytes(std::size_t shape_count, std::size_t num_params, std::size_t obs_dim) {
     return 8 + 4 + 4 + 4 * shape_count + 8 * (num_params + 2 * obs_dim + 1) + 8;
@@ -2648,9 +2627,8 @@ LoadResult load_agent(Agent<S>& agent, const std::string& path) {
 // of 0) should stop the build with a sentence, not train garbage or fail deep in a template.
 // tests/bad_config.cpp tries each.
 
-// The environment contract: contract::Check<Env, Policy> asserts, one member at a time, what the
-// "Use" block at the top lists, so that a missing or mistyped member is one message that names it
-// (appendix G); has_svg_drawing<Env> says whether --replay can draw it.
+// The environment contract (appendix G): contract::Check<Env, Policy> asserts it one member at a
+// time; has_svg_drawing<Env> says whether --replay can draw it.
 namespace contract {
 template <class Env, class Policy> struct Check;
 template <class E, class = void> struct has_svg_drawing;
@@ -2692,8 +2670,7 @@ struct MinibatchesDivideTheBatch {
     static constexpr bool value = true;
 };
 
-// Every check of a configuration, at compile time: a setting that cannot work is a compile error
-// that says why (tests/bad_config.cpp tries each).
+// Every check of a configuration, at compile time.
 template <class Config>
 struct ConfigChecks {
     using Model = ModelOf<Config>;
@@ -2983,8 +2960,7 @@ void Trainer<S>::log_progress(const TrainResult& result) {
 // =================================================================================================
 // Appendix D. Portable math: exp, log, tanh, sin and cos that round the same everywhere
 // =================================================================================================
-// Why they exist: which last bit std::exp and friends round to is each library's choice (section 1),
-// and one bit of difference grows into another agent. These round the same on every machine.
+// Why they exist: which last bit std::exp and friends round to is each library's choice (section 1).
 
 namespace portable {
 
@@ -3263,8 +3239,8 @@ void layer_forward(const double* w, const double* b, const double* x, double* z)
 // while the samples stream past. A wide layer's tile is part of a row of W, the outputs in the
 // vector lanes: per sample, one x[s][i] times consecutive dz[s][o]. A narrow layer (Out < 8) has
 // too few outputs for that, so its tile is several inputs by all Out outputs. Chunks: the samples
-// are taken 32 at a time, and all of W is swept for each chunk, so that the chunk's rows of x and
-// dz stay in the fastest cache instead of being read again from the slower one for every tile.
+// are taken 16 at a time (samples_per_chunk), all of W swept for each chunk, so that its rows of x
+// and dz stay in the fastest cache instead of being read again from the slower one for every tile.
 // Each entry's running sum is carried from chunk to chunk (stored in dW, loaded again), so it is
 // added over the samples in order, exactly as the plain per-sample updates add it: the same bits.
 template <int NI, int NO, int In, int Out>
@@ -3324,13 +3300,12 @@ void sum_bias_gradient(const double* dz, int samples, double* grad_b) {
 // The input gradient, fast: each dx[i] is a dot product of row i of W with dz. One running sum
 // cannot be vectorized (a compiler may not reorder a floating-point sum), so each row's is split
 // into eight partial sums (product k goes to sum k mod 8), one vector, added in a fixed tree at the
-// end; and eight rows are done at a time, so that eight vectors of sums are in flight.
-// (A copy of W transposed puts dx in the lanes as the forward does, with no sums across lanes;
-// made for each sample it measured slower, made once per minibatch it is faster: the next
-// kernel.) A narrow
-// layer, or sizes that are not multiples of 8, take the plain loop's order, with the sizes known
-// at compile time (a narrow layer's few products per input are then unrolled, and the inputs go
-// side by side in the lanes).
+// end; and eight rows are done at a time, so that eight vectors of sums are in flight. (A copy of
+// W transposed would put dx in the lanes, as the forward's outputs are, with no sums across lanes:
+// slower made for each sample, faster made once per minibatch, the next kernel.) A narrow layer,
+// or sizes that are not multiples of 8, take the plain loop's order, with the sizes known at
+// compile time (a narrow layer's few products per input are then unrolled, and the inputs go side
+// by side in the lanes).
 template <int In, int Out, bool Add>
 void add_input_gradient(const double* w, const double* dz, double* grad_x) {
     if constexpr (In % 8 != 0 || Out % 8 != 0) {
@@ -3356,10 +3331,9 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
 
 // The input gradient of a minibatch, for the minibatch pass (section 3), from W transposed
 // (wt[o][i], made once per minibatch): the inputs go side by side in the lanes, as the forward's
-// outputs do, 32 of them at a time (8 partial sums each: 32 registers with AVX-512), and no sum is added
+// outputs do, 32 at a time (8 partial sums each: 32 registers with AVX-512), and no sum is added
 // across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
-// with o = k mod 8, then the same tree): the same bits. dz is [samples][Out], grad_x
-// [samples][In]; for sizes that are multiples of 8, as add_input_gradient's split is.
+// with o = k mod 8, then the same tree), hence sizes that are multiples of 8: the same bits.
 template <int In, int Out, int Block, bool Add>
 void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
     double acc[8][Block] = {};  // partial sum k of each of Block inputs: 8 x Block / 8 vectors, in registers
@@ -3385,7 +3359,7 @@ void add_input_gradient_rows(const double* wt, const double* dz_rows, int sample
 }
 
 // The networks' minibatch passes (section 3): each layer over all the samples, with the kernels above.
-// (`inline`, as they were when defined inside Mlp: g++ then inlines one layer's pass into the next.)
+// (`inline`, as a member defined inside Mlp would be: g++ then inlines one layer's pass into the next.)
 template <int In, int Out, Activation Act, int... Hidden>
 struct Mlp<In, Out, Act, Hidden...>::Rows {  // y[l]: layer l's inputs, [sample][widths[l]]; y[num_layers]: outputs
     std::array<AlignedDoubles, num_layers + 1> y, grad;  // grad: d loss / d y, the same shapes
@@ -3514,8 +3488,7 @@ inline void orthogonal_matrix(int rows, int cols, double gain, Rng& rng, double*
 // turn a missing or mistyped member of an environment into one message that names it.
 
 // What the trainer asks of an environment (the "Use" block at the top of this file lists it). Each
-// trait below is true when Env has one member with the right type; Agent's static_asserts then
-// name the member that is missing or mistyped, instead of a template error deep in the trainer.
+// trait below is true when Env has one member with the right type; Check, at the end, asserts them.
 // (std::void_t<...> makes a specialization exist only when the expression inside compiles.)
 namespace contract {
 template <class E, class = void> struct has_name : std::false_type {};
@@ -3556,7 +3529,7 @@ struct has_svg_drawing<E, std::void_t<decltype(E::seconds_per_step), decltype(E:
                          std::is_same_v<decltype(E::svg_scene()), SvgScene> &&
                          std::is_same_v<decltype(std::declval<const E&>().svg_pose()), std::vector<double>>> {};
 
-// The checks themselves, in the order a reader would write the members. Agent reads obs_dim
+// The checks themselves, in the order a reader would write the members. ConfigChecks reads obs_dim
 // through here, where a missing one has a stand-in, so one missing member gives one message.
 template <class Env, class Policy>
 struct Check {
