@@ -2070,8 +2070,7 @@ private:
     double recent_sum = 0;  // the sum of `recent`: the last 100 episodes' returns
     std::array<double, 100> recent{};
 
-    // Defined where they are explained: the periodic evaluation in section 14; in appendix C, RLtools'
-    // warm-up, the safety that keeps a blow-up from costing the agent, and the records.
+    // Defined where they are explained: periodic_evaluation_passes in section 14, the rest in appendix C.
     void warm_up_observation_statistics();
     bool guarded_step(UpdateOutcome& outcome, double grad_norm);
     void keep_last_good_agent(TrainResult& result, const char* what);
