@@ -414,11 +414,14 @@ inline Var square(Var a) {
 
 // y = max(a, b) and min(a, b): the gradient goes to the chosen input. On a tie PyTorch's
 // torch.max/torch.min split it in half, and so do we, so that gradients match theirs exactly.
-// (One rule serves both, so it is a named function rather than each op's lambda.)
+// (One rule serves both, so it is a named function rather than each op's lambda; section 9's
+// fast loss calls it on plain numbers.)
+inline void max_min_backward(double a, double b, double y, double g, double& grad_a, double& grad_b) {
+    if (a == b) { grad_a += 0.5 * g; grad_b += 0.5 * g; return; }
+    (y == a ? grad_a : grad_b) += g;
+}
 inline void backward_chosen(Tape& t, const Node& n, double g, double y) {
-    const double a = t.value(n.a), b = t.value(n.b);
-    if (a == b) { t.grad(n.a) += 0.5 * g; t.grad(n.b) += 0.5 * g; return; }
-    t.grad(y == a ? n.a : n.b) += g;
+    max_min_backward(t.value(n.a), t.value(n.b), y, g, t.grad(n.a), t.grad(n.b));
 }
 inline Var max(Var a, Var b) { return a.tape->push(Op::Max, {backward_chosen, a.index, b.index}, std::max(a.value(), b.value())); }
 inline Var min(Var a, Var b) { return a.tape->push(Op::Min, {backward_chosen, a.index, b.index}, std::min(a.value(), b.value())); }
@@ -1299,11 +1302,6 @@ struct SampleValues {
     double log_ratio, ratio, pg_loss, v_loss, entropy, loss;
 };
 
-// The tape's max(a, b) and min(a, b) backward (2.2): the gradient to the chosen input, halved on a tie.
-inline void chosen_backward(double a, double b, double y, double g, double& grad_a, double& grad_b) {
-    if (a == b) { grad_a += 0.5 * g; grad_b += 0.5 * g; return; }
-    (y == a ? grad_a : grad_b) += g;
-}
 
 // Sample k's loss after the minibatch's pass, and its backward seeded with `weight`, by hand:
 // sample_loss_naive's nodes from the outputs on, then their rules from the last node to the first,
@@ -1354,7 +1352,7 @@ SampleValues sample_loss_fast(Model& model, const Minibatch& batch, int k, const
     double grad_unclipped_squared_error = settings.clip_value_loss ? 0.0 : grad_squared_error;
     if (settings.clip_value_loss && grad_squared_error != 0.0) {
         double grad_clipped_squared_error = 0.0;
-        chosen_backward(unclipped_squared_error, clipped_error * clipped_error, squared_error, grad_squared_error,
+        max_min_backward(unclipped_squared_error, clipped_error * clipped_error, squared_error, grad_squared_error,
                         grad_unclipped_squared_error, grad_clipped_squared_error);
         if (grad_clipped_squared_error != 0.0) {
             const double grad_clipped_error = 2.0 * grad_clipped_squared_error * clipped_error;
@@ -1367,7 +1365,7 @@ SampleValues sample_loss_fast(Model& model, const Minibatch& batch, int k, const
     }
     // The policy term, down to d loss / d log_prob, then the policy's own backward.
     double grad_unclipped = 0.0, grad_clipped = 0.0, grad_ratio = 0.0, grad_log_ratio = 0.0;
-    if (grad_pg_loss != 0.0) chosen_backward(unclipped, clipped, pg_loss, grad_pg_loss, grad_unclipped, grad_clipped);
+    if (grad_pg_loss != 0.0) max_min_backward(unclipped, clipped, pg_loss, grad_pg_loss, grad_unclipped, grad_clipped);
     if (grad_clipped != 0.0) {
         const double grad_clamped_ratio = grad_clipped * minus_advantage;
         if (grad_clamped_ratio != 0.0 && ratio >= 1.0 - clip && ratio <= 1.0 + clip) grad_ratio += grad_clamped_ratio;
