@@ -229,9 +229,11 @@ if(PPO_MAINTAINER_TESTS)
   set_tests_properties(SetFlag.TheRunOfTheRebuiltProgram PROPERTIES RESOURCE_LOCK make_in_the_source_tree)
   # make run builds what it runs (a copy of the project: the defaults' trainer, not the preset's).
   add_test(NAME MakeRun.BuildsWhatItRuns COMMAND bash ${CMAKE_SOURCE_DIR}/tests/make_run_test.sh ${CMAKE_SOURCE_DIR})
+  # A change made to one of the update's two losses and not the other stops training (about 20 s: two builds).
+  add_test(NAME TwoLosses.AChangeToOneAloneStopsTraining COMMAND bash ${CMAKE_SOURCE_DIR}/tests/two_losses_test.sh ${CMAKE_SOURCE_DIR})
   set_tests_properties(Fuzz.CheckpointCorpusReplays Fuzz.CommandLineCorpusReplays Fuzz.CurveCsvCorpusReplays
                        Fuzz.MarkdownCorpusReplays CMakePackage.ThreeWaysToLinkPpo SetFlag.TheRunOfTheRebuiltProgram
-                       MakeRun.BuildsWhatItRuns PROPERTIES LABELS maintainer)
+                       MakeRun.BuildsWhatItRuns TwoLosses.AChangeToOneAloneStopsTraining PROPERTIES LABELS maintainer)
   if(PPO_SAME_NUMBERS_TEST)
     set_tests_properties(SameNumbers.EveryBuildAndCompiler PROPERTIES LABELS maintainer)
   endif()

@@ -2005,6 +2005,7 @@ public:
     RewardScaler<N> reward_scaler;
     std::array<int, A::batch_size> indices{};
     std::array<double, Model::num_params> last_good_params{};
+    std::array<double, Model::num_params> reference_grads{};  // check_the_two_losses_agree's
     Rng rng;
 
     // The seeds of everything random here derive from the run's seed, each in its own way, so that
@@ -2071,6 +2072,7 @@ private:
     // Defined where they are explained: periodic_evaluation_passes in section 14, the rest in appendix C.
     void warm_up_observation_statistics();
     bool guarded_step(UpdateOutcome& outcome, double grad_norm);
+    void check_the_two_losses_agree(const Minibatch& batch, const LossSettings& settings);
     void keep_last_good_agent(TrainResult& result, const char* what);
     void check_final_agent(TrainResult& result);
     bool periodic_evaluation_passes(TrainResult& result, const TrainOptions& options);
@@ -2147,6 +2149,7 @@ private:
                                                start / minibatch_size + 1, h.num_minibatches};
                     options.watch({update, &place}, options.watch_context);
                 }
+                if (minibatches_trained == 1) check_the_two_losses_agree(minibatch(start), settings);
                 outcome.last = loss_and_gradients(agent.model, minibatch(start), settings);  // loss.backward()
                 outcome.samples += minibatch_size;
                 const double norm = clip_gradients(agent.model.grads(), Model::num_params, h.max_grad_norm);
@@ -2827,6 +2830,25 @@ bool Trainer<S>::guarded_step(UpdateOutcome& outcome, double grad_norm) {
         outcome.what = not_finite;
     }
     return !not_finite;
+}
+
+// Training runs sample_loss_fast; a learner reads, and may change, sample_loss_naive (section 9).
+// They must agree to the last bit, so training's first minibatch is computed both ways: a change
+// made to one and not to the other stops training with a sentence, instead of silently training
+// the unchanged one. (Nothing carries over from either computation: the numbers stay the same.)
+template <class S>
+void Trainer<S>::check_the_two_losses_agree(const Minibatch& batch, const LossSettings& settings) {
+    LossSettings on_tape = settings;
+    on_tape.batched_layers = false;
+    const LossStats reference = loss_and_gradients(agent.model, batch, on_tape);
+    std::copy(agent.model.grads(), agent.model.grads() + Model::num_params, reference_grads.begin());
+    const LossStats fast = loss_and_gradients(agent.model, batch, settings);
+    if (std::memcmp(&reference, &fast, sizeof fast) == 0 &&
+        std::memcmp(reference_grads.data(), agent.model.grads(), sizeof reference_grads) == 0)
+        return;
+    std::fprintf(stderr, "ppo: sample_loss_fast and sample_loss_naive (ppo.hpp section 9) give different losses or gradients "
+                         "(loss %.17g against %.17g): a change to one must be made to the other too\n", fast.loss, reference.loss);
+    std::exit(1);
 }
 
 // A loss, a gradient or the parameters came out NaN or infinite: back to the last good agent.
