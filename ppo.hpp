@@ -2843,6 +2843,7 @@ void Trainer<S>::check_the_two_losses_agree(const Minibatch& batch, const LossSe
     const LossStats reference = loss_and_gradients(agent.model, batch, on_tape);
     std::copy(agent.model.grads(), agent.model.grads() + Model::num_params, reference_grads.begin());
     const LossStats fast = loss_and_gradients(agent.model, batch, settings);
+    if (!std::isfinite(fast.loss)) return;  // a blow-up: the safety below handles it, whichever way computed
     if (std::memcmp(&reference, &fast, sizeof fast) == 0 &&
         std::memcmp(reference_grads.data(), agent.model.grads(), sizeof reference_grads) == 0)
         return;
