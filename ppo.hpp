@@ -832,17 +832,13 @@ struct Categorical {
     // (section 9). Every value and every gradient is computed as the tape's nodes and rules above
     // compute it, in the tape's order, so the bits are the same (tests/autograd_test.cpp).
     struct Terms {
-        double log_prob, entropy, lse;
+        double log_prob, entropy;
         std::array<double, NumActions> log_p, p;
         int action;
     };
     static Terms terms(const double* logits, const double*, const double* action) {
         Terms t{};
-        const double m = *std::max_element(logits, logits + NumActions);
-        double sum = 0.0;
-        for (int i = 0; i < NumActions; ++i) sum += portable::exp(logits[i] - m);
-        t.lse = m + portable::log(sum);
-        for (int i = 0; i < NumActions; ++i) t.log_p[i] = logits[i] - t.lse;
+        log_softmax(logits, t.log_p.data());  // the logsumexp node's value, then the log_p nodes'
         for (int i = 0; i < NumActions; ++i) t.p[i] = portable::exp(t.log_p[i]);
         double p_log_p = 0.0;
         for (int i = 0; i < NumActions; ++i) p_log_p += t.p[i] * t.log_p[i];
@@ -1301,7 +1297,6 @@ SampleLoss sample_loss_naive(Model& model, const Minibatch& batch, int k, const 
 struct SampleValues {
     double log_ratio, ratio, pg_loss, v_loss, entropy, loss;
 };
-
 
 // Sample k's loss after the minibatch's pass, and its backward seeded with `weight`, by hand:
 // sample_loss_naive's nodes from the outputs on, then their rules from the last node to the first,
