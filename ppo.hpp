@@ -3195,16 +3195,26 @@ constexpr int vector_lanes = 2;
 // outputs to fill the lanes, so each output's sum is split into P = 8/Out partial sums over
 // interleaved inputs. Either way the partial sums are added pairwise at the end, then the bias.
 // (The sizes are template parameters even where a loop bound would do: clang then compiles the
-// kernel for them, as g++ does anyway; given them at run time it kept a slower general loop.)
+// kernel for them, as g++ does anyway; given them at run time it kept a slower general loop. The
+// loop over the block stays a loop for a wide layer: unrolled, g++ packs each output's even and
+// odd sums into one vector where a vector holds two doubles, and loads W in halves; as a loop, it
+// puts consecutive outputs in the lanes. A layer of few inputs is faster unrolled.)
 template <int Block, int In, int Out>
 void layer_forward_block(const double* w, const double* b, const double* x, double* z) {
     double even[Block] = {}, odd[Block] = {};
+    const auto add_two_inputs = [&](int i, int k) {
+        even[k] += w[i * Out + k] * x[i];
+        odd[k] += w[(i + 1) * Out + k] * x[i + 1];
+    };
     int i = 0;
-    for (; i + 1 < In; i += 2)
-        for (int k = 0; k < Block; ++k) {
-            even[k] += w[i * Out + k] * x[i];
-            odd[k] += w[(i + 1) * Out + k] * x[i + 1];
+    for (; i + 1 < In; i += 2) {
+        if constexpr (In >= 8) {
+#pragma GCC unroll 1
+            for (int k = 0; k < Block; ++k) add_two_inputs(i, k);
+        } else {
+            for (int k = 0; k < Block; ++k) add_two_inputs(i, k);
         }
+    }
     if (i < In)
         for (int k = 0; k < Block; ++k) even[k] += w[i * Out + k] * x[i];
     for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
@@ -3346,31 +3356,43 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
 
 // The input gradient of a minibatch, for the minibatch pass (section 3), from W transposed
 // (wt[o][i], made once per minibatch): the inputs go side by side in the lanes, as the forward's
-// outputs do, 32 at a time (8 partial sums each: 32 registers with AVX-512), and no sum is added
-// across lanes. Each dx[i] is added in add_input_gradient's order (partial sum k of the products
-// with o = k mod 8, then the same tree), hence sizes that are multiples of 8: the same bits.
-template <int In, int Out, int Block, bool Add>
+// outputs do, and no sum is added across lanes. Each dx[i] is added in add_input_gradient's order
+// (partial sum k of the products with o = k mod 8, each in order of o, then the same tree), hence
+// sizes that are multiples of 8: the same bits. The partial sums are made one k at a time, for
+// Block inputs of S samples at once: S x Block running sums in registers, and each load of wt
+// serves S samples.
+template <int In, int Out, int Block, int S, bool Add>
 void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
-    double acc[8][Block] = {};  // partial sum k of each of Block inputs: 8 x Block / 8 vectors, in registers
-    for (int o = 0; o < Out; o += 8)
-#pragma GCC unroll 8
-        for (int k = 0; k < 8; ++k)
-            for (int j = 0; j < Block; ++j) acc[k][j] += wt[(o + k) * In + j] * dz[o + k];
-    for (int j = 0; j < Block; ++j) {
-        const double s = ((acc[0][j] + acc[4][j]) + (acc[2][j] + acc[6][j])) + ((acc[1][j] + acc[5][j]) + (acc[3][j] + acc[7][j]));
-        grad_x[j] = Add ? grad_x[j] + s : s;
+    double partial[8][S][Block];
+    for (int k = 0; k < 8; ++k) {
+        double acc[S][Block] = {};
+        for (int o = k; o < Out; o += 8)
+            for (int s = 0; s < S; ++s)
+                for (int j = 0; j < Block; ++j) acc[s][j] += wt[o * In + j] * dz[s * Out + o];
+        for (int s = 0; s < S; ++s)
+            for (int j = 0; j < Block; ++j) partial[k][s][j] = acc[s][j];
     }
+    for (int s = 0; s < S; ++s)
+        for (int j = 0; j < Block; ++j) {
+            const double(&p)[8][S][Block] = partial;
+            const double sum = ((p[0][s][j] + p[4][s][j]) + (p[2][s][j] + p[6][s][j])) +
+                               ((p[1][s][j] + p[5][s][j]) + (p[3][s][j] + p[7][s][j]));
+            double& out = grad_x[s * In + j];
+            out = Add ? out + sum : sum;
+        }
 }
 template <int In, int Out, bool Add>
 void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows) {
     static_assert(In % 8 == 0 && Out % 8 == 0, "the split into eight partial sums needs multiples of 8");
-    constexpr int block = 32, whole = In - In % block;  // inputs at a time, then 8 at a time
-    for (int s = 0; s < samples; ++s) {
-        const double* dz = dz_rows + s * Out;
-        double* grad_x = grad_x_rows + s * In;
-        for (int i = 0; i < whole; i += block) input_gradient_block<In, Out, block, Add>(wt + i, dz, grad_x + i);
-        for (int i = whole; i < In; i += 8) input_gradient_block<In, Out, 8, Add>(wt + i, dz, grad_x + i);
-    }
+    // Two vectors of inputs, and as many samples as make 16 running sums in all.
+    constexpr int block = std::min(2 * vector_lanes, 8), group = 16 / block;
+    int s = 0;
+    for (; s + group <= samples; s += group)
+        for (int i = 0; i < In; i += block)
+            input_gradient_block<In, Out, block, group, Add>(wt + i, dz_rows + s * Out, grad_x_rows + s * In + i);
+    for (; s < samples; ++s)
+        for (int i = 0; i < In; i += block)
+            input_gradient_block<In, Out, block, 1, Add>(wt + i, dz_rows + s * Out, grad_x_rows + s * In + i);
 }
 
 // The networks' minibatch passes (section 3): each layer over all the samples, with the kernels above.

@@ -491,7 +491,7 @@ TEST(FastLayer, KernelsMatchThePlainVersions) {
     check_layer_kernels<5, 3>(57);      // narrow, odd sizes
     check_layer_kernels<9, 13>(58);     // wide, not a multiple of any vector width
     check_layer_kernels<16, 40>(59);    // a block of 32 outputs and a rest of 8
-    check_layer_kernels<40, 16>(64);    // the minibatch input gradient: a block of 32 inputs and a rest of 8
+    check_layer_kernels<40, 16>(64);    // the minibatch input gradient: 40 inputs (5 blocks of 8), 5 rows (a rest)
     check_layer_kernels<128, 64>(65);
     check_layer_kernels<1, 1>(60);
 }
