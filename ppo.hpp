@@ -3372,9 +3372,9 @@ void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
         for (int s = 0; s < S; ++s)
             for (int j = 0; j < Block; ++j) partial[k][s][j] = acc[s][j];
     }
+    const double(&p)[8][S][Block] = partial;
     for (int s = 0; s < S; ++s)
         for (int j = 0; j < Block; ++j) {
-            const double(&p)[8][S][Block] = partial;
             const double sum = ((p[0][s][j] + p[4][s][j]) + (p[2][s][j] + p[6][s][j])) +
                                ((p[1][s][j] + p[5][s][j]) + (p[3][s][j] + p[7][s][j]));
             double& out = grad_x[s * In + j];
