@@ -556,14 +556,27 @@ template <int In, int Out, bool Add = true>
 void add_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows);
 
 // The gradient at a layer's sums from the gradient at its outputs: dz = dy * act'(y).
+// Two outputs at a time, both read before either is written: dz may be grad_y itself (the
+// minibatch pass works in place), and so the compiler may put the pair in one vector. (Written one
+// at a time, clang could not tell that a store leaves the next loads alone and, for WebAssembly,
+// chose relu's value with a branch per output, which the CPU mispredicts about half the time.)
+template <int Out, class Rule>
+void sum_gradient_pairs(const double* y, const double* grad_y, double* dz, Rule dz_of) {
+    for (int o = 0; o + 1 < Out; o += 2) {
+        const double y0 = y[o], y1 = y[o + 1], g0 = grad_y[o], g1 = grad_y[o + 1];
+        dz[o] = dz_of(y0, g0);
+        dz[o + 1] = dz_of(y1, g1);
+    }
+    if constexpr (Out % 2 != 0) dz[Out - 1] = dz_of(y[Out - 1], grad_y[Out - 1]);
+}
 template <int Out>
 void sum_gradient(Activation activation, const double* y, const double* grad_y, double* dz) {
     if (activation == Activation::Relu)
-        for (int o = 0; o < Out; ++o) dz[o] = y[o] > 0.0 ? grad_y[o] : 0.0;
+        sum_gradient_pairs<Out>(y, grad_y, dz, [](double y_o, double g) { return y_o > 0.0 ? g : 0.0; });
     else if (activation == Activation::Tanh)
-        for (int o = 0; o < Out; ++o) dz[o] = grad_y[o] * (1.0 - y[o] * y[o]);
+        sum_gradient_pairs<Out>(y, grad_y, dz, [](double y_o, double g) { return g * (1.0 - y_o * y_o); });
     else
-        for (int o = 0; o < Out; ++o) dz[o] = grad_y[o];
+        sum_gradient_pairs<Out>(y, grad_y, dz, [](double, double g) { return g; });
 }
 
 // The layer's backward rule. Its record: a = its weights (W, then b), b = its first input,
@@ -3238,9 +3251,31 @@ void layer_forward_narrow(const double* w, const double* b, const double* x, dou
         for (int o = 0; o < Out; ++o) z[s * Out + o] = b[o] + sum[s][0][o];
     }
 }
+// A wide layer of few inputs (In < 8: the observations) takes its outputs one at a time, each
+// output's two sums as layer_forward_block makes them, in one loop that the compiler vectorizes
+// over the outputs. (In blocks, clang for WebAssembly loaded all of a block's W before its first
+// multiply, more vectors than the browser's compiler then kept in registers, and added up each
+// block's sums one lane at a time.)
+template <int In, int Out>
+void layer_forward_few_inputs(const double* w, const double* b, const double* x_in, double* z) {
+    double x[In];  // a copy: the compiler then knows the stores to z leave it alone
+    for (int i = 0; i < In; ++i) x[i] = x_in[i];
+    for (int k = 0; k < Out; ++k) {
+        double even = 0.0, odd = 0.0;
+        int i = 0;
+        for (; i + 1 < In; i += 2) {
+            even += w[i * Out + k] * x[i];
+            odd += w[(i + 1) * Out + k] * x[i + 1];
+        }
+        if (i < In) even += w[i * Out + k] * x[i];
+        z[k] = b[k] + (even + odd);
+    }
+}
 template <int In, int Out>
 void layer_forward(const double* w, const double* b, const double* x, double* z) {
-    if constexpr (Out >= 8) {
+    if constexpr (Out >= 8 && In < 8) {
+        layer_forward_few_inputs<In, Out>(w, b, x, z);
+    } else if constexpr (Out >= 8) {
         constexpr int block = 4 * vector_lanes, whole = Out - Out % block;
         for (int o = 0; o < whole; o += block) layer_forward_block<block, In, Out>(w + o, b + o, x, z + o);
         if constexpr (Out % block != 0) layer_forward_block<Out % block, In, Out>(w + whole, b + whole, x, z + whole);
@@ -3395,6 +3430,23 @@ void add_input_gradient_rows(const double* wt, const double* dz_rows, int sample
             input_gradient_block<In, Out, block, 1, Add>(wt + i, dz_rows + s * Out, grad_x_rows + s * In + i);
 }
 
+// A narrow layer's input gradient of a minibatch (the logits', the value's), from W transposed as
+// above: each dx[i] added in add_input_gradient's plain order (over o), the inputs side by side in
+// the lanes. (From W as it is, clang for WebAssembly gathered each pair of products lane by lane.)
+template <int In, int Out>
+void narrow_input_gradient_rows(const double* wt, const double* dz_rows, int samples, double* grad_x_rows) {
+    for (int s = 0; s < samples; ++s) {
+        double dz[Out];  // a copy: the compiler then knows the stores to dx leave it alone
+        for (int o = 0; o < Out; ++o) dz[o] = dz_rows[s * Out + o];
+        double* grad_x = grad_x_rows + s * In;
+        for (int i = 0; i < In; ++i) {
+            double sum = 0.0;
+            for (int o = 0; o < Out; ++o) sum += wt[o * In + i] * dz[o];
+            grad_x[i] = sum;
+        }
+    }
+}
+
 // The networks' minibatch passes (section 3): each layer over all the samples, with the kernels above.
 // (`inline`, as a member defined inside Mlp would be: g++ then inlines one layer's pass into the next.)
 template <int In, int Out, Activation Act, int... Hidden>
@@ -3437,7 +3489,7 @@ inline void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, do
     const double* w = params + offsets[L];
     double* grad_w = grads + offsets[L];
     double* grad_b = grad_w + in * out;
-    constexpr bool transpose = in % 8 == 0 && out % 8 == 0;
+    constexpr bool transpose = (in % 8 == 0 && out % 8 == 0) || out < 8;
     double* wt = rows.transposed.data();
     if constexpr (L > 0 && transpose)
         for (int i = 0; i < in; ++i)
@@ -3452,7 +3504,8 @@ inline void Mlp<In, Out, Act, Hidden...>::backward_rows(const double* params, do
         sum_bias_gradient<out>(dz, n, grad_b);
         if constexpr (L > 0) {  // the first layer's inputs are the observations: no gradient
             double* grad_x = rows.grad[L].data() + first * in;
-            if constexpr (transpose) add_input_gradient_rows<in, out, false>(wt, dz, n, grad_x);
+            if constexpr (out < 8) narrow_input_gradient_rows<in, out>(wt, dz, n, grad_x);
+            else if constexpr (transpose) add_input_gradient_rows<in, out, false>(wt, dz, n, grad_x);
             else
                 for (int s = 0; s < n; ++s) add_input_gradient<in, out, false>(w, dz + s * out, grad_x + s * in);
         }
