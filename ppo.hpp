@@ -559,7 +559,8 @@ void add_input_gradient_rows(const double* wt, const double* dz_rows, int sample
 // Two outputs at a time, both read before either is written: dz may be grad_y itself (the
 // minibatch pass works in place), and so the compiler may put the pair in one vector. (Written one
 // at a time, clang could not tell that a store leaves the next loads alone and, for WebAssembly,
-// chose relu's value with a branch per output, which the CPU mispredicts about half the time.)
+// chose relu's value with a branch per output, which the CPU often mispredicts: whether an output
+// is positive is close to random.)
 template <int Out, class Rule>
 void sum_gradient_pairs(const double* y, const double* grad_y, double* dz, Rule dz_of) {
     for (int o = 0; o + 1 < Out; o += 2) {
