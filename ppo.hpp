@@ -3210,25 +3210,19 @@ constexpr int vector_lanes = 2;
 // interleaved inputs. Either way the partial sums are added pairwise at the end, then the bias.
 // (The sizes are template parameters even where a loop bound would do: clang then compiles the
 // kernel for them, as g++ does anyway; given them at run time it kept a slower general loop. The
-// loop over the block stays a loop for a wide layer: unrolled, g++ packs each output's even and
-// odd sums into one vector where a vector holds two doubles, and loads W in halves; as a loop, it
-// puts consecutive outputs in the lanes. A layer of few inputs is faster unrolled.)
+// loop over the block stays a loop: unrolled, g++ packs each output's even and odd sums into one
+// vector where a vector holds two doubles, and loads W in halves; as a loop, it puts consecutive
+// outputs in the lanes.)
 template <int Block, int In, int Out>
 void layer_forward_block(const double* w, const double* b, const double* x, double* z) {
     double even[Block] = {}, odd[Block] = {};
-    const auto add_two_inputs = [&](int i, int k) {
-        even[k] += w[i * Out + k] * x[i];
-        odd[k] += w[(i + 1) * Out + k] * x[i + 1];
-    };
     int i = 0;
-    for (; i + 1 < In; i += 2) {
-        if constexpr (In >= 8) {
+    for (; i + 1 < In; i += 2)
 #pragma GCC unroll 1
-            for (int k = 0; k < Block; ++k) add_two_inputs(i, k);
-        } else {
-            for (int k = 0; k < Block; ++k) add_two_inputs(i, k);
+        for (int k = 0; k < Block; ++k) {
+            even[k] += w[i * Out + k] * x[i];
+            odd[k] += w[(i + 1) * Out + k] * x[i + 1];
         }
-    }
     if (i < In)
         for (int k = 0; k < Block; ++k) even[k] += w[i * Out + k] * x[i];
     for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
