@@ -3393,16 +3393,15 @@ void add_input_gradient(const double* w, const double* dz, double* grad_x) {
 // serves S samples.
 template <int In, int Out, int Block, int S, bool Add>
 void input_gradient_block(const double* wt, const double* dz, double* grad_x) {
-    double partial[8][S][Block];
+    double p[8][S][Block];  // partial sum k of each sample's Block inputs
     for (int k = 0; k < 8; ++k) {
         double acc[S][Block] = {};
         for (int o = k; o < Out; o += 8)
             for (int s = 0; s < S; ++s)
                 for (int j = 0; j < Block; ++j) acc[s][j] += wt[o * In + j] * dz[s * Out + o];
         for (int s = 0; s < S; ++s)
-            for (int j = 0; j < Block; ++j) partial[k][s][j] = acc[s][j];
+            for (int j = 0; j < Block; ++j) p[k][s][j] = acc[s][j];
     }
-    const double(&p)[8][S][Block] = partial;
     for (int s = 0; s < S; ++s)
         for (int j = 0; j < Block; ++j) {
             const double sum = ((p[0][s][j] + p[4][s][j]) + (p[2][s][j] + p[6][s][j])) +
