@@ -3201,6 +3201,14 @@ constexpr int vector_lanes = 4;
 #else
 constexpr int vector_lanes = 2;
 #endif
+// WebAssembly is compiled a second time, by the browser, whose register allocator keeps fewer
+// running sums in registers than g++ does: a wide layer's forward is done there in a form that
+// needs half as many at once (layer_forward_by_parity, below).
+#if defined(__wasm__)
+constexpr bool compiled_for_webassembly = true;
+#else
+constexpr bool compiled_for_webassembly = false;
+#endif
 
 // The fast layer forward. A wide layer (8 outputs or more) splits each output's sum in two, the
 // even and the odd inputs, and works on a block of outputs at once: 2 x 4 vectors of sums stay in
@@ -3266,10 +3274,33 @@ void layer_forward_few_inputs(const double* w, const double* b, const double* x_
         z[k] = b[k] + (even + odd);
     }
 }
+// The form of a wide layer's forward for WebAssembly: a block's even sums first, then its odd
+// ones. Each sum is the one layer_forward_block makes, added in the same order; the block is 8
+// vectors wide, and only those 8 running sums are live at a time. (Given both sums of a block at
+// once, the browser's compiler, V8's, kept one vector of sums on the stack, so that every add of
+// it waited on a store and a load; g++ keeps them all in registers, and is faster in the form above.)
+template <int Parity, int Block, int In, int Out>
+void one_parity_sums(const double* w, const double* x, double* sum) {
+    double s[Block] = {};
+    for (int i = Parity; i < In; i += 2)
+        for (int k = 0; k < Block; ++k) s[k] += w[i * Out + k] * x[i];
+    for (int k = 0; k < Block; ++k) sum[k] = s[k];
+}
+template <int Block, int In, int Out>
+void layer_forward_by_parity(const double* w, const double* b, const double* x, double* z) {
+    double even[Block], odd[Block];
+    one_parity_sums<0, Block, In, Out>(w, x, even);
+    one_parity_sums<1, Block, In, Out>(w, x, odd);
+    for (int k = 0; k < Block; ++k) z[k] = b[k] + (even[k] + odd[k]);
+}
 template <int In, int Out>
 void layer_forward(const double* w, const double* b, const double* x, double* z) {
     if constexpr (Out >= 8 && In < 8) {
         layer_forward_few_inputs<In, Out>(w, b, x, z);
+    } else if constexpr (Out >= 8 && compiled_for_webassembly) {
+        constexpr int block = 8 * vector_lanes, whole = Out - Out % block;
+        for (int o = 0; o < whole; o += block) layer_forward_by_parity<block, In, Out>(w + o, b + o, x, z + o);
+        if constexpr (Out % block != 0) layer_forward_by_parity<Out % block, In, Out>(w + whole, b + whole, x, z + whole);
     } else if constexpr (Out >= 8) {
         constexpr int block = 4 * vector_lanes, whole = Out - Out % block;
         for (int o = 0; o < whole; o += block) layer_forward_block<block, In, Out>(w + o, b + o, x, z + o);
