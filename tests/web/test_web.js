@@ -279,6 +279,12 @@ async function browserTests() {
     const keptUpdates = kept.filter((t) => /^update /.test(t)).map((t) => /^update (\d+)/.exec(t)[1]).join(',');
     check(keptUpdates === written, what + ': every live replay the program wrote is kept (updates ' + written + ')', '  kept: ' + keptUpdates);
     check(kept.length > 0 && /^trained: /.test(kept[kept.length - 1]), what + ': the trained agent\'s episode is kept last', '  ' + kept.slice(-1));
+    // Each program's WebAssembly compiled once, by the page's first worker of it, and trained one
+    // update at load (exit 0) before this run: every later worker ran that compiled module.
+    const compiled = await page.evaluate(() => document.body.dataset.compiled), warmed = await page.evaluate(() => document.body.dataset.warmedUp);
+    check(compiled === 'ppo_cartpole,ppo_pendulum' || compiled === 'ppo_pendulum,ppo_cartpole',
+          what + ': each program compiled once for the page, every later run given the compiled module', '  compiled: ' + compiled);
+    check(warmed === 'ppo_cartpole:0,ppo_pendulum:0', what + ': each program warmed up at load, one update, exit 0', '  warmed up: ' + warmed);
     const live = await page.evaluate(() => document.body.dataset.liveShown);
     check(live !== '', what + ': the current policy was shown while training (after updates ' + live + ')');
     if (program === 'ppo_cartpole') {
