@@ -284,7 +284,9 @@ async function browserTests() {
     const compiled = await page.evaluate(() => document.body.dataset.compiled), warmed = await page.evaluate(() => document.body.dataset.warmedUp);
     check(compiled === 'ppo_cartpole,ppo_pendulum' || compiled === 'ppo_pendulum,ppo_cartpole',
           what + ': each program compiled once for the page, every later run given the compiled module', '  compiled: ' + compiled);
-    check(warmed === 'ppo_cartpole:0,ppo_pendulum:0', what + ': each program warmed up at load, one update, exit 0', '  warmed up: ' + warmed);
+    const other = program === 'ppo_cartpole' ? 'ppo_pendulum' : 'ppo_cartpole';
+    check(warmed === `${other}:0,${program}:0`, what + ': each program warmed up at load, one update, exit 0, the chosen one last',
+          '  warmed up: ' + warmed);
     const live = await page.evaluate(() => document.body.dataset.liveShown);
     check(live !== '', what + ': the current policy was shown while training (after updates ' + live + ')');
     if (program === 'ppo_cartpole') {
