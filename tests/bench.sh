@@ -18,7 +18,15 @@ done
 lines=()
 for seed in "${seeds[@]}"; do
   csv=(); [ -n "${CSV_DIR:-}" ] && csv=(--csv "$CSV_DIR/seed_$seed.csv")
-  line=$("$program" --seed "$seed" --quiet ${csv[@]+"${csv[@]}"} ${extra[@]+"${extra[@]}"} | tail -n 1)
+  status=0
+  output=$("$program" --seed "$seed" --quiet ${csv[@]+"${csv[@]}"} ${extra[@]+"${extra[@]}"}) || status=$?
+  line=$(printf '%s\n' "$output" | tail -n 1)
+  # A run that diverged still prints its result line (and exits 1), and counts; one with no result
+  # line (a refused flag, a crash) ends this with its status instead of medians of nothing.
+  if [ "${line#result }" = "$line" ]; then
+    echo "tests/bench.sh: $program --seed $seed failed (exit status $status) and printed no result line${line:+ (its last line: $line)}" >&2
+    exit $(( status != 0 ? status : 1 ))
+  fi
   echo "$line"
   lines+=("$line")
 done

@@ -18,6 +18,13 @@ for arg in "gamma=1;touch $dir/pwned #/e;#" 'gamma=0.9&' 'gamma=$(touch '"$dir"'
   grep -q "not a value experiment.sh takes\|is not the name of a constant" "$dir/out.txt" || fail "'$arg': no reason given"
 done
 [ ! -e "$dir/pwned" ] && [ ! -e "$dir/pwned2" ] || fail "a value ran a command"
+# A run that fails (here a flag the program refuses, exit 2) fails the experiment with its status
+# and says so, instead of printing medians of nothing.
+status=0
+SEEDS=1 tutorial/experiment.sh ppo_cartpole.cpp clip_range=0.1 -- --no-such-flag > "$dir/out.txt" 2>&1 || status=$?
+[ "$status" = 2 ] || fail "a failing run: exit status $status, not the program's 2"
+grep -q "failed (exit status 2)" "$dir/out.txt" || fail "a failing run: not said"
+! grep -q "nan\|over 1 seeds" "$dir/out.txt" || fail "a failing run: medians printed"
 # A value of the wrong kind (2.7 for an int, 2 for a bool), a constant given twice, and a comment
 # that would hide the rest of the line are refused, exit 2, with the reason.
 for case in "update_epochs=2.7|update_epochs is a whole number" "early_stop=2|early_stop is true or false" \

@@ -22,7 +22,7 @@
 # is built as `make` builds the program (the Makefile's experiment-build: the same flags, the
 # prebuilt trainers and presets), in a temporary folder: nothing in the project changes. With no
 # NAME=VALUE it measures the defaults.
-set -eu
+set -eu -o pipefail  # (pipefail: a run that fails fails the script, through the pipe to tail)
 here=$(cd "$(dirname "$0")/.." && pwd)
 program=$1; shift
 changes=(); flags=()
