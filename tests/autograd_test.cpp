@@ -448,6 +448,15 @@ void check_layer_kernels(std::uint64_t seed) {
         for (int i = 0; i < In; ++i) magnitude += std::abs(W[i * Out + o] * x.data()[i]);
         EXPECT_NEAR(fast[std::size_t(o)], plain[std::size_t(o)], 4.0 * In * 1.2e-16 * magnitude) << In << "x" << Out << " forward, output " << o;
     }
+    // The form a WebAssembly build takes for a wide layer (layer_forward_by_parity, in blocks of 16
+    // outputs and a rest, as layer_forward does there), run here: this build's layer_forward bits.
+    if constexpr (Out >= 8 && In >= 8) {
+        constexpr int block = 16, whole = Out - Out % block;
+        std::array<double, Out> by_parity{};
+        for (int o = 0; o < whole; o += block) ppo::layer_forward_by_parity<block, In, Out>(W + o, b + o, x.data(), by_parity.data() + o);
+        if constexpr (Out % block != 0) ppo::layer_forward_by_parity<Out % block, In, Out>(W + whole, b + whole, x.data(), by_parity.data() + whole);
+        for (int o = 0; o < Out; ++o) EXPECT_EQ(by_parity[std::size_t(o)], fast[std::size_t(o)]) << In << "x" << Out << " forward by parity, output " << o;
+    }
     std::array<double, In> gx_fast{}, gx_plain{};
     ppo::add_input_gradient<In, Out>(W, dz.data(), gx_fast.data());
     ppo::add_input_gradient_plain(W, dz.data(), In, Out, gx_plain.data());
