@@ -287,8 +287,32 @@ async function browserTests() {
     const other = program === 'ppo_cartpole' ? 'ppo_pendulum' : 'ppo_cartpole';
     check(warmed === `${other}:0,${program}:0`, what + ': each program warmed up at load, one update, exit 0, the chosen one last',
           '  warmed up: ' + warmed);
+    // The current policy plays while training from LIVE_AFTER_MS on; a run over sooner is only
+    // played back. (Near that moment either may be right: not checked.)
     const live = await page.evaluate(() => document.body.dataset.liveShown);
-    check(live !== '', what + ': the current policy was shown while training (after updates ' + live + ')');
+    const trainedMs = +(await page.evaluate(() => document.body.dataset.trainedMs)), liveAfter = await page.evaluate(() => LIVE_AFTER_MS);
+    if (trainedMs < liveAfter)
+      check(live === '', what + `: over in ${trainedMs} ms, under ${liveAfter}: no live replay shown while training, only played back`, '  shown after updates ' + live);
+    else if (trainedMs > liveAfter + 100)
+      check(live !== '', what + `: ${trainedMs} ms of training: the current policy was shown while training (after updates ${live})`);
+    else console.log(`  (${what}: ${trainedMs} ms of training, too near ${liveAfter} ms to say whether a live replay was due)`);
+    // What the program printed reaches the page in batches, at most every REFRESH_MS while it
+    // trains (the result line and the end at once), and all of it, in order: the log is the
+    // native program's output for the same command line, timings aside.
+    const refresh = await page.evaluate(() => REFRESH_MS);
+    const takes = (await page.evaluate(() => document.body.dataset.outputTaken)).split(',').map((t) => t.split(':'));
+    const tooSoon = takes.filter((t, i) => i > 0 && t.length === 1 && +t[0] - +takes[i - 1][0] < refresh - 1);
+    check(takes.length >= 2 && tooSoon.length === 0,
+          what + `: the output was taken in at most every ${refresh} ms while training (${takes.length} times in ${trainedMs} ms)`,
+          '  taken at (ms from the start): ' + takes.map((t) => t.join(':')).join(', '));
+    const logged = (await page.textContent('#log')).split('\n');
+    const command = logged[0].replace(/^\$ \.\//, '').split(' ');
+    const masked = (lines) => lines.filter((l) => l !== '').map((l) => l.startsWith('result ') ? withoutTimings(l) :
+      l.replace(/steps\/s +\d+/, 'steps/s *').replace(/\d+\.\d+ s\b/g, '* s'));
+    const printed = masked(run(path.join(root, command[0]), command.slice(1), root).split('\n'));
+    const mismatch = masked(logged.slice(1)).findIndex((l, i, shownLines) => l !== printed[i] || shownLines.length !== printed.length);
+    check(mismatch < 0, what + `: the log is the native output of '${command.join(' ')}', line for line (${printed.length} lines)`,
+          `  line ${mismatch + 1}: page '${masked(logged.slice(1))[mismatch]}', native '${printed[mismatch]}'`);
     if (program === 'ppo_cartpole') {
       // The learning played back: the kept episodes from update 1 on, in order (three of them).
       await page.waitForFunction(() => (document.body.dataset.filmShown || '').split(',').length >= 3, null, { timeout: 30000 });
