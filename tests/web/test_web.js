@@ -103,11 +103,15 @@ function recordDrawings(truthSteps) {
   });
 }
 
-function checkDrawings(what, drawings, truth) {
+// takenWhileTraining: how many times the page took in the program's output before its result
+// line; a run over before the second has no drawing with evaluations to show while it trains.
+function checkDrawings(what, drawings, truth, takenWhileTraining) {
   const mean = Object.fromEntries(truth.evaluations);
   const running = drawings.filter((d) => d.state === 'running');
   const midRun = running.filter((d) => d.drawn.length > 0);
-  check(midRun.length > 0, what + ': evaluation points drawn while training (' + midRun.length + ' of ' + drawings.length + ' drawings)');
+  if (takenWhileTraining >= 2)
+    check(midRun.length > 0, what + ': evaluation points drawn while training (' + midRun.length + ' of ' + drawings.length + ' drawings)');
+  else console.log(`  (${what}: its output taken in once before the end: no drawing while training to check)`);
   const misplaced = [];
   drawings.forEach((d, i) => d.drawn.forEach(([update, steps, m], j) => {
     if (steps !== truth.steps[update] || m !== mean[update] || !d.atTrueStep[j])
@@ -272,7 +276,8 @@ async function browserTests() {
     const statsRows = await page.evaluate(() => document.getElementById('stats').rows.length - 1);
     const updates = +(/ updates=(\d+)/.exec(native) || [0, -1])[1];
     check(statsRows === updates, what + ': a row of statistics for every update (' + statsRows + ' of ' + updates + ')');
-    checkDrawings(what, await page.evaluate(() => window.drawings), truth);
+    const takes = (await page.evaluate(() => document.body.dataset.outputTaken)).split(',').map((t) => t.split(':'));
+    checkDrawings(what, await page.evaluate(() => window.drawings), truth, takes.filter((t) => t.length === 1).length);
     // The program writes a live replay after update 1 and after every update that evaluates.
     const written = [...new Set([1].concat(truth.evaluations.map((e) => e[0])))].join(',');
     const kept = await page.evaluate(() => Array.from(document.querySelectorAll('#episodes button'), (b) => b.textContent));
@@ -300,7 +305,6 @@ async function browserTests() {
     // trains (the result line and the end at once), and all of it, in order: the log is the
     // native program's output for the same command line, timings aside.
     const refresh = await page.evaluate(() => REFRESH_MS);
-    const takes = (await page.evaluate(() => document.body.dataset.outputTaken)).split(',').map((t) => t.split(':'));
     const tooSoon = takes.filter((t, i) => i > 0 && t.length === 1 && +t[0] - +takes[i - 1][0] < refresh - 1);
     check(takes.length >= 2 && tooSoon.length === 0,
           what + `: the output was taken in at most every ${refresh} ms while training (${takes.length} times in ${trainedMs} ms)`,
