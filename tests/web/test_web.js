@@ -283,6 +283,8 @@ async function browserTests() {
     const kept = await page.evaluate(() => Array.from(document.querySelectorAll('#episodes button'), (b) => b.textContent));
     const keptUpdates = kept.filter((t) => /^update /.test(t)).map((t) => /^update (\d+)/.exec(t)[1]).join(',');
     check(keptUpdates === written, what + ': every live replay the program wrote is kept (updates ' + written + ')', '  kept: ' + keptUpdates);
+    const livesTaken = (await page.evaluate(() => document.body.dataset.livesTaken)).split(',').filter((x) => x).length;
+    check(livesTaken === written.split(',').length, what + `: each live replay was taken in with the output (${livesTaken} of ${written.split(',').length})`);
     check(kept.length > 0 && /^trained: /.test(kept[kept.length - 1]), what + ': the trained agent\'s episode is kept last', '  ' + kept.slice(-1));
     // Each program's WebAssembly compiled once, by the page's first worker of it, and trained one
     // update at load (exit 0) before this run: every later worker ran that compiled module.
