@@ -1475,10 +1475,13 @@ struct Adam {
 private:
     void update(double* params, const double* grads, int begin, int end, double step_size, double correction2_sqrt,
                 double floor) {
+        // eps read once, before the loop: read in it, eps might change with each params[i] written
+        // (for all a compiler knows), and clang then left the loop one parameter at a time.
+        const double epsilon = eps;
         for (int i = begin; i < end; ++i) {
             m[i] = beta1 * m[i] + (1.0 - beta1) * grads[i];
             v[i] = beta2 * v[i] + (1.0 - beta2) * grads[i] * grads[i];
-            params[i] -= step_size * m[i] / (std::max(std::sqrt(v[i]) / correction2_sqrt, floor) + eps);
+            params[i] -= step_size * m[i] / (std::max(std::sqrt(v[i]) / correction2_sqrt, floor) + epsilon);
         }
     }
 };
