@@ -3496,8 +3496,9 @@ inline void Mlp<In, Out, Act, Hidden...>::forward_rows(const double* params, Row
     const double* x = rows.y[L].data();
     double* y = rows.y[L + 1].data();
     // Each sample's activation right after its sums, while they are in the fastest cache; a narrow
-    // layer four samples at a time.
-    constexpr int group = out < 8 ? 4 : 1;
+    // layer four samples at a time, except for WebAssembly: the browser's compiler kept those
+    // samples' running sums in memory, not in registers, and is faster one sample at a time.
+    constexpr int group = out < 8 && !compiled_for_webassembly ? 4 : 1;
     int s = 0;
     for (; s + group <= samples; s += group) {
         if constexpr (group > 1) layer_forward_narrow<in, out, group>(w, w + in * out, x + s * in, y + s * out);
